@@ -1,0 +1,295 @@
+//! The agent's generalised model and its update rules folded into constant
+//! matrices (thesis §5.1, eq. 5.2–5.5, listing B.11).
+//!
+//! With `ε_μ = (D̃ − Ã) μ̃ − ξ̃` and `ε_y = ỹ − C̃ μ̃`, perception and action are
+//!
+//! ```text
+//! μ̃' = D̃ μ̃ − α_μ [ K μ̃ − (D̃−Ã)ᵀΠ_w ξ̃ − C̃ᵀΠ_z ỹ ],   K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃
+//! ũ' = −α_u [ G̃ᵀΠ_z ỹ − G̃ᵀΠ_zC̃ μ̃ ]
+//! ```
+//!
+//! so every matrix product is a constant and the learning rates stay free.
+//! The products are formed through the Kronecker structure
+//! (`D̃ = D ⊗ I_n`, `Ã = I ⊗ A`, `C̃ = I ⊗ C`, `Π = S⁻¹ ⊗ Σ⁻¹`) and the
+//! block-Toeplitz structure of G̃, never as dense products of the big matrices.
+
+use alloc::vec::Vec;
+
+use num_traits::{One, Zero};
+
+use super::covariance::{channel_precision, temporal_precision};
+use super::forward::{forward_model, ForwardModel};
+use super::{Matrix, Rational, SingularMatrix};
+
+/// Coloured-noise parameters of one noise source: σ per channel and the
+/// smoothness (kernel width) `s` shared by the channels.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct NoiseModel {
+    /// Standard deviation per channel.
+    pub sigma: Vec<Rational>,
+    /// Kernel width `s` of the Gaussian filter.
+    pub smoothness: Rational,
+}
+
+/// Everything that defines the agent's generalised model.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AgentModel {
+    /// State matrix, `n × n` (invertible).
+    pub a: Matrix,
+    /// Input matrix, `n × l`.
+    pub b: Matrix,
+    /// Output matrix, `q × n`.
+    pub c: Matrix,
+    /// Optional feedthrough, `q × l`.
+    pub d: Option<Matrix>,
+    /// Embedding order p.
+    pub order: usize,
+    /// Process noise w (one σ per state).
+    pub process: NoiseModel,
+    /// Observation noise z (one σ per output).
+    pub observation: NoiseModel,
+}
+
+/// The folded constant matrices of one embedding order.
+#[derive(Debug, Clone)]
+pub struct FoldedAgent {
+    /// Embedding order p of these matrices.
+    pub order: usize,
+    /// Temporal precision `S(s_w²)⁻¹`.
+    pub process_temporal_precision: Matrix,
+    /// Temporal precision `S(s_z²)⁻¹`.
+    pub observation_temporal_precision: Matrix,
+    /// `Π_w = S(s_w²)⁻¹ ⊗ Σ_w⁻¹`.
+    pub process_precision: Matrix,
+    /// `Π_z = S(s_z²)⁻¹ ⊗ Σ_z⁻¹`.
+    pub observation_precision: Matrix,
+    /// `D̃ = D ⊗ I_n`.
+    pub shift: Matrix,
+    /// `D̃ − Ã`.
+    pub model_error: Matrix,
+    /// `C̃ = I ⊗ C`.
+    pub output: Matrix,
+    /// G̃ and its parts.
+    pub forward: ForwardModel,
+    /// `K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`.
+    pub belief_gain: Matrix,
+    /// `(D̃−Ã)ᵀΠ_w`: maps the prior ξ̃ into the belief update.
+    pub prior_gain: Matrix,
+    /// `C̃ᵀΠ_z`: maps ỹ into the belief update.
+    pub output_gain: Matrix,
+    /// `G̃ᵀΠ_z`: maps ỹ into the action update.
+    pub action_output_gain: Matrix,
+    /// `G̃ᵀΠ_zC̃`: maps μ̃ into the action update.
+    pub action_belief_gain: Matrix,
+}
+
+/// The shift (derivative) operator `D` of size `(p+1)`: ones on the first
+/// superdiagonal.
+pub fn shift(p: usize) -> Matrix {
+    Matrix::from_fn(p + 1, p + 1, |r, c| if c == r + 1 { Rational::one() } else { Rational::zero() })
+}
+
+impl AgentModel {
+    /// Number of states n.
+    pub fn states(&self) -> usize {
+        self.a.rows()
+    }
+    /// Number of outputs q.
+    pub fn outputs(&self) -> usize {
+        self.c.rows()
+    }
+    /// Number of inputs l.
+    pub fn inputs(&self) -> usize {
+        self.b.cols()
+    }
+
+    /// The same model at another embedding order (the warm-up orders of the
+    /// on-line scenario use this).
+    pub fn with_order(&self, order: usize) -> AgentModel {
+        AgentModel { order, ..self.clone() }
+    }
+
+    /// Folds eq. 5.4–5.5 into constant matrices. Fails only if `A` is
+    /// singular or a σ is zero.
+    pub fn fold(&self) -> Result<FoldedAgent, SingularMatrix> {
+        let p = self.order;
+        let (n, q) = (self.states(), self.outputs());
+        let identity_p = Matrix::identity(p + 1);
+        let identity_n = Matrix::identity(n);
+        let d = shift(p);
+        let d_t = d.transpose();
+        let sw = temporal_precision(p, &self.process.smoothness)?;
+        let sz = temporal_precision(p, &self.observation.smoothness)?;
+        let w = channel_precision(&self.process.sigma)?;
+        let z = channel_precision(&self.observation.sigma)?;
+        let a_t = self.a.transpose();
+        let c_t = self.c.transpose();
+
+        let shift_n = d.kron(&identity_n);
+        let model_error = shift_n.sub(&identity_p.kron(&self.a));
+        let output = identity_p.kron(&self.c);
+
+        // (D⊗I − I⊗A)ᵀ (S⁻¹⊗W) (D⊗I − I⊗A), expanded by the mixed-product rule.
+        let dt_sw = d_t.mul(&sw);
+        let process_part = dt_sw
+            .mul(&d)
+            .kron(&w)
+            .sub(&dt_sw.kron(&w.mul(&self.a)))
+            .sub(&sw.mul(&d).kron(&a_t.mul(&w)))
+            .add(&sw.kron(&a_t.mul(&w).mul(&self.a)));
+        let ct_z = c_t.mul(&z);
+        let belief_gain = process_part.add(&sz.kron(&ct_z.mul(&self.c)));
+        let prior_gain = dt_sw.kron(&w).sub(&sw.kron(&a_t.mul(&w)));
+        let output_gain = sz.kron(&ct_z);
+
+        let forward = forward_model(&self.a, &self.b, &self.c, self.d.as_ref(), p)?;
+        let action_output_gain = forward_transpose_times_precision(&forward, self.d.as_ref(), &self.c, &sz, &z, p);
+        let action_belief_gain = block_columns_times(&action_output_gain, q, &self.c, p);
+
+        Ok(FoldedAgent {
+            order: p,
+            process_precision: sw.kron(&w),
+            observation_precision: sz.kron(&z),
+            process_temporal_precision: sw,
+            observation_temporal_precision: sz,
+            shift: shift_n,
+            model_error,
+            output,
+            forward,
+            belief_gain,
+            prior_gain,
+            output_gain,
+            action_output_gain,
+            action_belief_gain,
+        })
+    }
+}
+
+/// `G̃ᵀ (S⁻¹ ⊗ Z)` block by block: block `(a, b)` is
+/// `(Σ_{d ≤ a} S⁻¹[d][b] · G_{a−d}ᵀ) Z`, where `G_k = C M_{k+1}` (+ D for k = 0).
+fn forward_transpose_times_precision(
+    forward: &ForwardModel,
+    d: Option<&Matrix>,
+    c: &Matrix,
+    sz: &Matrix,
+    z: &Matrix,
+    p: usize,
+) -> Matrix {
+    let mut toeplitz: Vec<Matrix> = forward.state_gains.iter().map(|m| c.mul(m).transpose()).collect();
+    if let Some(d) = d {
+        toeplitz[0] = toeplitz[0].add(&d.transpose());
+    }
+    let (l, q) = (toeplitz[0].rows(), toeplitz[0].cols());
+    let mut out = Matrix::zeros(l * (p + 1), q * (p + 1));
+    for a in 0..=p {
+        for b in 0..=p {
+            let mut block = Matrix::zeros(l, q);
+            for dd in 0..=a {
+                let weight = &sz[(dd, b)];
+                if !weight.is_zero() {
+                    block = block.add(&toeplitz[a - dd].scale(weight));
+                }
+            }
+            if !block.is_zero() {
+                out.set_block(a * l, b * q, &block.mul(z));
+            }
+        }
+    }
+    out
+}
+
+/// `M (I_{p+1} ⊗ C)` for `M` with `p+1` block columns of width `q`.
+fn block_columns_times(m: &Matrix, q: usize, c: &Matrix, p: usize) -> Matrix {
+    let n = c.cols();
+    let mut out = Matrix::zeros(m.rows(), n * (p + 1));
+    for b in 0..=p {
+        let block = m.block(0, b * q, m.rows(), q).mul(c);
+        out.set_block(0, b * n, &block);
+    }
+    out
+}
+
+impl FoldedAgent {
+    /// The prior `ξ̃ = (D̃ − Ã) μ̃_ref` that steers the belief to `μ̃_ref`.
+    pub fn prior(&self, reference: &[Rational]) -> Vec<Rational> {
+        self.model_error.mul_vec(reference)
+    }
+
+    /// Free energy of eq. 5.3: `½ (ε_μᵀ Π_w ε_μ + ε_yᵀ Π_z ε_y)`.
+    pub fn free_energy(&self, belief: &[Rational], output: &[Rational], prior: &[Rational]) -> Rational {
+        let eps_mu: Vec<Rational> = self.model_error.mul_vec(belief).iter().zip(prior).map(|(a, b)| a - b).collect();
+        let eps_y: Vec<Rational> = output.iter().zip(self.output.mul_vec(belief)).map(|(a, b)| a - b).collect();
+        let quad = |m: &Matrix, v: &[Rational]| m.mul_vec(v).iter().zip(v).fold(Rational::zero(), |acc, (a, b)| acc + a * b);
+        (quad(&self.process_precision, &eps_mu) + quad(&self.observation_precision, &eps_y)) / Rational::from_integer(2.into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn r(n: i64, d: i64) -> Rational {
+        Rational::new(n.into(), d.into())
+    }
+
+    fn random_model(seed: &mut u64, n: usize, q: usize, l: usize, p: usize, feedthrough: bool) -> AgentModel {
+        let mut next = || {
+            *seed ^= *seed << 13;
+            *seed ^= *seed >> 7;
+            *seed ^= *seed << 17;
+            r((*seed % 11) as i64 - 5, 1 + (*seed >> 20) as i64 % 4)
+        };
+        let mut a = Matrix::from_fn(n, n, |_, _| next());
+        for i in 0..n {
+            a[(i, i)] -= r(7, 1); // diagonally dominant, so invertible
+        }
+        AgentModel {
+            a,
+            b: Matrix::from_fn(n, l, |_, _| next()),
+            c: Matrix::from_fn(q, n, |_, _| next()),
+            d: feedthrough.then(|| Matrix::from_fn(q, l, |_, _| next())),
+            order: p,
+            process: NoiseModel { sigma: (0..n).map(|i| r(1 + i as i64, 20)).collect(), smoothness: r(1, 10) },
+            observation: NoiseModel { sigma: (0..q).map(|i| r(2 + i as i64, 30)).collect(), smoothness: r(1, 5) },
+        }
+    }
+
+    /// The structured products equal the naive dense products.
+    #[test]
+    fn folding_equals_dense_products() {
+        let mut seed = 0x1234_5678_9abc_def1;
+        for (n, q, l, p, ft) in [(1, 1, 1, 3, false), (2, 1, 1, 2, true), (3, 2, 2, 3, false), (2, 3, 1, 4, true), (4, 2, 3, 1, false)] {
+            let m = random_model(&mut seed, n, q, l, p, ft);
+            let f = m.fold().unwrap();
+            let dense_a = Matrix::identity(p + 1).kron(&m.a);
+            let model_error = shift(p).kron(&Matrix::identity(n)).sub(&dense_a);
+            let c_tilde = Matrix::identity(p + 1).kron(&m.c);
+            let pw = f.process_precision.clone();
+            let pz = f.observation_precision.clone();
+            let g = &f.forward.matrix;
+            let expect_k = model_error.transpose().mul(&pw).mul(&model_error).add(&c_tilde.transpose().mul(&pz).mul(&c_tilde));
+            assert_eq!(f.belief_gain, expect_k);
+            assert_eq!(f.prior_gain, model_error.transpose().mul(&pw));
+            assert_eq!(f.output_gain, c_tilde.transpose().mul(&pz));
+            assert_eq!(f.action_output_gain, g.transpose().mul(&pz));
+            assert_eq!(f.action_belief_gain, g.transpose().mul(&pz).mul(&c_tilde));
+            assert_eq!(f.model_error, model_error);
+        }
+    }
+
+    #[test]
+    fn prior_of_the_thesis_example() {
+        // Point mass, p = 3, μ_ref = [2, 0, 0, 0]: ξ = (D − Ã) μ_ref = [2, 0, 0, 0] (section 5.4.1).
+        let one = |x: i64| Matrix::from_rows(alloc::vec![alloc::vec![r(x, 1)]]);
+        let noise = NoiseModel { sigma: alloc::vec![r(1, 20)], smoothness: r(1, 10) };
+        let m = AgentModel { a: one(-1), b: one(1), c: one(1), d: None, order: 3, process: noise.clone(), observation: noise };
+        let f = m.fold().unwrap();
+        let reference = [r(2, 1), r(0, 1), r(0, 1), r(0, 1)];
+        assert_eq!(f.prior(&reference), alloc::vec![r(2, 1), r(0, 1), r(0, 1), r(0, 1)]);
+        // At μ = μ_ref and ỹ = C̃ μ_ref both errors vanish.
+        assert_eq!(f.free_energy(&reference, &reference, &f.prior(&reference)), r(0, 1));
+        // With μ = 0, ỹ = 0: F = ½ ξᵀ Π_w ξ = ½ · 2² · S⁻¹[0][0] / σ².
+        let zero = [r(0, 1), r(0, 1), r(0, 1), r(0, 1)];
+        assert_eq!(f.free_energy(&zero, &zero, &f.prior(&reference)), r(800, 1) * &f.process_temporal_precision[(0, 0)]);
+    }
+}

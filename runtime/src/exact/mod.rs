@@ -1,0 +1,27 @@
+//! The exact algebra of the thesis in arbitrary-precision rationals.
+//!
+//! This is the one implementation of every formula: the `activeinf!` macro
+//! calls it at compile time and the run-time-parameter agent at construction.
+//! Nothing here rounds; [`to_f64`] is the single place where an exact value
+//! becomes a float, and it rounds correctly (to nearest, ties to even).
+//!
+//! | module | thesis |
+//! |---|---|
+//! | [`stencil`] | finite-difference matrix E (eq. 4.9–4.11), recursive form Q (eq. 4.12) |
+//! | [`covariance`] | temporal covariance S (eq. 3.11–3.12), generalised precision (eq. 3.14) |
+//! | [`forward`] | generalised forward model G̃ (eq. 5.6–5.7) |
+//! | [`folding`] | shift D, Ã, C̃, prior ξ, folded updates of eq. 5.4–5.5, free energy (eq. 5.3) |
+
+mod matrix;
+mod number;
+
+pub mod covariance;
+pub mod folding;
+pub mod forward;
+pub mod stencil;
+
+pub use matrix::{Matrix, SingularMatrix};
+pub use number::{format_rational, parse_rational, to_f64, ParseRationalError};
+
+/// The exact number type: a quotient of arbitrary-precision integers.
+pub type Rational = num_rational::BigRational;

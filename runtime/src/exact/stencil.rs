@@ -1,0 +1,364 @@
+//! Finite-difference stencils (thesis §4.1, eq. 4.9–4.12, listing B.3).
+//!
+//! Row `d` of a difference matrix holds the weights `w_j` with
+//! `h^d · y^(d)(t_k) ≈ Σ_j w_j · y_{k+j}`, i.e. the thesis's `d! · c_j`. Keeping
+//! the sample time out of the weights keeps them small integers or fractions;
+//! [`DifferenceMatrix::scaled`] divides row `d` by `h^d`.
+
+use alloc::vec::Vec;
+use core::fmt;
+use core::str::FromStr;
+
+use num_bigint::BigInt;
+use num_traits::{One, Zero};
+
+use super::{Matrix, Rational};
+
+/// Which samples around `y_k` a derivative estimate uses (thesis table 4.1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Stencil {
+    /// `y_{k-(d+o-1)} … y_k`: causal, the only one usable on-line.
+    Backward,
+    /// Symmetric around `y_k`; one more sample where `d + o` is even.
+    Central,
+    /// `y_k … y_{k+d+o-1}`.
+    Forward,
+}
+
+impl Stencil {
+    /// All stencils, in the order the thesis's tables list them.
+    pub const ALL: [Stencil; 3] = [Stencil::Backward, Stencil::Forward, Stencil::Central];
+
+    /// The lower-case name used in macro input, configs and JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Stencil::Backward => "backward",
+            Stencil::Central => "central",
+            Stencil::Forward => "forward",
+        }
+    }
+
+    /// Number of samples the estimate of derivative `d` at accuracy `o` needs.
+    /// The zeroth derivative is the sample itself.
+    pub fn sample_count(self, d: usize, o: usize) -> usize {
+        if d == 0 {
+            return 1;
+        }
+        match self {
+            Stencil::Backward | Stencil::Forward => d + o,
+            Stencil::Central if (d + o) % 2 == 0 => d + o + 1,
+            Stencil::Central => d + o,
+        }
+    }
+
+    /// Offsets `j` (relative to `k`) of the samples for derivative `d`.
+    pub fn offsets(self, d: usize, o: usize) -> Vec<i64> {
+        let count = self.sample_count(d, o) as i64;
+        let first = match self {
+            Stencil::Backward => -(count - 1),
+            Stencil::Central => -(count - 1) / 2,
+            Stencil::Forward => 0,
+        };
+        (first..first + count).collect()
+    }
+}
+
+impl fmt::Display for Stencil {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The name is not `backward`, `central` or `forward`.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UnknownStencil;
+
+impl fmt::Display for UnknownStencil {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("unknown stencil: expected `backward`, `central` or `forward`")
+    }
+}
+
+impl FromStr for Stencil {
+    type Err = UnknownStencil;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "backward" | "b" => Ok(Stencil::Backward),
+            "central" | "c" => Ok(Stencil::Central),
+            "forward" | "f" => Ok(Stencil::Forward),
+            _ => Err(UnknownStencil),
+        }
+    }
+}
+
+/// Weights `w_j` at the nodes `offsets` with `Σ_j w_j j^i = d! δ_{id}` for every
+/// `i < offsets.len()`: the `d`-th derivative at 0 of the interpolating
+/// polynomial, read off the Lagrange basis. Exact; no linear solve.
+pub fn derivative_weights(offsets: &[i64], d: usize) -> Vec<Rational> {
+    let m = offsets.len();
+    assert!(d < m, "derivative {d} needs more than {m} samples");
+    let mut factorial = BigInt::one();
+    for k in 2..=d {
+        factorial *= k;
+    }
+    (0..m)
+        .map(|j| {
+            // Coefficients (low to high) of Π_{i≠j} (t − x_i), and Π_{i≠j} (x_j − x_i).
+            let mut poly: Vec<BigInt> = alloc::vec![BigInt::one()];
+            let mut denominator = BigInt::one();
+            for (i, &xi) in offsets.iter().enumerate() {
+                if i == j {
+                    continue;
+                }
+                let mut next = alloc::vec![BigInt::zero(); poly.len() + 1];
+                for (k, c) in poly.iter().enumerate() {
+                    next[k + 1] += c;
+                    next[k] -= c * xi;
+                }
+                poly = next;
+                denominator *= offsets[j] - xi;
+            }
+            Rational::new(&poly[d] * &factorial, denominator)
+        })
+        .collect()
+}
+
+/// The finite-difference matrix E of eq. 4.11 for a one-dimensional signal,
+/// without the `1/h^d` row scaling.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DifferenceMatrix {
+    /// The stencil.
+    pub stencil: Stencil,
+    /// Embedding order p: rows are derivatives `0..=p`.
+    pub order: usize,
+    /// Accuracy order o: the error is `O(h^o)`.
+    pub accuracy: usize,
+    /// Sample offsets of the columns, oldest first.
+    pub offsets: Vec<i64>,
+    /// `(p+1) × offsets.len()`: entry `(d, c)` weighs `y_{k+offsets[c]}` in `h^d y^(d)`.
+    pub weights: Matrix,
+}
+
+impl DifferenceMatrix {
+    /// Builds E for embedding order `p ≥ 0` and accuracy `o ≥ 1`.
+    ///
+    /// The window is that of the highest derivative (table 4.1 with `d = p`);
+    /// lower rows use their own, smaller sample sets inside it, placed as
+    /// listing B.3 places them (right-aligned, centred, left-aligned). For
+    /// central stencils the number of samples is made odd, as listing B.3 does.
+    pub fn new(stencil: Stencil, p: usize, o: usize) -> Self {
+        assert!(o >= 1, "accuracy order must be at least 1");
+        let offsets = stencil.offsets(p, o);
+        let first = offsets[0];
+        let mut weights = Matrix::zeros(p + 1, offsets.len());
+        for d in 0..=p {
+            let row_offsets = stencil.offsets(d, o);
+            for (j, w) in row_offsets.iter().zip(derivative_weights(&row_offsets, d)) {
+                weights[(d, (j - first) as usize)] = w;
+            }
+        }
+        DifferenceMatrix { stencil, order: p, accuracy: o, offsets, weights }
+    }
+
+    /// Number of samples in the window.
+    pub fn window_len(&self) -> usize {
+        self.offsets.len()
+    }
+
+    /// E itself: row `d` divided by `h^d`.
+    pub fn scaled(&self, h: &Rational) -> Matrix {
+        let mut power = Rational::one();
+        let mut out = self.weights.clone();
+        for d in 0..=self.order {
+            for c in 0..out.cols() {
+                out[(d, c)] = &self.weights[(d, c)] / &power;
+            }
+            power *= h;
+        }
+        out
+    }
+
+    /// `E ⊗ I_q` for a `q`-dimensional signal whose window is stacked oldest
+    /// sample first, each sample a block of `q` channels.
+    pub fn for_channels(&self, h: &Rational, q: usize) -> Matrix {
+        self.scaled(h).kron(&Matrix::identity(q))
+    }
+}
+
+/// The recursive form Q of eq. 4.12 (backward, `o = 1`): `ỹ_k = Q [y_k; ỹ_{k-1}[0..p]]`,
+/// using `y^(d)_k = (y^(d-1)_k − y^(d-1)_{k-1}) / h`.
+pub fn recursive_matrix(p: usize, h: &Rational) -> Matrix {
+    let mut q = Matrix::zeros(p + 1, p + 1);
+    q[(0, 0)] = Rational::one();
+    let inv_h = h.recip();
+    for d in 1..=p {
+        for c in 0..d {
+            q[(d, c)] = &q[(d - 1, c)] * &inv_h;
+        }
+        q[(d, d)] -= &inv_h;
+    }
+    q
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use alloc::vec;
+
+    fn r(n: i64, d: i64) -> Rational {
+        Rational::new(n.into(), d.into())
+    }
+
+    fn ints(v: &[i64]) -> Vec<Rational> {
+        v.iter().map(|&x| r(x, 1)).collect()
+    }
+
+    fn binomial(n: u64, k: u64) -> i64 {
+        (0..k).fold(1u64, |acc, i| acc * (n - i) / (i + 1)) as i64
+    }
+
+    #[test]
+    fn equation_4_5_third_derivative_second_order() {
+        // y''' ≈ (3/2 y_{k-4} − 7 y_{k-3} + 12 y_{k-2} − 9 y_{k-1} + 5/2 y_k) / h³
+        let w = derivative_weights(&Stencil::Backward.offsets(3, 2), 3);
+        assert_eq!(w, vec![r(3, 2), r(-7, 1), r(12, 1), r(-9, 1), r(5, 2)]);
+    }
+
+    #[test]
+    fn section_4_1_3_matrix_p5_o1() {
+        let e = DifferenceMatrix::new(Stencil::Backward, 5, 1);
+        let expected = [
+            [0, 0, 0, 0, 0, 1],
+            [0, 0, 0, 0, -1, 1],
+            [0, 0, 0, 1, -2, 1],
+            [0, 0, -1, 3, -3, 1],
+            [0, 1, -4, 6, -4, 1],
+            [-1, 5, -10, 10, -5, 1],
+        ];
+        assert_eq!(e.offsets, vec![-5, -4, -3, -2, -1, 0]);
+        for (d, row) in expected.iter().enumerate() {
+            assert_eq!(e.weights.row(d), ints(row).as_slice(), "row {d}");
+        }
+        // With h = 1/1000 row d is scaled by 1000^d.
+        let scaled = e.scaled(&r(1, 1000));
+        assert_eq!(scaled[(5, 0)], r(-1_000_000_000_000_000, 1));
+    }
+
+    #[test]
+    fn backward_first_order_rows_are_signed_binomials() {
+        for d in 0..=12u64 {
+            let w = derivative_weights(&Stencil::Backward.offsets(d as usize, 1), d as usize);
+            // weight of y_{k-m} is (-1)^m C(d, m)
+            for (idx, wj) in w.iter().enumerate() {
+                let m = d - idx as u64;
+                let sign = if m % 2 == 0 { 1 } else { -1 };
+                assert_eq!(*wj, r(sign * binomial(d, m), 1), "d={d} m={m}");
+            }
+        }
+    }
+
+    #[test]
+    fn standard_central_tables() {
+        // Second-order central: y' = (−y_{-1} + y_1)/2h, y'' = y_{-1} − 2y_0 + y_1.
+        assert_eq!(derivative_weights(&Stencil::Central.offsets(1, 1), 1), vec![r(-1, 2), r(0, 1), r(1, 2)]);
+        assert_eq!(derivative_weights(&Stencil::Central.offsets(2, 1), 2), ints(&[1, -2, 1]));
+        // Fourth-order central first derivative: (1, −8, 0, 8, −1)/12.
+        assert_eq!(
+            derivative_weights(&Stencil::Central.offsets(1, 3), 1),
+            vec![r(1, 12), r(-8, 12), r(0, 1), r(8, 12), r(-1, 12)]
+        );
+        // Fourth-order central second derivative: (−1, 16, −30, 16, −1)/12.
+        assert_eq!(
+            derivative_weights(&Stencil::Central.offsets(2, 3), 2),
+            vec![r(-1, 12), r(16, 12), r(-30, 12), r(16, 12), r(-1, 12)]
+        );
+        // Third derivative, d + o = 4 even, so one more sample: (−1, 2, 0, −2, 1)/2.
+        assert_eq!(Stencil::Central.offsets(3, 1), vec![-2, -1, 0, 1, 2]);
+        assert_eq!(derivative_weights(&Stencil::Central.offsets(3, 1), 3), vec![r(-1, 2), r(1, 1), r(0, 1), r(-1, 1), r(1, 2)]);
+    }
+
+    #[test]
+    fn backward_weight_mirrors_forward_weight() {
+        for d in 1..=8 {
+            for o in 1..=4 {
+                let back = derivative_weights(&Stencil::Backward.offsets(d, o), d);
+                let fwd = derivative_weights(&Stencil::Forward.offsets(d, o), d);
+                let sign = if d % 2 == 0 { r(1, 1) } else { r(-1, 1) };
+                for j in 0..back.len() {
+                    // backward index 0 is offset −(len−1); forward index len−1 is +(len−1)
+                    assert_eq!(back[back.len() - 1 - j], &sign * &fwd[j], "d={d} o={o} j={j}");
+                }
+            }
+        }
+    }
+
+    /// Each row differentiates every polynomial of degree below its sample
+    /// count exactly, for random degrees, coefficients and orders.
+    #[test]
+    fn rows_are_exact_on_polynomials() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = move |m: u64| {
+            seed ^= seed << 7;
+            seed ^= seed >> 9;
+            seed % m
+        };
+        for _ in 0..60 {
+            let stencil = Stencil::ALL[next(3) as usize];
+            let p = next(11) as usize;
+            let o = 1 + next(4) as usize;
+            let h = r(1 + next(5) as i64, 1 + next(100) as i64);
+            let e = DifferenceMatrix::new(stencil, p, o);
+            let scaled = e.scaled(&h);
+            for d in 0..=p {
+                let degree = stencil.sample_count(d, o) - 1;
+                let coeffs: Vec<Rational> = (0..=degree).map(|_| r(next(21) as i64 - 10, 1 + next(6) as i64)).collect();
+                // y(t) = Σ a_i t^i around t_k = 0: exact derivative at 0 is d! a_d.
+                let samples: Vec<Rational> = e
+                    .offsets
+                    .iter()
+                    .map(|&j| {
+                        let t = &h * r(j, 1);
+                        coeffs.iter().rev().fold(Rational::zero(), |acc, a| acc * &t + a)
+                    })
+                    .collect();
+                let estimate = scaled.row(d).iter().zip(&samples).fold(Rational::zero(), |acc, (w, y)| acc + w * y);
+                let factorial: i64 = (1..=d as i64).product();
+                let truth = if d <= degree { &coeffs[d] * r(factorial, 1) } else { Rational::zero() };
+                assert_eq!(estimate, truth, "{stencil} p={p} o={o} d={d}");
+            }
+        }
+    }
+
+    #[test]
+    fn recursive_form_agrees_with_e_once_initialised() {
+        let h = r(1, 100);
+        for p in 0..=7 {
+            let e = DifferenceMatrix::new(Stencil::Backward, p, 1).scaled(&h);
+            let q = recursive_matrix(p, &h);
+            let signal: Vec<Rational> = (0..40).map(|k| r((k * k * 7 + 3 * k) % 23 - 11, 1 + (k % 4))).collect();
+            let window = p + 1;
+            let mut previous = e.mul_vec(&signal[0..window]);
+            for k in window..signal.len() {
+                let direct = e.mul_vec(&signal[k + 1 - window..=k]);
+                let mut stacked = vec![signal[k].clone()];
+                stacked.extend_from_slice(&previous[..p]);
+                let recursive = q.mul_vec(&stacked);
+                assert_eq!(recursive, direct, "p={p} k={k}");
+                previous = recursive;
+            }
+        }
+        // The p = 5 example printed under eq. 4.12 (h = 1): row 3 is [1, −1, −1, −1, 0, 0].
+        let q = recursive_matrix(5, &r(1, 1));
+        assert_eq!(q.row(3), ints(&[1, -1, -1, -1, 0, 0]).as_slice());
+    }
+
+    #[test]
+    fn sample_ranges_follow_table_4_1() {
+        assert_eq!(Stencil::Backward.offsets(4, 2), vec![-5, -4, -3, -2, -1, 0]);
+        assert_eq!(Stencil::Forward.offsets(4, 2), vec![0, 1, 2, 3, 4, 5]);
+        assert_eq!(Stencil::Central.offsets(4, 2), vec![-3, -2, -1, 0, 1, 2, 3]);
+        assert_eq!(Stencil::Central.offsets(4, 1), vec![-2, -1, 0, 1, 2]);
+        assert_eq!(DifferenceMatrix::new(Stencil::Central, 4, 1).window_len(), 5);
+        assert_eq!(DifferenceMatrix::new(Stencil::Backward, 0, 3).window_len(), 1);
+    }
+}

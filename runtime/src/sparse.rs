@@ -1,0 +1,158 @@
+//! Constant sparse matrices and the table-driven update that generated
+//! agents use while their window fills (the embedding order grows from 0 to
+//! p one sample at a time, and each order has its own precision matrices).
+//! At the full order generated code runs unrolled straight-line updates
+//! instead; this path keeps the warm-up small in code size.
+
+/// A constant matrix in compressed-row form holding only the entries that
+/// are not exactly zero.
+#[derive(Debug, Clone, Copy)]
+pub struct SparseMatrix<'a> {
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+    /// `row_starts[r]..row_starts[r + 1]` indexes row `r`'s entries.
+    pub row_starts: &'a [u32],
+    /// Column of each entry.
+    pub columns: &'a [u32],
+    /// Value of each entry.
+    pub values: &'a [f64],
+}
+
+impl SparseMatrix<'_> {
+    /// `out[r] = Σ_c M[r][c] x[c]` for `r < rows`.
+    pub fn mul_into(&self, x: &[f64], out: &mut [f64]) {
+        for (r, slot) in out.iter_mut().enumerate().take(self.rows) {
+            *slot = self.row_dot(r, x);
+        }
+    }
+
+    /// `Σ_c M[r][c] x[c]`.
+    pub fn row_dot(&self, r: usize, x: &[f64]) -> f64 {
+        let (start, end) = (self.row_starts[r] as usize, self.row_starts[r + 1] as usize);
+        self.columns[start..end].iter().zip(&self.values[start..end]).map(|(&c, &v)| v * x[c as usize]).sum()
+    }
+
+    /// `xᵀ M x`.
+    pub fn quadratic_form(&self, x: &[f64]) -> f64 {
+        (0..self.rows).map(|r| x[r] * self.row_dot(r, x)).sum()
+    }
+
+    /// Number of stored (non-zero) entries: the multiply-adds of one product.
+    pub fn nonzeros(&self) -> usize {
+        self.values.len()
+    }
+}
+
+/// The constant matrices of one embedding order `k` (see
+/// `activeinf_runtime::exact::folding` for their definitions).
+#[derive(Debug, Clone, Copy)]
+pub struct OrderTables<'a> {
+    /// The embedding order k.
+    pub order: usize,
+    /// Samples the difference matrix reads (the newest `window_len`).
+    pub window_len: usize,
+    /// `E_k ⊗ I_q` with rows divided by `h^d`.
+    pub difference: SparseMatrix<'a>,
+    /// `K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`.
+    pub belief_gain: SparseMatrix<'a>,
+    /// `(D̃−Ã)ᵀΠ_w`.
+    pub prior_gain: SparseMatrix<'a>,
+    /// `C̃ᵀΠ_z`.
+    pub output_gain: SparseMatrix<'a>,
+    /// `G̃ᵀΠ_z`.
+    pub action_output_gain: SparseMatrix<'a>,
+    /// `G̃ᵀΠ_zC̃`.
+    pub action_belief_gain: SparseMatrix<'a>,
+    /// `D̃ − Ã`.
+    pub model_error: SparseMatrix<'a>,
+    /// `C̃`.
+    pub output: SparseMatrix<'a>,
+    /// `Π_w`.
+    pub process_precision: SparseMatrix<'a>,
+    /// `Π_z`.
+    pub observation_precision: SparseMatrix<'a>,
+}
+
+/// Mutable agent state the table-driven routines work on.
+#[derive(Debug)]
+pub struct AgentState<'s> {
+    /// Number of states n.
+    pub states: usize,
+    /// Number of inputs l.
+    pub inputs: usize,
+    /// Belief μ̃ (full length `n(p+1)`).
+    pub belief: &'s mut [f64],
+    /// Generalised action ũ (full length `l(p+1)`).
+    pub action: &'s mut [f64],
+    /// ỹ (full length `q(p+1)`).
+    pub output: &'s [f64],
+    /// The generalised reference μ̃_ref (full length `n(p+1)`).
+    pub reference: &'s [f64],
+    /// Scratch of length at least `2n(p+1) + l(p+1)`.
+    pub scratch: &'s mut [f64],
+}
+
+impl OrderTables<'_> {
+    /// ỹ of this order from the newest `window_len` samples of a window of
+    /// `q`-channel samples stored oldest first.
+    pub fn differentiate(&self, window: &[f64], q: usize, out: &mut [f64]) {
+        let start = window.len() - self.window_len * q;
+        self.difference.mul_into(&window[start..], out);
+    }
+
+    /// One forward-Euler step of eq. 5.4–5.5 at this order with time step
+    /// `dt`; entries of μ̃ and ũ above this order are left as they are.
+    pub fn update(&self, state: AgentState<'_>, rates: crate::agent::LearningRates, dt: f64) {
+        let n = state.states;
+        let n_k = n * (self.order + 1);
+        let l_k = state.inputs * (self.order + 1);
+        let (prior, rest) = state.scratch.split_at_mut(n_k);
+        let (belief_rate, rest) = rest.split_at_mut(n_k);
+        let action_gradient = &mut rest[..l_k];
+        // ξ̃_k = (D̃−Ã)_k μ̃_ref, recomputed here because the order-k prior is
+        // not a truncation of the full-order one.
+        self.model_error.mul_into(&state.reference[..n_k], prior);
+        for (r, rate) in belief_rate.iter_mut().enumerate() {
+            let drift = if r + n < n_k { state.belief[r + n] } else { 0.0 };
+            let gradient = self.belief_gain.row_dot(r, state.belief)
+                - self.prior_gain.row_dot(r, prior)
+                - self.output_gain.row_dot(r, state.output);
+            *rate = drift - rates.perception * gradient;
+        }
+        for (r, g) in action_gradient.iter_mut().enumerate() {
+            *g = self.action_output_gain.row_dot(r, state.output) - self.action_belief_gain.row_dot(r, state.belief);
+        }
+        for (mu, rate) in state.belief.iter_mut().zip(belief_rate.iter()) {
+            *mu += dt * rate;
+        }
+        for (u, g) in state.action.iter_mut().zip(action_gradient.iter()) {
+            *u -= dt * rates.action * g;
+        }
+    }
+
+    /// Free energy of eq. 5.3 at this order; `scratch` needs `n(k+1) + q(k+1)`.
+    pub fn free_energy(&self, belief: &[f64], output: &[f64], reference: &[f64], states: usize, outputs: usize, scratch: &mut [f64]) -> f64 {
+        let n_k = states * (self.order + 1);
+        let q_k = outputs * (self.order + 1);
+        let (eps_mu, rest) = scratch.split_at_mut(n_k);
+        let eps_y = &mut rest[..q_k];
+        for r in 0..n_k {
+            eps_mu[r] = self.model_error.row_dot(r, &belief[..n_k]) - self.model_error.row_dot(r, &reference[..n_k]);
+        }
+        for (r, e) in eps_y.iter_mut().enumerate() {
+            *e = output[r] - self.output.row_dot(r, belief);
+        }
+        0.5 * (self.process_precision.quadratic_form(eps_mu) + self.observation_precision.quadratic_form(eps_y))
+    }
+}
+
+/// Shifts a window of `q`-channel samples (oldest first) by one sample and
+/// writes `sample` as the newest.
+pub fn push_sample(window: &mut [f64], sample: &[f64]) {
+    let q = sample.len();
+    window.copy_within(q.., 0);
+    let len = window.len();
+    window[len - q..].copy_from_slice(sample);
+}

@@ -1,0 +1,2 @@
+//! placeholder
+pub use activeinf_runtime as runtime;
