@@ -1,10 +1,32 @@
-//! Code generation behind `activeinf!` (work in progress).
+//! Code generation behind the `activeinf!` macro, as a plain library so that
+//! it can be unit-tested and used by the `activeinf expand` command.
+//!
+//! Data flows one way: tokens → [`parse::Spec`] (syntax) → [`validate::Model`]
+//! (exact numbers, shapes) → [`derive::Derived`] (exact matrices) →
+//! [`verify`] (exact proof obligations) → [`emit`] (tokens).
+
+pub mod derive;
+pub mod emit;
+pub mod parse;
+pub mod validate;
+pub mod verify;
+
 use proc_macro2::TokenStream;
 
 /// Expands one `activeinf!` invocation body into the generated agent, or the
 /// spanned errors that stopped it.
 pub fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
-    Err(syn::Error::new(proc_macro2::Span::call_site(), format!("not implemented yet: {}", input.is_empty())))
+    let derived = derive_from_tokens(input)?;
+    Ok(emit::emit(&derived))
+}
+
+/// Parses, validates, derives and verifies, without emitting.
+pub fn derive_from_tokens(input: TokenStream) -> syn::Result<derive::Derived> {
+    let spec = parse::parse(input)?;
+    let model = validate::validate(spec)?;
+    let derived = derive::derive(model)?;
+    verify::verify(&derived)?;
+    Ok(derived)
 }
 
 /// Like [`try_expand`], but errors become `compile_error!` invocations.

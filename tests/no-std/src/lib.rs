@@ -1,1 +1,27 @@
+//! A `#![no_std]` library without an allocator that uses `activeinf!`: it
+//! builds only if the generated code and the runtime items it names need
+//! neither `std` nor `alloc`.
 #![no_std]
+
+activeinf::activeinf! {
+    /// A two-state, two-output plant at embedding order 2.
+    pub Embedded {
+        plant: { A: [[-1, 0.5], [0, -2]], B: [[1], [0.25]], C: [[1, 0], [0, 1]] },
+        embedding_order: 2,
+        accuracy: 2,
+        sample_time: 0.01,
+        process_noise: { sigma: [0.05, 0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05, 0.1], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+
+/// Runs a few steps so the generated code is monomorphised and linked.
+pub fn control(samples: &[[f64; 2]]) -> f64 {
+    let mut agent = Embedded::new([1.0, 0.0]);
+    let mut last = 0.0;
+    for &y in samples {
+        last = agent.step(y)[0];
+    }
+    last
+}

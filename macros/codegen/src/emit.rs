@@ -1,0 +1,577 @@
+//! [`Derived`] → tokens: one self-contained agent type.
+//!
+//! Every f64 literal is `to_f64` of an exact rational (correctly rounded),
+//! and every matrix constant has an `_EXACT` twin holding the rationals as
+//! strings. The full-order update is straight-line code in which products by
+//! exact zeros are absent and products by ±1 are plain additions; the
+//! warm-up orders (while the window fills) run from sparse tables.
+
+use activeinf_runtime::exact::{format_rational, to_f64, Matrix, Rational};
+use num_traits::{One, Signed, Zero};
+use proc_macro2::{Literal, Span, TokenStream};
+use quote::{format_ident, quote};
+
+use crate::derive::{Derived, OrderDerived};
+
+fn index(i: usize) -> Literal {
+    Literal::usize_unsuffixed(i)
+}
+
+/// The correctly rounded f64 of `q` as a literal (with a leading `-` token
+/// for negative values).
+fn float(q: &Rational) -> TokenStream {
+    let value = to_f64(q);
+    let lit = float_literal(value.abs());
+    if value.is_sign_negative() && value != 0.0 {
+        quote!(-#lit)
+    } else {
+        quote!(#lit)
+    }
+}
+
+fn float_literal(value: f64) -> syn::LitFloat {
+    // Debug prints the shortest text that reads back as the same f64.
+    let mut text = format!("{value:?}");
+    if !text.contains(['.', 'e', 'E']) {
+        text.push_str(".0");
+    }
+    syn::LitFloat::new(&text, Span::call_site())
+}
+
+/// `Σ c_i · x_i` with zero terms dropped and unit coefficients unmultiplied.
+fn linear(terms: impl IntoIterator<Item = (Rational, TokenStream)>) -> (TokenStream, usize) {
+    let mut out = TokenStream::new();
+    let mut count = 0;
+    for (coefficient, operand) in terms {
+        if coefficient.is_zero() {
+            continue;
+        }
+        let negative = coefficient.is_negative();
+        let magnitude = coefficient.abs();
+        let term = if magnitude.is_one() {
+            operand
+        } else {
+            let lit = float_literal(to_f64(&magnitude));
+            quote!(#lit * #operand)
+        };
+        out.extend(match (count == 0, negative) {
+            (true, false) => term,
+            (true, true) => quote!(-#term),
+            (false, false) => quote!(+ #term),
+            (false, true) => quote!(- #term),
+        });
+        count += 1;
+    }
+    if count == 0 {
+        out = quote!(0.0);
+    }
+    (out, count)
+}
+
+fn row_terms<'a>(m: &'a Matrix, r: usize, var: &'a TokenStream, sign: Rational) -> impl Iterator<Item = (Rational, TokenStream)> + 'a {
+    m.row(r).iter().enumerate().map(move |(j, c)| {
+        let j = index(j);
+        (c * &sign, quote!(#var[#j]))
+    })
+}
+
+/// `pub const NAME: [[f64; C]; R]` and `pub const NAME_EXACT: [[&str; C]; R]`.
+fn const_matrix(name: &str, doc: &str, m: &Matrix) -> TokenStream {
+    let ident = format_ident!("{}", name);
+    let exact_ident = format_ident!("{}_EXACT", name);
+    let (rows, cols) = (index(m.rows()), index(m.cols()));
+    let floats = m.row_iter().map(|row| {
+        let entries = row.iter().map(float);
+        quote!([#(#entries),*])
+    });
+    let strings = m.row_iter().map(|row| {
+        let entries = row.iter().map(format_rational);
+        quote!([#(#entries),*])
+    });
+    let mut doc = format!("{doc}\n\nEach entry is the correctly rounded f64 of the exact rational in [`Self::{name}_EXACT`].");
+    if m.cols() <= 12 {
+        doc.push_str("\n\n```text\n");
+        doc.push_str(&aligned(m));
+        doc.push_str("```");
+    }
+    let exact_doc = format!("The exact entries of [`Self::{name}`].");
+    quote! {
+        #[doc = #doc]
+        pub const #ident: [[f64; #cols]; #rows] = [#(#floats),*];
+        #[doc = #exact_doc]
+        pub const #exact_ident: [[&'static str; #cols]; #rows] = [#(#strings),*];
+    }
+}
+
+/// The matrix as right-aligned exact fractions, one row per line.
+pub fn aligned(m: &Matrix) -> String {
+    let cells: Vec<Vec<String>> = m.row_iter().map(|r| r.iter().map(format_rational).collect()).collect();
+    let width = cells.iter().flatten().map(String::len).max().unwrap_or(1);
+    let mut out = String::new();
+    for row in cells {
+        let line: Vec<String> = row.iter().map(|c| format!("{c:>width$}")).collect();
+        out.push_str(&line.join("  "));
+        out.push('\n');
+    }
+    out
+}
+
+fn sparse(m: &Matrix) -> TokenStream {
+    let mut starts = vec![0u32];
+    let mut columns = Vec::new();
+    let mut values = Vec::new();
+    for row in m.row_iter() {
+        for (j, v) in row.iter().enumerate() {
+            if !v.is_zero() {
+                columns.push(j as u32);
+                values.push(float(v));
+            }
+        }
+        starts.push(columns.len() as u32);
+    }
+    let (rows, cols) = (index(m.rows()), index(m.cols()));
+    quote! {
+        ::activeinf::__private::SparseMatrix {
+            rows: #rows, cols: #cols,
+            row_starts: &[#(#starts),*],
+            columns: &[#(#columns),*],
+            values: &[#(#values),*],
+        }
+    }
+}
+
+fn sparse_exact(m: &Matrix) -> TokenStream {
+    let values = m.row_iter().flatten().filter(|v| !v.is_zero()).map(format_rational);
+    quote!(&[#(#values),*])
+}
+
+/// The ten tables of one order, in [`TABLE_NAMES`] order.
+fn order_matrices(o: &OrderDerived) -> [&Matrix; 10] {
+    let f = &o.folded;
+    [
+        &o.difference,
+        &f.belief_gain,
+        &f.prior_gain,
+        &f.output_gain,
+        &f.action_output_gain,
+        &f.action_belief_gain,
+        &f.model_error,
+        &f.output,
+        &f.process_precision,
+        &f.observation_precision,
+    ]
+}
+
+/// Field names of `OrderTables`, in the order of [`order_matrices`].
+pub const TABLE_NAMES: [&str; 10] = [
+    "difference",
+    "belief_gain",
+    "prior_gain",
+    "output_gain",
+    "action_output_gain",
+    "action_belief_gain",
+    "model_error",
+    "output",
+    "process_precision",
+    "observation_precision",
+];
+
+/// Multiply-adds of one full-order step: the constant-matrix products plus
+/// forward Euler (two per belief entry with a higher order, one otherwise,
+/// one per action entry).
+pub fn multiply_adds(d: &Derived) -> usize {
+    let full = d.full();
+    let f = &full.folded;
+    let n = d.model.agent.states();
+    let np = f.belief_gain.rows();
+    let lp = f.action_output_gain.rows();
+    [&full.difference, &f.belief_gain, &f.output_gain, &f.action_output_gain, &f.action_belief_gain]
+        .iter()
+        .map(|m| m.nonzeros())
+        .sum::<usize>()
+        + 2 * (np - n)
+        + n
+        + lp
+}
+
+/// Emits the agent type.
+pub fn emit(d: &Derived) -> TokenStream {
+    let model = &d.model;
+    let agent = &model.agent;
+    let (n, q, l, p) = (agent.states(), agent.outputs(), agent.inputs(), agent.order);
+    let full = d.full();
+    let f = &full.folded;
+    let w = full.stencil.window_len();
+    let (np, qp, lp, qw) = (n * (p + 1), q * (p + 1), l * (p + 1), q * w);
+    let name = &model.name;
+    let vis = &model.vis;
+    let attrs = &model.attrs;
+    let private = quote!(::activeinf::__private);
+
+    let [n_, q_, l_, p_, w_, np_, qp_, lp_, qw_] = [n, q, l, p, w, np, qp, lp, qw].map(index);
+    let orders_ = index(p + 1);
+    let accuracy = index(model.accuracy);
+    let stencil_name = model.stencil.name();
+    let sample_time = float(&model.sample_time);
+    let sample_time_exact = format_rational(&model.sample_time);
+    let perception = float(&model.perception_rate);
+    let action = float(&model.action_rate);
+    let window_lens = d.orders.iter().map(|o| index(o.stencil.window_len()));
+    let mads_count = multiply_adds(d);
+    let multiply_adds_lit = index(mads_count);
+    let scratch_len = index(2 * np + lp.max(qp));
+
+    let mut matrices = vec![
+        const_matrix("A", "State matrix A of the plant model (`n × n`).", &agent.a),
+        const_matrix("B", "Input matrix B (`n × l`).", &agent.b),
+        const_matrix("C", "Output matrix C (`q × n`).", &agent.c),
+    ];
+    if let Some(dm) = &agent.d {
+        matrices.push(const_matrix("D", "Feedthrough D (`q × l`); in G̃ it sits on the block diagonal only.", dm));
+    }
+    matrices.extend([
+        const_matrix(
+            "DIFFERENCE",
+            &format!(
+                "Finite-difference matrix `E ⊗ I_q` (eq. 4.11, {stencil_name}, accuracy {}): ỹ = DIFFERENCE · window, \
+                 with the window holding the last `WINDOW_LEN` samples oldest first.",
+                model.accuracy
+            ),
+            &full.difference,
+        ),
+        const_matrix("PROCESS_PRECISION", "Generalised process-noise precision `Π_w = S(s_w²)⁻¹ ⊗ Σ_w⁻¹` (eq. 3.14).", &f.process_precision),
+        const_matrix(
+            "OBSERVATION_PRECISION",
+            "Generalised observation-noise precision `Π_z = S(s_z²)⁻¹ ⊗ Σ_z⁻¹` (eq. 3.14).",
+            &f.observation_precision,
+        ),
+        const_matrix("MODEL_ERROR", "`D̃ − Ã`: maps μ̃ to the model prediction error before the prior (eq. 5.2).", &f.model_error),
+        const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
+        const_matrix("FORWARD_MODEL", "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).", &f.forward.matrix),
+        const_matrix("BELIEF_GAIN", "`K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`: μ̃ in the perception gradient (eq. 5.4).", &f.belief_gain),
+        const_matrix("PRIOR_GAIN", "`(D̃−Ã)ᵀΠ_w`: the prior ξ̃ in the perception gradient (eq. 5.4).", &f.prior_gain),
+        const_matrix("OUTPUT_GAIN", "`C̃ᵀΠ_z`: ỹ in the perception gradient (eq. 5.4).", &f.output_gain),
+        const_matrix("ACTION_OUTPUT_GAIN", "`G̃ᵀΠ_z`: ỹ in the action gradient (eq. 5.5).", &f.action_output_gain),
+        const_matrix("ACTION_BELIEF_GAIN", "`G̃ᵀΠ_zC̃`: μ̃ in the action gradient (eq. 5.5).", &f.action_belief_gain),
+    ]);
+
+    let field_idents: Vec<_> = TABLE_NAMES.iter().map(|n| format_ident!("{}", n)).collect();
+    let tables = d.orders.iter().map(|o| {
+        let k = index(o.order);
+        let wl = index(o.stencil.window_len());
+        let mats = order_matrices(o).map(sparse);
+        let fields = &field_idents;
+        quote!(#private::OrderTables { order: #k, window_len: #wl, #(#fields: #mats),* })
+    });
+    let tables_exact = d.orders.iter().map(|o| {
+        let mats = order_matrices(o).map(sparse_exact);
+        quote!([#(#mats),*])
+    });
+    let table_names = TABLE_NAMES;
+
+    // Straight-line full-order code.
+    let window = quote!(window);
+    let mu = quote!(mu);
+    let y = quote!(y);
+    let differentiate = (0..qp).map(|r| {
+        let (expr, _) = linear(row_terms(&full.difference, r, &window, Rational::one()));
+        let r = index(r);
+        quote!(self.output[#r] = #expr;)
+    });
+    let perception_gradient = (0..np).map(|r| {
+        let var = format_ident!("grad_mu_{}", r);
+        let ri = index(r);
+        let terms = row_terms(&f.belief_gain, r, &mu, Rational::one())
+            .chain(std::iter::once((-Rational::one(), quote!(prior_force[#ri]))))
+            .chain(row_terms(&f.output_gain, r, &y, -Rational::one()));
+        let (expr, _) = linear(terms);
+        quote!(let #var = #expr;)
+    });
+    let action_gradient = (0..lp).map(|r| {
+        let var = format_ident!("grad_u_{}", r);
+        let terms = row_terms(&f.action_output_gain, r, &y, Rational::one())
+            .chain(row_terms(&f.action_belief_gain, r, &mu, -Rational::one()));
+        let (expr, _) = linear(terms);
+        quote!(let #var = #expr;)
+    });
+    let belief_euler = (0..np).map(|r| {
+        let grad = format_ident!("grad_mu_{}", r);
+        let ri = index(r);
+        if r + n < np {
+            let next = index(r + n);
+            quote!(self.belief[#ri] = mu[#ri] + dt * mu[#next] - dt_alpha_mu * #grad;)
+        } else {
+            quote!(self.belief[#ri] = mu[#ri] - dt_alpha_mu * #grad;)
+        }
+    });
+    let action_euler = (0..lp).map(|r| {
+        let grad = format_ident!("grad_u_{}", r);
+        let ri = index(r);
+        quote!(self.action[#ri] -= dt_alpha_u * #grad;)
+    });
+
+    let generated_doc = format!(
+        "\n\nGenerated by `activeinf!`: an Active Inference agent in generalised coordinates for the plant \
+         `x' = Ax + Bu + w, y = Cx + z` with n = {n} states, q = {q} outputs, l = {l} inputs, embedding order p = {p}, \
+         {stencil_name} differences of accuracy {acc} over a window of {w} samples, sample time h = {sample_time_exact} s. \
+         All matrices were derived and verified in exact rational arithmetic at compile time; their exact values are the \
+         `*_EXACT` constants. A full-order step costs {mads} multiply-adds and allocates nothing.\n\n\
+         Use: `let mut agent = {name}::new(set_point);` then, once per sample, `let u = agent.step(y);` \
+         applies perception and action (eq. 5.4–5.5) and returns the action for the next sample period.",
+        acc = model.accuracy,
+        mads = mads_count,
+    );
+
+    quote! {
+        #(#attrs)*
+        #[doc = #generated_doc]
+        #[derive(Debug, Clone)]
+        #vis struct #name {
+            window: [f64; #qw_],
+            filled: usize,
+            order: usize,
+            belief: [f64; #np_],
+            output: [f64; #qp_],
+            action: [f64; #lp_],
+            reference: [f64; #np_],
+            prior_force: [f64; #np_],
+            rates: #private::LearningRates,
+        }
+
+        #[allow(clippy::excessive_precision, clippy::unreadable_literal, clippy::approx_constant)]
+        impl #name {
+            /// Number of states n.
+            pub const STATES: usize = #n_;
+            /// Number of outputs q.
+            pub const OUTPUTS: usize = #q_;
+            /// Number of inputs l.
+            pub const INPUTS: usize = #l_;
+            /// Embedding order p: the belief holds derivatives `0..=p`.
+            pub const EMBEDDING_ORDER: usize = #p_;
+            /// Accuracy order o of the finite differences (error `O(h^o)`).
+            pub const ACCURACY: usize = #accuracy;
+            /// The finite-difference stencil.
+            pub const STENCIL: &'static str = #stencil_name;
+            /// Output samples the full-order difference matrix reads.
+            pub const WINDOW_LEN: usize = #w_;
+            /// Samples needed before embedding order k can be estimated (index k).
+            pub const WINDOW_LENS: [usize; #orders_] = [#(#window_lens),*];
+            /// Sample time h in seconds (correctly rounded).
+            pub const SAMPLE_TIME: f64 = #sample_time;
+            /// Sample time h in seconds, exact.
+            pub const SAMPLE_TIME_EXACT: &'static str = #sample_time_exact;
+            /// Multiply-adds of one full-order step (difference matrix, both gradients, forward Euler).
+            pub const MULTIPLY_ADDS: usize = #multiply_adds_lit;
+            /// Learning rates given in the macro input.
+            pub const DEFAULT_LEARNING_RATES: #private::LearningRates =
+                #private::LearningRates { perception: #perception, action: #action };
+
+            #(#matrices)*
+
+            /// Sparse tables of every order `0..=p` (the warm-up path and the free energy).
+            const TABLES: [#private::OrderTables<'static>; #orders_] = [#(#tables),*];
+            /// Exact values of the non-zero entries of [`Self::TABLES`], row by row, per order.
+            pub const TABLES_EXACT: [[&'static [&'static str]; 10]; #orders_] = [#(#tables_exact),*];
+            /// Names of the ten tables in [`Self::TABLES_EXACT`], in order.
+            pub const TABLE_NAMES: [&'static str; 10] = [#(#table_names),*];
+
+            /// An agent steering its belief to `set_point` (higher derivatives zero):
+            /// `μ̃_ref = [set_point, 0, …]` and `ξ̃ = (D̃ − Ã) μ̃_ref`.
+            pub fn new(set_point: [f64; #n_]) -> Self {
+                let mut reference = [0.0; #np_];
+                reference[..#n_].copy_from_slice(&set_point);
+                Self::with_reference(reference)
+            }
+
+            /// An agent steering its belief to the generalised reference `μ̃_ref`.
+            pub fn with_reference(reference: [f64; #np_]) -> Self {
+                let mut agent = Self {
+                    window: [0.0; #qw_],
+                    filled: 0,
+                    order: 0,
+                    belief: [0.0; #np_],
+                    output: [0.0; #qp_],
+                    action: [0.0; #lp_],
+                    reference,
+                    prior_force: [0.0; #np_],
+                    rates: Self::DEFAULT_LEARNING_RATES,
+                };
+                agent.set_reference(reference);
+                agent
+            }
+
+            /// Changes the generalised reference `μ̃_ref` (and so the prior ξ̃).
+            pub fn set_reference(&mut self, reference: [f64; #np_]) {
+                let tables = &Self::TABLES[#p_];
+                let mut prior = [0.0; #np_];
+                tables.model_error.mul_into(&reference, &mut prior);
+                tables.prior_gain.mul_into(&prior, &mut self.prior_force);
+                self.reference = reference;
+            }
+
+            /// Starts the belief at `μ = state` (higher orders zero), as listing B.9 does with x₀.
+            pub fn with_initial_belief(mut self, state: [f64; #n_]) -> Self {
+                self.belief[..#n_].copy_from_slice(&state);
+                self
+            }
+
+            /// Starts the action at `u = action` (higher orders zero).
+            pub fn with_initial_action(mut self, action: [f64; #l_]) -> Self {
+                self.action[..#l_].copy_from_slice(&action);
+                self
+            }
+
+            /// Uses `rates` instead of [`Self::DEFAULT_LEARNING_RATES`].
+            pub fn with_learning_rates(mut self, rates: #private::LearningRates) -> Self {
+                self.rates = rates;
+                self
+            }
+
+            /// One sample period: [`observe`](Self::observe) `y`, [`update`](Self::update),
+            /// and return the action `u = ũ[0..l]` to apply until the next sample.
+            pub fn step(&mut self, y: [f64; #q_]) -> [f64; #l_] {
+                self.observe(y);
+                self.update();
+                let mut u = [0.0; #l_];
+                u.copy_from_slice(&self.action[..#l_]);
+                u
+            }
+
+            /// Pushes the output sample `y` into the window and forms ỹ at the
+            /// highest embedding order the samples so far support.
+            pub fn observe(&mut self, y: [f64; #q_]) {
+                #private::push_sample(&mut self.window, &y);
+                if self.filled < #w_ {
+                    self.filled += 1;
+                    while self.order < #p_ && Self::WINDOW_LENS[self.order + 1] <= self.filled {
+                        self.order += 1;
+                    }
+                }
+                if self.order == #p_ {
+                    self.differentiate_full();
+                } else {
+                    Self::TABLES[self.order].differentiate(&self.window, #q_, &mut self.output);
+                }
+            }
+
+            /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5).
+            pub fn update(&mut self) {
+                if self.order == #p_ {
+                    self.update_full();
+                } else {
+                    let mut scratch = [0.0; #scratch_len];
+                    let state = #private::AgentState {
+                        states: #n_,
+                        inputs: #l_,
+                        belief: &mut self.belief,
+                        action: &mut self.action,
+                        output: &self.output,
+                        reference: &self.reference,
+                        scratch: &mut scratch,
+                    };
+                    Self::TABLES[self.order].update(state, self.rates, Self::SAMPLE_TIME);
+                }
+            }
+
+            /// The belief μ̃ (derivative-major: entry `d·n + i` is `μ_i^(d)`).
+            pub fn belief(&self) -> &[f64; #np_] {
+                &self.belief
+            }
+
+            /// The generalised output ỹ of the last observation.
+            pub fn generalised_output(&self) -> &[f64; #qp_] {
+                &self.output
+            }
+
+            /// The generalised action ũ; the plant receives its first l entries.
+            pub fn generalised_action(&self) -> &[f64; #lp_] {
+                &self.action
+            }
+
+            /// The generalised reference μ̃_ref.
+            pub fn reference(&self) -> &[f64; #np_] {
+                &self.reference
+            }
+
+            /// The embedding order in use (it grows while the window fills).
+            pub fn active_order(&self) -> usize {
+                self.order
+            }
+
+            /// Free energy (eq. 5.3) of the current belief and the last ỹ at the active order.
+            pub fn free_energy(&self) -> f64 {
+                let mut scratch = [0.0; #scratch_len];
+                Self::TABLES[self.order].free_energy(&self.belief, &self.output, &self.reference, #n_, #q_, &mut scratch)
+            }
+
+            /// The learning rates in use.
+            pub fn learning_rates(&self) -> #private::LearningRates {
+                self.rates
+            }
+
+            /// Changes the learning rates from the next update on.
+            pub fn set_learning_rates(&mut self, rates: #private::LearningRates) {
+                self.rates = rates;
+            }
+
+            /// ỹ = DIFFERENCE · window, unrolled.
+            #[inline]
+            fn differentiate_full(&mut self) {
+                let window = &self.window;
+                #(#differentiate)*
+            }
+
+            /// Full-order perception and action, unrolled: gradients of eq. 5.4
+            /// (`grad_mu`) and eq. 5.5 (`grad_u`), then forward Euler.
+            #[inline]
+            #[allow(clippy::neg_multiply, clippy::double_neg, unused_variables)]
+            fn update_full(&mut self) {
+                let mu = self.belief;
+                let y = self.output;
+                let prior_force = &self.prior_force;
+                let dt = Self::SAMPLE_TIME;
+                let dt_alpha_mu = dt * self.rates.perception;
+                let dt_alpha_u = dt * self.rates.action;
+                #(#perception_gradient)*
+                #(#action_gradient)*
+                #(#belief_euler)*
+                #(#action_euler)*
+            }
+        }
+
+        impl #private::Agent for #name {
+            fn dimensions(&self) -> #private::Dimensions {
+                #private::Dimensions { states: #n_, outputs: #q_, inputs: #l_, order: #p_, window_len: #w_ }
+            }
+            fn observe(&mut self, y: &[f64]) {
+                let mut sample = [0.0; #q_];
+                sample.copy_from_slice(&y[..#q_]);
+                #name::observe(self, sample);
+            }
+            fn update(&mut self) {
+                #name::update(self);
+            }
+            fn belief(&self) -> &[f64] {
+                &self.belief
+            }
+            fn generalised_output(&self) -> &[f64] {
+                &self.output
+            }
+            fn generalised_action(&self) -> &[f64] {
+                &self.action
+            }
+            fn free_energy(&self) -> f64 {
+                #name::free_energy(self)
+            }
+            fn active_order(&self) -> usize {
+                self.order
+            }
+            fn learning_rates(&self) -> #private::LearningRates {
+                self.rates
+            }
+            fn set_learning_rates(&mut self, rates: #private::LearningRates) {
+                self.rates = rates;
+            }
+        }
+    }
+}

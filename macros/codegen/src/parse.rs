@@ -1,0 +1,249 @@
+//! Tokens → [`Spec`]: syntax only. Numbers stay text with their spans; the
+//! meaning of keys and values is checked in `validate`.
+//!
+//! ```text
+//! input  := attribute* visibility Ident '{' fields '}'
+//! fields := (Ident ':' value),* ','?
+//! value  := '{' fields '}' | '[' list ']' | Ident | number
+//! list   := (number | '[' number,* ']'),*
+//! number := '-'? literal ('/' '-'? literal)?      literal := integer | float
+//! ```
+
+use proc_macro2::{Span, TokenStream};
+use syn::parse::{Parse, ParseStream, Parser};
+use syn::punctuated::Punctuated;
+use syn::{braced, bracketed, Attribute, Ident, Token, Visibility};
+
+/// A parsed invocation.
+pub struct Spec {
+    /// Outer attributes (doc comments, derives are not allowed) for the type.
+    pub attrs: Vec<Attribute>,
+    /// Visibility of the generated type.
+    pub vis: Visibility,
+    /// Name of the generated type.
+    pub name: Ident,
+    /// Span of the braces around the fields, for "missing key" errors.
+    pub body_span: Span,
+    /// The fields in source order.
+    pub fields: Vec<Field>,
+}
+
+/// `key: value`.
+pub struct Field {
+    /// The key.
+    pub key: Ident,
+    /// The value.
+    pub value: Value,
+}
+
+/// A field value.
+pub enum Value {
+    /// `{ key: value, ... }`.
+    Block { span: Span, fields: Vec<Field> },
+    /// `[...]`: a list of numbers or a matrix (list of rows).
+    List(List),
+    /// A bare identifier such as `backward`.
+    Ident(Ident),
+    /// A number.
+    Number(Number),
+}
+
+/// Contents of `[...]`.
+pub struct List {
+    /// Span of the brackets.
+    pub span: Span,
+    /// Entries: either all numbers or all rows.
+    pub items: Vec<ListItem>,
+}
+
+/// One entry of a list.
+pub enum ListItem {
+    /// A number.
+    Number(Number),
+    /// A row `[n, n, ...]` of a matrix.
+    Row { span: Span, entries: Vec<Number> },
+}
+
+/// A number as written: its text (sign, digits, optional `/ denominator`)
+/// and where.
+#[derive(Clone)]
+pub struct Number {
+    /// Normalised text, e.g. `-1/3`, `0.05`, `1e-3`.
+    pub text: String,
+    /// Span of the whole number.
+    pub span: Span,
+}
+
+impl Value {
+    /// The span to point at for this value.
+    pub fn span(&self) -> Span {
+        match self {
+            Value::Block { span, .. } => *span,
+            Value::List(list) => list.span,
+            Value::Ident(ident) => ident.span(),
+            Value::Number(number) => number.span,
+        }
+    }
+}
+
+/// Parses an invocation body.
+pub fn parse(input: TokenStream) -> syn::Result<Spec> {
+    Parser::parse2(Spec::parse, input)
+}
+
+impl Parse for Spec {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        let attrs = input.call(Attribute::parse_outer)?;
+        let vis: Visibility = input.parse()?;
+        let name: Ident = input.parse().map_err(|e| {
+            syn::Error::new(e.span(), "expected the name of the agent type, e.g. `pub PointMass { ... }`")
+        })?;
+        let content;
+        let brace = braced!(content in input);
+        let fields = parse_fields(&content)?;
+        if !input.is_empty() {
+            return Err(input.error("unexpected tokens after the agent definition: one agent per `activeinf!`"));
+        }
+        Ok(Spec { attrs, vis, name, body_span: brace.span.join(), fields })
+    }
+}
+
+fn parse_fields(input: ParseStream) -> syn::Result<Vec<Field>> {
+    let fields = Punctuated::<Field, Token![,]>::parse_terminated(input)?;
+    Ok(fields.into_iter().collect())
+}
+
+impl Parse for Field {
+    fn parse(input: ParseStream) -> syn::Result<Self> {
+        let key: Ident = input.parse().map_err(|e| syn::Error::new(e.span(), "expected a key such as `sample_time`"))?;
+        input.parse::<Token![:]>().map_err(|e| syn::Error::new(e.span(), format!("expected `:` after `{key}`")))?;
+        let value = parse_value(input)?;
+        Ok(Field { key, value })
+    }
+}
+
+fn parse_value(input: ParseStream) -> syn::Result<Value> {
+    if input.peek(syn::token::Brace) {
+        let content;
+        let brace = braced!(content in input);
+        return Ok(Value::Block { span: brace.span.join(), fields: parse_fields(&content)? });
+    }
+    if input.peek(syn::token::Bracket) {
+        return parse_list(input).map(Value::List);
+    }
+    if input.peek(Ident) {
+        return Ok(Value::Ident(input.parse()?));
+    }
+    parse_number(input).map(Value::Number)
+}
+
+fn parse_list(input: ParseStream) -> syn::Result<List> {
+    let content;
+    let bracket = bracketed!(content in input);
+    let mut items = Vec::new();
+    while !content.is_empty() {
+        if content.peek(syn::token::Bracket) {
+            let row;
+            let row_bracket = bracketed!(row in content);
+            let entries = Punctuated::<Number, Token![,]>::parse_terminated_with(&row, parse_number)?;
+            items.push(ListItem::Row { span: row_bracket.span.join(), entries: entries.into_iter().collect() });
+        } else {
+            items.push(ListItem::Number(parse_number(&content)?));
+        }
+        if content.is_empty() {
+            break;
+        }
+        content.parse::<Token![,]>()?;
+    }
+    Ok(List { span: bracket.span.join(), items })
+}
+
+/// `-`? literal (`/` `-`? literal)?
+pub fn parse_number(input: ParseStream) -> syn::Result<Number> {
+    let start = input.span();
+    let mut text = parse_signed_literal(input)?;
+    let mut end = start;
+    if input.peek(Token![/]) {
+        input.parse::<Token![/]>()?;
+        end = input.span();
+        text.push('/');
+        text.push_str(&parse_signed_literal(input)?);
+    }
+    Ok(Number { text, span: start.join(end).unwrap_or(start) })
+}
+
+fn parse_signed_literal(input: ParseStream) -> syn::Result<String> {
+    let mut text = String::new();
+    if input.peek(Token![-]) {
+        input.parse::<Token![-]>()?;
+        text.push('-');
+    }
+    let lookahead = input.lookahead1();
+    if lookahead.peek(syn::LitInt) {
+        let lit: syn::LitInt = input.parse()?;
+        reject_suffix(lit.suffix(), lit.span())?;
+        text.push_str(lit.base10_digits());
+    } else if lookahead.peek(syn::LitFloat) {
+        let lit: syn::LitFloat = input.parse()?;
+        reject_suffix(lit.suffix(), lit.span())?;
+        text.push_str(lit.base10_digits());
+    } else {
+        return Err(syn::Error::new(input.span(), "expected a number such as `0.05`, `-1` or `1/3`"));
+    }
+    Ok(text)
+}
+
+fn reject_suffix(suffix: &str, span: Span) -> syn::Result<()> {
+    if suffix.is_empty() {
+        Ok(())
+    } else {
+        Err(syn::Error::new(span, format!("remove the `{suffix}` suffix: numbers are read exactly, not as `{suffix}`")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quote::quote;
+
+    #[test]
+    fn parses_the_documented_example() {
+        let spec = parse(quote! {
+            /// Docs.
+            pub PointMass {
+                plant: { A: [[-1]], B: [[1]], C: [[1]] },
+                embedding_order: 3,
+                stencil: backward,
+                sample_time: 1/1000,
+                process_noise: { sigma: [0.05], smoothness: 0.1 },
+            }
+        })
+        .unwrap();
+        assert_eq!(spec.name, "PointMass");
+        assert_eq!(spec.fields.len(), 5);
+        match &spec.fields[3].value {
+            Value::Number(n) => assert_eq!(n.text, "1/1000"),
+            _ => panic!("sample_time is a number"),
+        }
+        match &spec.fields[0].value {
+            Value::Block { fields, .. } => match &fields[0].value {
+                Value::List(List { items, .. }) => match &items[0] {
+                    ListItem::Row { entries, .. } => assert_eq!(entries[0].text, "-1"),
+                    _ => panic!("A is a matrix"),
+                },
+                _ => panic!("A is a list"),
+            },
+            _ => panic!("plant is a block"),
+        }
+    }
+
+    #[test]
+    fn reports_non_numbers_and_suffixes() {
+        let err = parse(quote! { X { sample_time: fast } });
+        assert!(err.is_ok(), "bare identifiers are values; validate rejects them");
+        let err = parse(quote! { X { sample_time: "0.1" } }).err().unwrap();
+        assert!(err.to_string().contains("expected a number"), "{err}");
+        let err = parse(quote! { X { sample_time: 0.1f32 } }).err().unwrap();
+        assert!(err.to_string().contains("suffix"), "{err}");
+    }
+}

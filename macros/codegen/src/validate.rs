@@ -1,0 +1,510 @@
+//! [`Spec`] → [`Model`]: exact numbers, known keys, shapes and ranges. Every
+//! problem found is reported, each at the token it concerns.
+
+use activeinf_runtime::exact::folding::{AgentModel, NoiseModel};
+use activeinf_runtime::exact::stencil::Stencil;
+use activeinf_runtime::exact::{parse_rational, Matrix, Rational};
+use num_traits::Signed;
+use proc_macro2::Span;
+use syn::{Attribute, Ident, Visibility};
+
+use crate::parse::{Field, List, ListItem, Number, Spec, Value};
+
+/// Largest supported embedding order. Beyond it the entries of S⁻¹ grow like
+/// (2p−1)!!/(2s²)^p and the finite-difference gains like 2^p/h^p, so an f64
+/// agent has no accuracy left; the exact algebra and expansion time also
+/// grow like p³.
+pub const MAX_ORDER: usize = 12;
+/// Largest accuracy order: windows beyond p + 8 samples only add lag and
+/// round-off (thesis §4.2.1).
+pub const MAX_ACCURACY: usize = 8;
+/// Largest number of states, outputs or inputs: the unrolled update has
+/// about (n(p+1))² multiply-adds, which past this size belongs in a
+/// run-time agent with matrix kernels rather than in straight-line code.
+pub const MAX_DIMENSION: usize = 6;
+
+/// A validated model, ready for exact derivation.
+pub struct Model {
+    /// Attributes for the generated type.
+    pub attrs: Vec<Attribute>,
+    /// Visibility of the generated type.
+    pub vis: Visibility,
+    /// Name of the generated type.
+    pub name: Ident,
+    /// Plant, embedding order and noise.
+    pub agent: AgentModel,
+    /// Finite-difference stencil.
+    pub stencil: Stencil,
+    /// Accuracy order o.
+    pub accuracy: usize,
+    /// Sample time h, exact.
+    pub sample_time: Rational,
+    /// Default α_μ.
+    pub perception_rate: Rational,
+    /// Default α_u.
+    pub action_rate: Rational,
+    /// Where the invocation is, for errors found later.
+    pub span: Span,
+}
+
+const TOP_KEYS: &[&str] = &[
+    "plant",
+    "embedding_order",
+    "accuracy",
+    "stencil",
+    "sample_time",
+    "process_noise",
+    "observation_noise",
+    "learning_rate",
+];
+const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
+const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
+const RATE_KEYS: &[&str] = &["perception", "action"];
+
+/// Collects errors so that all of them are reported at once.
+#[derive(Default)]
+pub struct Errors(Option<syn::Error>);
+
+impl Errors {
+    /// Adds an error at `span`.
+    pub fn push(&mut self, span: Span, message: impl std::fmt::Display) {
+        let error = syn::Error::new(span, message);
+        match &mut self.0 {
+            Some(all) => all.combine(error),
+            None => self.0 = Some(error),
+        }
+    }
+
+    /// `Ok(value)` if no error was pushed.
+    pub fn finish<T>(self, value: T) -> syn::Result<T> {
+        match self.0 {
+            Some(error) => Err(error),
+            None => Ok(value),
+        }
+    }
+}
+
+/// Validates a parsed invocation.
+pub fn validate(spec: Spec) -> syn::Result<Model> {
+    let mut errors = Errors::default();
+    for attr in &spec.attrs {
+        if !attr.path().is_ident("doc") {
+            errors.push(
+                syn::spanned::Spanned::span(attr),
+                "only doc comments are allowed on the agent; the generated type derives Debug and Clone itself",
+            );
+        }
+    }
+    let top = Block::new(&spec.fields, TOP_KEYS, "agent", &mut errors);
+
+    let plant = top.required("plant", spec.body_span, "the plant `{ A: [[..]], B: [[..]], C: [[..]] }`", &mut errors);
+    let plant = plant.and_then(|v| block_fields(v, &mut errors)).map(|f| Block::new(f, PLANT_KEYS, "plant", &mut errors));
+    let matrix = |key: &str, errors: &mut Errors| -> Option<(Matrix, Span)> {
+        let block = plant.as_ref()?;
+        let value = if key == "D" {
+            block.get(key)?
+        } else {
+            let what = format!("the {key} matrix, e.g. `{key}: [[1]]`");
+            block.required(key, block.span.unwrap_or(spec.body_span), &what, errors)?
+        };
+        exact_matrix(value, key, errors).map(|m| (m, value.span()))
+    };
+    let a = matrix("A", &mut errors);
+    let b = matrix("B", &mut errors);
+    let c = matrix("C", &mut errors);
+    let d = matrix("D", &mut errors);
+
+    let order = top
+        .required("embedding_order", spec.body_span, "the embedding order p, e.g. `embedding_order: 3`", &mut errors)
+        .and_then(|v| small_integer(v, "embedding_order", 0, MAX_ORDER, ORDER_CAP_REASON, &mut errors));
+    let accuracy = match top.get("accuracy") {
+        Some(v) => small_integer(v, "accuracy", 1, MAX_ACCURACY, ACCURACY_REASON, &mut errors),
+        None => Some(1),
+    };
+    let stencil = match top.get("stencil") {
+        Some(Value::Ident(ident)) => match ident.to_string().parse::<Stencil>() {
+            Ok(s) if ident != "b" && ident != "c" && ident != "f" => Some(s),
+            _ => {
+                let hint = suggestion(&ident.to_string(), &["backward", "central", "forward"]);
+                errors.push(ident.span(), format!("unknown stencil `{ident}`: expected `backward`, `central` or `forward`{hint}"));
+                None
+            }
+        },
+        Some(other) => {
+            errors.push(other.span(), "expected a stencil name: `backward`, `central` or `forward`");
+            None
+        }
+        None => Some(Stencil::Backward),
+    };
+    let sample_time = top
+        .required("sample_time", spec.body_span, "the sample time h in seconds, e.g. `sample_time: 0.001`", &mut errors)
+        .and_then(|v| positive_number(v, "sample_time", "the sample time", &mut errors));
+
+    let states = a.as_ref().map(|(m, _)| m.rows());
+    let outputs = c.as_ref().map(|(m, _)| m.rows());
+    let process = noise(&top, "process_noise", states, "state", spec.body_span, &mut errors);
+    let observation = noise(&top, "observation_noise", outputs, "output", spec.body_span, &mut errors);
+
+    let rates = top
+        .required("learning_rate", spec.body_span, "the default learning rates `{ perception: 0.2, action: 0.1 }`", &mut errors)
+        .and_then(|v| block_fields(v, &mut errors))
+        .map(|f| Block::new(f, RATE_KEYS, "learning_rate", &mut errors));
+    let rate = |key: &str, errors: &mut Errors| {
+        let block = rates.as_ref()?;
+        let what = format!("the {key} learning rate, e.g. `{key}: 0.1`");
+        let value = block.required(key, block.span.unwrap_or(spec.body_span), &what, errors)?;
+        let q = number(value, key, errors)?;
+        if q.is_negative() {
+            errors.push(value.span(), format!("the {key} learning rate must not be negative"));
+            return None;
+        }
+        Some(q)
+    };
+    let perception_rate = rate("perception", &mut errors);
+    let action_rate = rate("action", &mut errors);
+
+    check_shapes(a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), &mut errors);
+    if let Some((a, span)) = &a {
+        if a.rows() == a.cols() && a.inverse().is_err() {
+            errors.push(
+                *span,
+                "A is singular: the generalised forward model (eq. 5.7) is a steady-state relation and needs A⁻¹",
+            );
+        }
+    }
+
+    let model = (|| {
+        Some(Model {
+            attrs: spec.attrs,
+            vis: spec.vis,
+            span: spec.name.span(),
+            name: spec.name,
+            agent: AgentModel {
+                a: a?.0,
+                b: b?.0,
+                c: c?.0,
+                d: d.map(|(m, _)| m),
+                order: order?,
+                process: process?,
+                observation: observation?,
+            },
+            stencil: stencil?,
+            accuracy: accuracy?,
+            sample_time: sample_time?,
+            perception_rate: perception_rate?,
+            action_rate: action_rate?,
+        })
+    })();
+    match (errors.0, model) {
+        (Some(error), _) => Err(error),
+        (None, Some(model)) => Ok(model),
+        (None, None) => Err(syn::Error::new(Span::call_site(), "invalid agent definition")),
+    }
+}
+
+const ORDER_CAP_REASON: &str =
+    "beyond it S⁻¹ entries grow like (2p−1)!!/(2s²)^p and finite-difference gains like 2^p/h^p, leaving an f64 agent no accuracy";
+const ACCURACY_REASON: &str = "longer windows only add lag and round-off";
+
+/// The fields of one `{ ... }` level, with duplicate and unknown keys reported.
+struct Block<'a> {
+    fields: Vec<&'a Field>,
+    span: Option<Span>,
+}
+
+impl<'a> Block<'a> {
+    fn new(fields: &'a [Field], known: &[&str], level: &str, errors: &mut Errors) -> Self {
+        let mut kept: Vec<&Field> = Vec::new();
+        for field in fields {
+            let key = field.key.to_string();
+            if !known.contains(&key.as_str()) {
+                let hint = suggestion(&key, known);
+                let hint = if hint.is_empty() { format!("; known keys: {}", quoted(known)) } else { hint };
+                errors.push(field.key.span(), format!("unknown key `{key}` in {level}{hint}"));
+            } else if kept.iter().any(|f| f.key == field.key) {
+                errors.push(field.key.span(), format!("duplicate key `{key}`: give each key once"));
+            } else {
+                kept.push(field);
+            }
+        }
+        let span = fields.first().map(|f| f.key.span());
+        Block { fields: kept, span }
+    }
+
+    fn get(&self, key: &str) -> Option<&'a Value> {
+        self.fields.iter().find(|f| f.key == key).map(|f| &f.value)
+    }
+
+    fn required(&self, key: &str, span: Span, what: &str, errors: &mut Errors) -> Option<&'a Value> {
+        let value = self.get(key);
+        if value.is_none() {
+            errors.push(span, format!("missing key `{key}`: {what}"));
+        }
+        value
+    }
+}
+
+fn block_fields<'a>(value: &'a Value, errors: &mut Errors) -> Option<&'a [Field]> {
+    match value {
+        Value::Block { fields, .. } => Some(fields),
+        other => {
+            errors.push(other.span(), "expected a block `{ key: value, ... }`");
+            None
+        }
+    }
+}
+
+fn noise(
+    top: &Block,
+    key: &str,
+    channels: Option<usize>,
+    channel_name: &str,
+    body: Span,
+    errors: &mut Errors,
+) -> Option<NoiseModel> {
+    let what = "its parameters `{ sigma: [0.05], smoothness: 0.1 }`";
+    let value = top.required(key, body, what, errors)?;
+    let fields = block_fields(value, errors)?;
+    let block = Block::new(fields, NOISE_KEYS, key, errors);
+    let inner = block.span.unwrap_or(value.span());
+    let sigma_value = block.required("sigma", inner, "one standard deviation per channel, e.g. `sigma: [0.05]`", errors);
+    let smoothness_value = block.required("smoothness", inner, "the kernel width s, e.g. `smoothness: 0.1`", errors);
+    let smoothness = smoothness_value.and_then(|v| positive_number(v, "smoothness", "the smoothness s", errors));
+    let sigma = sigma_value.and_then(|v| {
+        let list = match v {
+            Value::List(list) if list.items.iter().all(|i| matches!(i, ListItem::Number(_))) => list,
+            Value::Number(_) => {
+                errors.push(v.span(), "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`");
+                return None;
+            }
+            other => {
+                errors.push(other.span(), "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`");
+                return None;
+            }
+        };
+        let mut values = Vec::new();
+        for item in &list.items {
+            if let ListItem::Number(n) = item {
+                let q = exact(n, errors)?;
+                if !q.is_positive() {
+                    errors.push(n.span, format!("σ must be positive (it is a standard deviation): got {}", n.text));
+                    return None;
+                }
+                values.push(q);
+            }
+        }
+        if let Some(expected) = channels {
+            if values.len() != expected {
+                let plural = if expected == 1 { "" } else { "s" };
+                errors.push(
+                    list.span,
+                    format!("{key}.sigma needs one σ per {channel_name}: expected {expected} value{plural}, found {}", values.len()),
+                );
+                return None;
+            }
+        }
+        Some(values)
+    });
+    Some(NoiseModel { sigma: sigma?, smoothness: smoothness? })
+}
+
+fn check_shapes(
+    a: Option<&(Matrix, Span)>,
+    b: Option<&(Matrix, Span)>,
+    c: Option<&(Matrix, Span)>,
+    d: Option<&(Matrix, Span)>,
+    errors: &mut Errors,
+) {
+    let mut n = None;
+    if let Some((a, span)) = a {
+        if a.rows() != a.cols() {
+            errors.push(*span, format!("A must be square (n × n): it is {} × {}", a.rows(), a.cols()));
+        } else {
+            n = Some(a.rows());
+        }
+        if a.rows() > MAX_DIMENSION {
+            errors.push(*span, dimension_cap("states", a.rows()));
+        }
+    }
+    if let (Some(n), Some((b, span))) = (n, b) {
+        if b.rows() != n {
+            errors.push(*span, format!("B must have n = {n} rows (one per state of A): it has {}", b.rows()));
+        }
+    }
+    if let Some((b, span)) = b {
+        if b.cols() > MAX_DIMENSION {
+            errors.push(*span, dimension_cap("inputs", b.cols()));
+        }
+    }
+    if let Some((c, span)) = c {
+        if let Some(n) = n {
+            if c.cols() != n {
+                errors.push(*span, format!("C must have n = {n} columns (one per state of A): it has {}", c.cols()));
+            }
+        }
+        if c.rows() > MAX_DIMENSION {
+            errors.push(*span, dimension_cap("outputs", c.rows()));
+        }
+    }
+    if let (Some((d, span)), Some((b, _)), Some((c, _))) = (d, b, c) {
+        if d.rows() != c.rows() || d.cols() != b.cols() {
+            errors.push(
+                *span,
+                format!("D must be q × l = {} × {} (outputs of C × inputs of B): it is {} × {}", c.rows(), b.cols(), d.rows(), d.cols()),
+            );
+        }
+    }
+}
+
+fn dimension_cap(what: &str, found: usize) -> String {
+    format!(
+        "{found} {what} exceed the supported maximum {MAX_DIMENSION}: the unrolled update grows like (n(p+1))² multiply-adds; \
+         use the run-time agent for larger models"
+    )
+}
+
+fn exact_matrix(value: &Value, name: &str, errors: &mut Errors) -> Option<Matrix> {
+    let list: &List = match value {
+        Value::List(list) => list,
+        other => {
+            errors.push(other.span(), format!("expected {name} as a matrix of rows, e.g. `{name}: [[-1, 0], [0, -2]]`"));
+            return None;
+        }
+    };
+    if list.items.is_empty() {
+        errors.push(list.span, format!("{name} is empty: give at least one row, e.g. `[[1]]`"));
+        return None;
+    }
+    let mut rows: Vec<Vec<Rational>> = Vec::new();
+    let mut width = None;
+    let mut ok = true;
+    for (index, item) in list.items.iter().enumerate() {
+        let (span, entries) = match item {
+            ListItem::Row { span, entries } => (*span, entries),
+            ListItem::Number(n) => {
+                errors.push(n.span, format!("{name} must be a list of rows: write `[[{}]]`, not `[{}]`", n.text, n.text));
+                return None;
+            }
+        };
+        if entries.is_empty() {
+            errors.push(span, format!("row {} of {name} is empty", index + 1));
+            ok = false;
+            continue;
+        }
+        match width {
+            None => width = Some(entries.len()),
+            Some(w) if w != entries.len() => {
+                errors.push(span, format!("row {} of {name} has {} entries but row 1 has {w}: rows must have equal length", index + 1, entries.len()));
+                ok = false;
+                continue;
+            }
+            _ => {}
+        }
+        let row: Option<Vec<Rational>> = entries.iter().map(|n| exact(n, errors)).collect();
+        match row {
+            Some(row) => rows.push(row),
+            None => ok = false,
+        }
+    }
+    ok.then(|| Matrix::from_rows(rows))
+}
+
+fn exact(n: &Number, errors: &mut Errors) -> Option<Rational> {
+    match parse_rational(&n.text) {
+        Ok(q) => Some(q),
+        Err(e) => {
+            errors.push(n.span, e);
+            None
+        }
+    }
+}
+
+fn number(value: &Value, key: &str, errors: &mut Errors) -> Option<Rational> {
+    match value {
+        Value::Number(n) => exact(n, errors),
+        other => {
+            errors.push(other.span(), format!("expected a number for `{key}`, e.g. `{key}: 0.1`"));
+            None
+        }
+    }
+}
+
+fn positive_number(value: &Value, key: &str, what: &str, errors: &mut Errors) -> Option<Rational> {
+    let q = number(value, key, errors)?;
+    if q.is_positive() {
+        Some(q)
+    } else {
+        errors.push(value.span(), format!("{what} must be positive: got {}", text_of(value)));
+        None
+    }
+}
+
+fn small_integer(value: &Value, key: &str, min: usize, max: usize, reason: &str, errors: &mut Errors) -> Option<usize> {
+    let q = number(value, key, errors)?;
+    if !q.is_integer() || q.is_negative() {
+        errors.push(value.span(), format!("`{key}` must be a whole number from {min} to {max}: got {}", text_of(value)));
+        return None;
+    }
+    let v: Option<usize> = q.to_integer().try_into().ok();
+    match v {
+        Some(v) if v < min => {
+            let why = if key == "accuracy" { " (the error of the finite differences is O(h^o))" } else { "" };
+            errors.push(value.span(), format!("`{key}` must be at least {min}{why}: got {v}"));
+            None
+        }
+        Some(v) if v <= max => Some(v),
+        _ => {
+            errors.push(value.span(), format!("`{key}` {} exceeds the supported maximum {max}: {reason}", text_of(value)));
+            None
+        }
+    }
+}
+
+fn text_of(value: &Value) -> String {
+    match value {
+        Value::Number(n) => n.text.clone(),
+        Value::Ident(i) => i.to_string(),
+        _ => "a non-number".into(),
+    }
+}
+
+fn quoted(keys: &[&str]) -> String {
+    keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")
+}
+
+/// `"; did you mean `x`?"` for the closest known word, if it is close.
+fn suggestion(word: &str, known: &[&str]) -> String {
+    let best = known.iter().map(|k| (edit_distance(&word.to_lowercase(), &k.to_lowercase()), *k)).min();
+    match best {
+        Some((distance, k)) if distance <= 1.max(k.len() / 3) => format!("; did you mean `{k}`?"),
+        _ => String::new(),
+    }
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut previous: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut current = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let substitute = previous[j] + usize::from(ca != *cb);
+            current.push(substitute.min(previous[j + 1] + 1).min(current[j] + 1));
+        }
+        previous = current;
+    }
+    previous[b.len()]
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggestions_are_close_words_only() {
+        assert_eq!(suggestion("embeding_order", TOP_KEYS), "; did you mean `embedding_order`?");
+        assert_eq!(suggestion("sigmas", NOISE_KEYS), "; did you mean `sigma`?");
+        assert_eq!(suggestion("zzz", TOP_KEYS), "");
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
+}

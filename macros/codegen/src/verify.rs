@@ -1,0 +1,208 @@
+//! Exact proof obligations checked before anything is emitted. A failure is
+//! a compile error that names the obligation; nothing is generated.
+
+use activeinf_runtime::exact::covariance::temporal_covariance;
+use activeinf_runtime::exact::stencil::DifferenceMatrix;
+use activeinf_runtime::exact::{format_rational, Matrix, Rational};
+use num_bigint::BigInt;
+use num_traits::{One, Zero};
+
+use crate::derive::{Derived, OrderDerived};
+
+/// A failed obligation.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Violation(pub String);
+
+/// Checks every order of `derived`.
+pub fn verify(derived: &Derived) -> syn::Result<()> {
+    let model = &derived.model.agent;
+    for order in &derived.orders {
+        let result = verify_order(order, model, &derived.model.sample_time);
+        if let Err(Violation(what)) = result {
+            return Err(syn::Error::new(
+                derived.model.span,
+                format!("verification failed at embedding order {}: {what}; no code was emitted", order.order),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn verify_order(
+    order: &OrderDerived,
+    model: &activeinf_runtime::exact::folding::AgentModel,
+    h: &Rational,
+) -> Result<(), Violation> {
+    moment_conditions(&order.stencil)?;
+    let expected_difference = order.stencil.for_channels(h, model.outputs());
+    if expected_difference != order.difference {
+        return Err(Violation("the emitted difference matrix is not E ⊗ I_q of the verified stencil".into()));
+    }
+    let k = order.order;
+    inverse_identity("process", &temporal_covariance(k, &model.process.smoothness), &order.folded.process_temporal_precision)?;
+    inverse_identity(
+        "observation",
+        &temporal_covariance(k, &model.observation.smoothness),
+        &order.folded.observation_temporal_precision,
+    )?;
+    steady_state_relations(order, model)
+}
+
+/// `Σ_j j^i w_j = d! δ_{id}` for every row `d` and every `i` below the row's
+/// sample count.
+pub fn moment_conditions(e: &DifferenceMatrix) -> Result<(), Violation> {
+    for d in 0..=e.order {
+        let count = e.stencil.sample_count(d, e.accuracy);
+        let mut factorial = BigInt::one();
+        for m in 2..=d {
+            factorial *= m;
+        }
+        for i in 0..count {
+            let moment = e.offsets.iter().zip(e.weights.row(d)).fold(Rational::zero(), |acc, (&j, w)| {
+                acc + w * Rational::from_integer(num_traits::pow(BigInt::from(j), i))
+            });
+            let expected = if i == d { Rational::from_integer(factorial.clone()) } else { Rational::zero() };
+            if moment != expected {
+                return Err(Violation(format!(
+                    "{} stencil row {d} (accuracy {}) violates its moment condition i = {i}: Σ j^{i} w_j = {}, expected {}",
+                    e.stencil,
+                    e.accuracy,
+                    format_rational(&moment),
+                    format_rational(&expected)
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `S · S⁻¹ = I`.
+pub fn inverse_identity(which: &str, covariance: &Matrix, precision: &Matrix) -> Result<(), Violation> {
+    if covariance.mul(precision) == Matrix::identity(covariance.rows()) {
+        Ok(())
+    } else {
+        Err(Violation(format!("S·S⁻¹ ≠ I for the {which} noise temporal precision")))
+    }
+}
+
+/// The relations of eq. 5.6 that define G̃: `A M_1 = −B`, `A M_{j+1} = M_j`,
+/// and block `(d, k)` of G̃ equals `C M_{k−d+1}` (plus D on the diagonal)
+/// above the diagonal and zero below it.
+pub fn steady_state_relations(
+    order: &OrderDerived,
+    model: &activeinf_runtime::exact::folding::AgentModel,
+) -> Result<(), Violation> {
+    let forward = &order.folded.forward;
+    let gains = &forward.state_gains;
+    let (q, l) = (model.outputs(), model.inputs());
+    let minus_b = model.b.scale(&-Rational::one());
+    if gains.is_empty() || model.a.mul(&gains[0]) != minus_b {
+        return Err(Violation("G̃ violates eq. 5.6: A x^(p) + B u^(p) ≠ 0 for x^(p) = M₁ u^(p)".into()));
+    }
+    for j in 1..gains.len() {
+        if model.a.mul(&gains[j]) != gains[j - 1] {
+            return Err(Violation(format!("G̃ violates eq. 5.6: A M_{} ≠ M_{}", j + 1, j)));
+        }
+    }
+    let p = order.order;
+    for row in 0..=p {
+        for col in 0..=p {
+            let block = forward.matrix.block(row * q, col * l, q, l);
+            let expected = if col < row {
+                Matrix::zeros(q, l)
+            } else {
+                let mut expected = model.c.mul(&gains[col - row]);
+                if let (Some(d), true) = (&model.d, row == col) {
+                    expected = expected.add(d);
+                }
+                expected
+            };
+            if block != expected {
+                return Err(Violation(format!(
+                    "G̃ block ({row}, {col}) does not satisfy the steady-state relations of eq. 5.6"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::derive::derive;
+    use activeinf_runtime::exact::stencil::Stencil;
+    use quote::quote;
+
+    fn r(n: i64, d: i64) -> Rational {
+        Rational::new(n.into(), d.into())
+    }
+
+    fn derived() -> Derived {
+        let spec = crate::parse::parse(quote! {
+            T {
+                plant: { A: [[-1, 1/2], [0, -2]], B: [[1], [1/3]], C: [[1, 0]] },
+                embedding_order: 3,
+                sample_time: 0.01,
+                process_noise: { sigma: [0.05, 0.1], smoothness: 0.1 },
+                observation_noise: { sigma: [0.05], smoothness: 0.2 },
+                learning_rate: { perception: 0.2, action: 0.1 },
+            }
+        })
+        .unwrap();
+        derive(crate::validate::validate(spec).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_correct_derivation_passes() {
+        verify(&derived()).unwrap();
+    }
+
+    #[test]
+    fn a_corrupted_stencil_weight_is_rejected() {
+        let mut e = DifferenceMatrix::new(Stencil::Backward, 4, 2);
+        e.weights[(3, 2)] += r(1, 1_000_000);
+        let err = moment_conditions(&e).unwrap_err();
+        assert!(err.0.contains("row 3"), "{}", err.0);
+        // Each stencil, each row: any corrupted weight is caught.
+        for stencil in Stencil::ALL {
+            let clean = DifferenceMatrix::new(stencil, 5, 2);
+            for d in 0..=5 {
+                for c in 0..clean.window_len() {
+                    let mut bad = clean.clone();
+                    bad.weights[(d, c)] += r(1, 7);
+                    assert!(moment_conditions(&bad).is_err(), "{stencil} ({d},{c})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_corrupted_precision_is_rejected() {
+        let mut d = derived();
+        d.orders[2].folded.process_temporal_precision[(1, 1)] += r(1, 10_000);
+        let err = verify(&d).unwrap_err().to_string();
+        assert!(err.contains("S·S⁻¹ ≠ I for the process noise") && err.contains("order 2"), "{err}");
+    }
+
+    #[test]
+    fn a_corrupted_forward_model_is_rejected() {
+        let mut d = derived();
+        d.orders[3].folded.forward.matrix[(0, 2)] += r(1, 3);
+        let err = verify(&d).unwrap_err().to_string();
+        assert!(err.contains("G̃ block (0, 2)"), "{err}");
+        let mut d = derived();
+        d.orders[1].folded.forward.matrix[(1, 0)] = r(1, 1);
+        assert!(verify(&d).unwrap_err().to_string().contains("G̃ block (1, 0)"));
+        let mut d = derived();
+        d.orders[2].folded.forward.state_gains[1][(0, 0)] += r(1, 2);
+        assert!(verify(&d).unwrap_err().to_string().contains("eq. 5.6"));
+    }
+
+    #[test]
+    fn a_corrupted_difference_matrix_is_rejected() {
+        let mut d = derived();
+        d.orders[3].difference[(2, 1)] += r(1, 1);
+        assert!(verify(&d).unwrap_err().to_string().contains("difference matrix"));
+    }
+}
