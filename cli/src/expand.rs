@@ -104,7 +104,7 @@ pub fn run(args: &ExpandArgs, out: &mut impl Write, err: &mut impl Write) -> Res
                 }
                 first = false;
                 writeln!(out, "// activeinf! at {name}:{}", invocation.at.line)?;
-                write!(out, "{}", pretty(expansion))?;
+                write!(out, "{}", pretty(&expansion))?;
             }
             Err(errors) => {
                 failed = true;
@@ -138,7 +138,7 @@ fn expand_one(tokens: TokenStream) -> Result<TokenStream, Vec<(Option<Location>,
         Err(payload) => {
             let what = payload
                 .downcast_ref::<&str>()
-                .map(|s| s.to_string())
+                .map(|s| (*s).to_string())
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown cause".to_string());
             Err(vec![(None, format!("internal error: code generation panicked: {what}"))])
@@ -148,7 +148,7 @@ fn expand_one(tokens: TokenStream) -> Result<TokenStream, Vec<(Option<Location>,
 
 /// The expansion formatted as a file by prettyplease, or its raw tokens when
 /// it is not a sequence of items (prettyplease formats only files).
-fn pretty(expansion: TokenStream) -> String {
+fn pretty(expansion: &TokenStream) -> String {
     match syn::parse2::<syn::File>(expansion.clone()) {
         Ok(file) => prettyplease::unparse(&file),
         Err(_) => format!("{expansion}\n"),
@@ -163,6 +163,10 @@ fn syntax_error(name: &str, source: &str, error: &syn::Error) -> Failure {
         line: source.lines().count().max(1),
         column: source.lines().last().map_or(0, |l| l.chars().count()) + 1,
     });
-    let message = error.to_string().lines().map(str::trim).collect::<Vec<_>>().join(" ");
+    let mut message = error.to_string().lines().map(str::trim).collect::<Vec<_>>().join(" ");
+    // The lexer's own message does not say what it could not read.
+    if message == "cannot parse string into token stream" {
+        message = "the file does not split into tokens (an unclosed delimiter or literal?)".to_string();
+    }
     usage(format!("{name}:{}:{}: Rust syntax error: {message}", at.line, at.column))
 }

@@ -134,7 +134,8 @@ pub fn precision(args: &PrecisionArgs, out: &mut impl Write) -> Result<(), Failu
     // S is positive definite for s > 0 and every σ is non-zero, so neither
     // step can fail; the errors are mapped rather than unwrapped all the same.
     let precision = temporal_precision(p, &s).map_err(|e| Failure::Failed(format!("S is not invertible: {e}")))?;
-    let channels = channel_precision(&sigma).map_err(|e| Failure::Failed(format!("diag(σ²) is not invertible: {e}")))?;
+    let channels =
+        channel_precision(&sigma).map_err(|e| Failure::Failed(format!("diag(σ²) is not invertible: {e}")))?;
     let generalised = precision.kron(&channels);
     if args.json {
         let text = json_object(&[

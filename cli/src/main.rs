@@ -115,7 +115,9 @@ fn one_line(rendered: &str) -> String {
         message.push_str(&items.join(", "));
     }
     if !tips.is_empty() {
-        message.push_str(&format!(" (tip: {})", tips.join("; ")));
+        message.push_str(" (tip: ");
+        message.push_str(&tips.join("; "));
+        message.push(')');
     }
     message.push_str(" (see --help)");
     message

@@ -144,7 +144,9 @@ impl MatrixParser<'_> {
             match self.peek() {
                 Some(',') => self.bump(),
                 Some(']') => {}
-                _ => return Err(self.error("expected `,` or `]` after an entry (matrices have two levels of brackets)")),
+                _ => {
+                    return Err(self.error("expected `,` or `]` after an entry (matrices have two levels of brackets)"))
+                }
             }
         }
         if entries.is_empty() {

@@ -146,7 +146,7 @@ fn sparse_exact(m: &Matrix) -> TokenStream {
 }
 
 /// The ten tables of one order, in [`TABLE_NAMES`] order.
-fn order_matrices(o: &OrderDerived) -> [&Matrix; 10] {
+pub fn order_matrices(o: &OrderDerived) -> [&Matrix; 10] {
     let f = &o.folded;
     [
         &o.difference,

@@ -411,6 +411,10 @@ fn exact_matrix(value: &Value, name: &str, errors: &mut Errors) -> Option<Matrix
 
 fn exact(n: &Number, errors: &mut Errors) -> Option<Rational> {
     match parse_rational(&n.text) {
+        Ok(q) if !activeinf_runtime::exact::to_f64(&q).is_finite() => {
+            errors.push(n.span, format!("{} is beyond the range of f64", n.text));
+            None
+        }
         Ok(q) => Some(q),
         Err(e) => {
             errors.push(n.span, e);

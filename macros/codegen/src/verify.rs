@@ -3,7 +3,7 @@
 
 use activeinf_runtime::exact::covariance::temporal_covariance;
 use activeinf_runtime::exact::stencil::DifferenceMatrix;
-use activeinf_runtime::exact::{format_rational, Matrix, Rational};
+use activeinf_runtime::exact::{format_rational, to_f64, Matrix, Rational};
 use num_bigint::BigInt;
 use num_traits::{One, Zero};
 
@@ -45,7 +45,37 @@ fn verify_order(
         &temporal_covariance(k, &model.observation.smoothness),
         &order.folded.observation_temporal_precision,
     )?;
-    steady_state_relations(order, model)
+    steady_state_relations(order, model)?;
+    representable(order)
+}
+
+/// Every constant that will be emitted is a finite f64 once rounded.
+pub fn representable(order: &OrderDerived) -> Result<(), Violation> {
+    let named = crate::emit::TABLE_NAMES.iter().zip(crate::emit::order_matrices(order));
+    let all = named.chain(std::iter::once((&"forward_model", &order.folded.forward.matrix)));
+    for (name, m) in all {
+        for (r, row) in m.row_iter().enumerate() {
+            for (c, v) in row.iter().enumerate() {
+                if !to_f64(v).is_finite() {
+                    return Err(Violation(format!(
+                        "{name}[{r}][{c}] = {} is beyond the range of f64 (choose a larger sample time or smoothness, \
+                         or a smaller embedding order)",
+                        abbreviated(v)
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+fn abbreviated(v: &Rational) -> String {
+    let text = format_rational(v);
+    if text.len() > 40 {
+        format!("{}… ({} characters)", &text[..30], text.len())
+    } else {
+        text
+    }
 }
 
 /// `Σ_j j^i w_j = d! δ_{id}` for every row `d` and every `i` below the row's
@@ -197,6 +227,24 @@ mod tests {
         let mut d = derived();
         d.orders[2].folded.forward.state_gains[1][(0, 0)] += r(1, 2);
         assert!(verify(&d).unwrap_err().to_string().contains("eq. 5.6"));
+    }
+
+    #[test]
+    fn constants_beyond_f64_are_rejected() {
+        let spec = crate::parse::parse(quote! {
+            T {
+                plant: { A: [[-1]], B: [[1]], C: [[1]] },
+                embedding_order: 12,
+                sample_time: 1e-40,
+                process_noise: { sigma: [0.05], smoothness: 0.1 },
+                observation_noise: { sigma: [0.05], smoothness: 0.1 },
+                learning_rate: { perception: 0.2, action: 0.1 },
+            }
+        })
+        .unwrap();
+        let d = derive(crate::validate::validate(spec).unwrap()).unwrap();
+        let err = verify(&d).unwrap_err().to_string();
+        assert!(err.contains("beyond the range of f64"), "{err}");
     }
 
     #[test]

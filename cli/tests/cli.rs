@@ -1,0 +1,263 @@
+//! The `activeinf` binary, run as a user runs it. Expected values are
+//! independent of the exact algebra: binomials, textbook stencils, closed
+//! forms from the thesis.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_activeinf")).args(args).output().expect("the binary runs")
+}
+
+/// Runs a command that must succeed and returns its stdout.
+fn stdout(args: &[&str]) -> String {
+    let out = run(args);
+    assert!(out.status.success(), "{args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
+    String::from_utf8(out.stdout).expect("UTF-8 output")
+}
+
+fn json(args: &[&str]) -> Value {
+    let text = stdout(args);
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{args:?} printed invalid JSON ({e}): {text}"))
+}
+
+/// A JSON matrix of exact strings as plain strings.
+fn strings(value: &Value) -> Vec<Vec<String>> {
+    value
+        .as_array()
+        .expect("a matrix is an array")
+        .iter()
+        .map(|row| {
+            row.as_array().expect("rows are arrays").iter().map(|x| x.as_str().expect("string").to_string()).collect()
+        })
+        .collect()
+}
+
+fn ints(rows: &[&[i64]]) -> Vec<Vec<String>> {
+    rows.iter().map(|row| row.iter().map(i64::to_string).collect()).collect()
+}
+
+fn binomial(n: i64, k: i64) -> i64 {
+    (0..k).fold(1, |acc, i| acc * (n - i) / (i + 1))
+}
+
+/// A fresh file under the test target's scratch directory.
+fn scratch_file(name: &str, contents: &str) -> PathBuf {
+    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    std::fs::write(&path, contents).expect("scratch file is writable");
+    path
+}
+
+/// Asserts exit status 2 and a single line on stderr beginning `error:`.
+fn assert_usage_error(args: &[&str], needle: &str) {
+    let out = run(args);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+    assert_eq!(stderr.lines().count(), 1, "{args:?}: not one line: {stderr}");
+    assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
+    assert!(stderr.contains(needle), "{args:?}: expected `{needle}` in {stderr}");
+    assert!(out.stdout.is_empty(), "{args:?} printed to stdout");
+}
+
+#[test]
+fn backward_first_order_rows_are_signed_binomials() {
+    let v = json(&["coefficients", "--stencil", "backward", "-p", "3", "-o", "1", "--json"]);
+    assert_eq!(v["stencil"], "backward");
+    assert_eq!(v["order"], 3);
+    assert_eq!(v["accuracy"], 1);
+    assert_eq!(v["offsets"], serde_json::json!([-3, -2, -1, 0]));
+    // Row d weighs y_{k-m} with (-1)^m C(d, m); the oldest samples are zero.
+    let expected: Vec<Vec<String>> = (0..=3)
+        .map(|d| {
+            (0..=3)
+                .map(|col| {
+                    let m = 3 - col;
+                    let sign = if m % 2 == 0 { 1 } else { -1 };
+                    let w = if m > d { 0 } else { sign * binomial(d, m) };
+                    w.to_string()
+                })
+                .collect()
+        })
+        .collect();
+    assert_eq!(strings(&v["rows"]), expected);
+}
+
+#[test]
+fn central_first_order_rows() {
+    let v = json(&["coefficients", "--stencil", "central", "-p", "2", "-o", "1", "--json"]);
+    assert_eq!(v["offsets"], serde_json::json!([-1, 0, 1]));
+    // y_k; (y_{k+1} − y_{k−1})/2; y_{k−1} − 2y_k + y_{k+1}.
+    let expected = vec![vec!["0", "1", "0"], vec!["-1/2", "0", "1/2"], vec!["1", "-2", "1"]];
+    assert_eq!(strings(&v["rows"]), expected);
+}
+
+#[test]
+fn equation_4_5_row() {
+    let v = json(&["coefficients", "--stencil", "backward", "-p", "3", "-o", "2", "--json"]);
+    assert_eq!(v["offsets"], serde_json::json!([-4, -3, -2, -1, 0]));
+    // h³y''' ≈ 3/2 y_{k−4} − 7 y_{k−3} + 12 y_{k−2} − 9 y_{k−1} + 5/2 y_k.
+    assert_eq!(strings(&v["rows"])[3], vec!["3/2", "-7", "12", "-9", "5/2"]);
+}
+
+#[test]
+fn coefficients_table_is_aligned() {
+    let text = stdout(&["coefficients", "--stencil", "backward", "-p", "2", "-o", "1"]);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].contains("backward") && lines[0].contains("p = 2") && lines[0].contains("o = 1"), "{text}");
+    assert!(lines[0].contains("h^d·y^(d)"), "{text}");
+    assert_eq!(&lines[1..], ["j:   -2  -1  0", "d=0   0   0  1", "d=1   0  -1  1", "d=2   1  -2  1"]);
+}
+
+#[test]
+fn precision_first_order() {
+    // s = 1/10, σ = 1/20: S = diag(1, 1/(2s²)) = diag(1, 50), so S⁻¹ = diag(1, 1/50)
+    // and Π = S⁻¹/σ² = diag(400, 8).
+    let v = json(&["precision", "--smoothness", "0.1", "--sigma", "0.05", "-p", "1", "--json"]);
+    assert_eq!(strings(&v["temporal_covariance"]), ints(&[&[1, 0], &[0, 50]]));
+    assert_eq!(strings(&v["temporal_precision"]), vec![vec!["1", "0"], vec!["0", "1/50"]]);
+    assert_eq!(strings(&v["precision"]), ints(&[&[400, 0], &[0, 8]]));
+}
+
+#[test]
+fn precision_with_two_channels_and_fractions() {
+    // p = 0: S = [1], so Π = diag(1/σ²) = diag(9, 1/4) for σ = (1/3, 2).
+    let v = json(&["precision", "--smoothness", "1/3", "--sigma", "1/3, 2", "-p", "0", "--json"]);
+    assert_eq!(strings(&v["precision"]), vec![vec!["9", "0"], vec!["0", "1/4"]]);
+    let text = stdout(&["precision", "--smoothness", "0.1", "--sigma", "0.05", "-p", "1"]);
+    assert!(text.contains("temporal covariance S"), "{text}");
+    assert!(text.contains("  1     0\n  0  1/50\n"), "{text}");
+    assert!(text.contains("  400  0\n    0  8\n"), "{text}");
+}
+
+#[test]
+fn forward_model_of_the_damped_point_mass() {
+    let v = json(&["forward-model", "--a", "[[-1]]", "--b", "[[1]]", "--c", "[[1]]", "-p", "2", "--json"]);
+    assert_eq!(strings(&v["forward_model"]), ints(&[&[1, -1, 1], &[0, 1, -1], &[0, 0, 1]]));
+    let text = stdout(&["forward-model", "--a", "[[-1]]", "--b", "[[1]]", "--c", "[[1]]", "-p", "2"]);
+    assert!(text.ends_with("  1  -1   1\n  0   1  -1\n  0   0   1\n"), "{text}");
+}
+
+#[test]
+fn forward_model_feedthrough_is_on_the_diagonal() {
+    // A = −2, B = C = 1: block (d, k) is −A^{−(k−d+1)} = (−1)^{k−d} / 2^{k−d+1}; D = 5 adds to the diagonal.
+    let v =
+        json(&["forward-model", "--a", "[[-2]]", "--b", "[[1]]", "--c", "[[1]]", "--d", "[[5]]", "-p", "1", "--json"]);
+    assert_eq!(strings(&v["forward_model"]), vec![vec!["11/2", "-1/4"], vec!["0", "11/2"]]);
+}
+
+#[test]
+fn bad_input_exits_2_with_one_line() {
+    let coeff = |extra: &[&str]| -> Vec<String> {
+        let mut args = vec!["coefficients", "--stencil", "backward"];
+        args.extend_from_slice(extra);
+        args.into_iter().map(String::from).collect()
+    };
+    let fm_p = |a: &str, b: &str, c: &str, d: Option<&str>, p: &str| -> Vec<String> {
+        let mut args = vec!["forward-model", "--a", a, "--b", b, "--c", c, "-p", p];
+        if let Some(d) = d {
+            args.extend_from_slice(&["--d", d]);
+        }
+        args.into_iter().map(String::from).collect()
+    };
+    let fm = |a: &str, b: &str, c: &str, d: Option<&str>| fm_p(a, b, c, d, "1");
+    let prec = |s: &str, sigma: &str, p: &str| -> Vec<String> {
+        ["precision", "--smoothness", s, "--sigma", sigma, "-p", p].into_iter().map(String::from).collect()
+    };
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        // clap's own errors
+        (vec!["no-such-command".into()], "unrecognized subcommand"),
+        (vec![], "a subcommand is required"),
+        (coeff(&["-p", "3"]), "--accuracy"),
+        (coeff(&["-p", "3", "-o", "1", "--bogus"]), "--bogus"),
+        (coeff(&["-p", "x", "-o", "1"]), "'x'"),
+        (["coefficients", "--stencil", "sideways", "-p", "1", "-o", "1"].map(String::from).to_vec(), "sideways"),
+        // orders
+        (coeff(&["-p", "13", "-o", "1"]), "-p 13 exceeds the supported embedding order 12"),
+        (coeff(&["-p", "3", "-o", "0"]), "at least 1"),
+        (coeff(&["-p", "3", "-o", "9"]), "-o 9 exceeds"),
+        (prec("0.1", "0.05", "13"), "S⁻¹ grow like (2p)!/(2s²)^p"),
+        (fm_p("[[-1]]", "[[1]]", "[[1]]", None, "13"), "-p 13 exceeds"),
+        // numbers
+        (prec("abc", "0.05", "1"), "--smoothness: `abc` is not a number"),
+        (prec("0", "0.05", "1"), "must be positive"),
+        (prec("-0.1", "0.05", "1"), "must be positive"),
+        (prec("0.1", "0.05,0", "1"), "--sigma"),
+        (prec("0.1", "-1", "1"), "must be positive"),
+        (prec("0.1", "0.05,x", "1"), "`x` is not a number"),
+        (prec("1/0", "0.05", "1"), "division by zero"),
+        // matrices
+        (fm("[[-1, 2], [3]]", "[[1]]", "[[1]]", None), "--a: ragged rows"),
+        (fm("[]", "[[1]]", "[[1]]", None), "--a: the matrix `[]` is empty"),
+        (fm("[[-1]]", "[[one]]", "[[1]]", None), "--b: row 1, entry 1: `one` is not a number"),
+        (fm("[[-1]]", "[[1]]", "[1]", None), "--c: expected a row"),
+        (fm("[[-1]]", "[[1]]", "[[1]", None), "--c:"),
+        // shapes and singularity
+        (fm("[[-1, 0]]", "[[1]]", "[[1]]", None), "--a: A is 1×2 but must be square"),
+        (fm("[[-1]]", "[[1], [1]]", "[[1]]", None), "--b: B is 2×1"),
+        (fm("[[-1]]", "[[1]]", "[[1, 1]]", None), "--c: C is 1×2"),
+        (fm("[[-1]]", "[[1]]", "[[1]]", Some("[[1, 1]]")), "--d: D is 1×2"),
+        (
+            fm("[[1, 2], [2, 4]]", "[[1], [0]]", "[[1, 0]]", None),
+            "A is singular: the forward model is a steady-state relation",
+        ),
+    ];
+    for (args, needle) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        assert_usage_error(&args, needle);
+    }
+}
+
+#[test]
+fn help_and_version_succeed() {
+    assert!(stdout(&["--help"]).contains("coefficients"));
+    assert!(stdout(&["--version"]).starts_with("activeinf "));
+}
+
+#[test]
+fn expand_without_invocation_exits_1() {
+    let path = scratch_file("no_invocation.rs", "fn main() { println!(\"activeinf\"); }\n");
+    let out = run(&["expand", path.to_str().expect("UTF-8 path")]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("no activeinf! invocation"), "{stderr}");
+}
+
+#[test]
+fn expand_of_a_syntax_error_exits_2_naming_file_and_line() {
+    let path = scratch_file("syntax_error.rs", "fn main() {\n    let x = ;\n}\n");
+    let name = path.to_str().expect("UTF-8 path");
+    assert_usage_error(&["expand", name], &format!("{name}:2:"));
+    let missing = path.with_file_name("does_not_exist.rs");
+    assert_usage_error(&["expand", missing.to_str().expect("UTF-8 path")], "cannot read");
+}
+
+#[test]
+#[ignore = "needs codegen"]
+fn expand_point_mass() {
+    let path = scratch_file(
+        "point_mass.rs",
+        r#"
+fn main() {}
+
+activeinf::activeinf! {
+    /// Velocity control of a damped point mass (thesis section 5.3).
+    pub PointMass {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 3,
+        accuracy: 1,
+        stencil: backward,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+"#,
+    );
+    let name = path.to_str().expect("UTF-8 path");
+    let text = stdout(&["expand", name]);
+    assert!(text.starts_with(&format!("// activeinf! at {name}:4\n")), "{text}");
+    assert!(text.contains("impl"), "{text}");
+}
