@@ -25,7 +25,14 @@ fn main() {
         x += dt * (-x + u);
         u = next_u;
         if k % 500 == 0 {
-            println!("t = {:.1} s  x = {:.4}  mu = {:.4}  u = {:.4}  F = {:.3e}", k as f64 * dt, x, agent.belief()[0], u, agent.free_energy());
+            println!(
+                "t = {:.1} s  x = {:.4}  mu = {:.4}  u = {:.4}  F = {:.3e}",
+                k as f64 * dt,
+                x,
+                agent.belief()[0],
+                u,
+                agent.free_energy()
+            );
         }
     }
 }

@@ -95,5 +95,5 @@ pub use activeinf_runtime as runtime;
 #[doc(hidden)]
 pub mod __private {
     pub use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
-    pub use activeinf_runtime::sparse::{push_sample, AgentState, OrderTables, SparseMatrix};
+    pub use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 }

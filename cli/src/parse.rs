@@ -12,10 +12,10 @@ use crate::error::{usage, Failure};
 /// The highest embedding order the tool accepts, the same as the macro's:
 /// the entries of S⁻¹ grow like (2p)!/(2s²)^p (S itself has 106-bit entries
 /// at p = 12, s = 1/10).
-pub const MAX_ORDER: usize = 12;
+pub const MAX_ORDER: usize = activeinf_codegen::validate::MAX_ORDER;
 
 /// The highest accuracy order the tool accepts, the same as the macro's.
-pub const MAX_ACCURACY: usize = 8;
+pub const MAX_ACCURACY: usize = activeinf_codegen::validate::MAX_ACCURACY;
 
 /// Checks an embedding order `-p` against [`MAX_ORDER`]. `why` says, for the
 /// command at hand, what makes large orders unusable.
@@ -38,8 +38,8 @@ pub fn check_accuracy(o: usize) -> Result<usize, Failure> {
     }
     if o > MAX_ACCURACY {
         return Err(usage(format!(
-            "-o {o} exceeds the supported accuracy order {MAX_ACCURACY} (the macro's cap: the window grows \
-             by one sample per order)"
+            "-o {o} exceeds the supported accuracy order {MAX_ACCURACY} (the macro's cap: longer windows \
+             only add lag and round-off)"
         )));
     }
     Ok(o)

@@ -234,7 +234,6 @@ fn expand_of_a_syntax_error_exits_2_naming_file_and_line() {
 }
 
 #[test]
-#[ignore = "needs codegen"]
 fn expand_point_mass() {
     let path = scratch_file(
         "point_mass.rs",

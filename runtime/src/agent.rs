@@ -44,6 +44,11 @@ pub trait Agent {
     fn dimensions(&self) -> Dimensions;
     /// Pushes the output sample `y` (length q) and forms ỹ.
     fn observe(&mut self, y: &[f64]);
+    /// Takes ỹ directly (length `q(p+1)`, entries above `order` zero) and
+    /// runs the next [`update`](Agent::update) at embedding order `order`
+    /// (clamped to p): the generalised-plant scenarios of thesis §5.5, where
+    /// the plant itself delivers generalised output. Bypasses the window.
+    fn observe_generalised(&mut self, y: &[f64], order: usize);
     /// One forward-Euler step of perception and action with the ỹ of the
     /// last [`observe`](Agent::observe).
     fn update(&mut self);

@@ -1,9 +1,12 @@
 //! Run-time support for [activeinf](https://docs.rs/activeinf) agents.
 //!
-//! The core is `#![no_std]` and allocation-free: the [`Agent`] trait, the
-//! sample [`window`] and the [`sparse`] tables that generated agents use during
-//! warm-up. With the `exact` feature, [`exact`] holds the one implementation
-//! of the thesis's algebra in exact rationals.
+//! The core is `#![no_std]` and allocation-free: the [`Agent`] trait and the
+//! [`sparse`] tables and sample window that generated agents use. With the
+//! `exact` feature, `exact` holds the one implementation of the thesis's
+//! algebra in exact rationals; with `std` and `exact` there are the
+//! run-time-parameter agent (`dynamic`), coloured noise (`noise`),
+//! disturbances from CSV (`disturbance`), plants (`plant`) and the thesis's
+//! simulation scenarios (`simulation`).
 #![no_std]
 #![warn(missing_docs)]
 
@@ -17,5 +20,17 @@ pub mod sparse;
 
 #[cfg(feature = "exact")]
 pub mod exact;
+
+#[cfg(feature = "std")]
+pub mod disturbance;
+#[cfg(feature = "std")]
+pub mod noise;
+#[cfg(feature = "std")]
+pub mod plant;
+
+#[cfg(all(feature = "std", feature = "exact"))]
+pub mod dynamic;
+#[cfg(all(feature = "std", feature = "exact"))]
+pub mod simulation;
 
 pub use agent::Agent;

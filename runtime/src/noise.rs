@@ -10,7 +10,8 @@
 //!
 //! whose scale makes the coloured noise keep the variance `σ_i²` and gives it
 //! the autocorrelation `ρ(τ) = exp(−τ²/(4s²))` that
-//! [`exact::covariance`](crate) assumes for the generalised precision.
+//! `activeinf_runtime::exact::covariance` assumes for the generalised
+//! precision.
 //! Channels are independent.
 //!
 //! # Differences from listing B.1
@@ -32,16 +33,16 @@
 //!   [Reproducibility](#reproducibility).
 //!
 //! As in the listing, the kernel is not renormalised after sampling: the
-//! variance is `σ² · Σ_j h(j·dt)²`, which equals `σ²` to better than
-//! `10⁻¹⁵` for `dt ≤ s/2` and to `10⁻⁴` for `dt = s`, but grows once `dt`
-//! exceeds `s` (it is `1.17 σ²` at `dt = 2s`). [`gaussian_kernel`] returns
-//! the taps for checking a particular choice.
+//! variance is `σ² · Σ_j h(j·dt)²`. For `dt ≤ s/2` the sum is 1 up to the
+//! rounding of the sum itself (4·10⁻¹⁵ at `dt = s/1000`); it is `1 + 10⁻⁴`
+//! at `dt = s` and grows once `dt` exceeds `s` (1.17 at `dt = 2s`).
+//! [`gaussian_kernel`] returns the taps for checking a particular choice.
 //!
 //! # Reproducibility
 //!
-//! The white noise comes from xoshiro256** seeded through SplitMix64 and the
-//! Marsaglia polar method, all implemented here with IEEE-754 binary64
-//! arithmetic only (`+ − × ÷ √`, which are correctly rounded everywhere).
+//! The white noise comes from xoshiro256** seeded through SplitMix64 and
+//! the polar method for normal variates, all implemented here with IEEE-754
+//! binary64 arithmetic only (`+ − × ÷ √`, correctly rounded everywhere).
 //! The logarithm and exponential they need are implemented here too rather
 //! than taken from the platform's math library, whose last-bit results differ
 //! between systems. The same seed therefore gives bit-identical noise on every
@@ -74,7 +75,7 @@ use std::vec::Vec;
 ///
 /// The variance this discards is at most `2·e⁻³⁶ ≈ 4.6·10⁻¹⁶` of the total
 /// for any `dt`, and `erfc(6) ≈ 2.2·10⁻¹⁷` when `dt ≪ s` (see the
-/// [module documentation](self)).
+/// [module documentation](crate::noise)).
 pub const KERNEL_CUTOFF: f64 = 6.0;
 
 /// A specification of coloured noise: one white-noise standard deviation per
@@ -390,14 +391,12 @@ impl fmt::Display for NoiseError {
             NoiseError::NoChannels => {
                 write!(f, "no channels: give one white-noise standard deviation per channel")
             }
-            NoiseError::Sigma { channel, value } => write!(
-                f,
-                "sigma[{channel}] = {value}: a white-noise standard deviation must be positive and finite"
-            ),
-            NoiseError::Smoothness { value } => write!(
-                f,
-                "smoothness s = {value}: the kernel width must be positive and finite (seconds, e.g. 0.01)"
-            ),
+            NoiseError::Sigma { channel, value } => {
+                write!(f, "sigma[{channel}] = {value}: a white-noise standard deviation must be positive and finite")
+            }
+            NoiseError::Smoothness { value } => {
+                write!(f, "smoothness s = {value}: the kernel width must be positive and finite (seconds, e.g. 0.01)")
+            }
             NoiseError::TimeStep { value } => {
                 write!(f, "dt = {value}: the sampling time must be positive and finite (seconds, e.g. 0.001)")
             }
@@ -420,8 +419,7 @@ impl fmt::Display for NoiseError {
 
 impl std::error::Error for NoiseError {}
 
-/// SplitMix64 (Steele, Lea & Flood), used only to expand a 64-bit seed into
-/// a xoshiro256** state.
+/// SplitMix64, used only to expand a 64-bit seed into a xoshiro256** state.
 struct SplitMix64 {
     state: u64,
 }
@@ -436,7 +434,7 @@ impl SplitMix64 {
     }
 }
 
-/// xoshiro256** 1.0 (Blackman & Vigna).
+/// xoshiro256** 1.0, with the published jump polynomial.
 #[derive(Clone)]
 struct Xoshiro256StarStar {
     s: [u64; 4],
@@ -465,7 +463,8 @@ impl Xoshiro256StarStar {
 
     /// Advances by 2¹²⁸ steps: streams a jump apart never overlap in practice.
     fn jump(&mut self) {
-        const JUMP: [u64; 4] = [0x180e_c6d3_3cfd_0aba, 0xd5a6_1266_f0c9_392c, 0xa958_2618_e03f_c9aa, 0x39ab_dc45_29b1_661c];
+        const JUMP: [u64; 4] =
+            [0x180e_c6d3_3cfd_0aba, 0xd5a6_1266_f0c9_392c, 0xa958_2618_e03f_c9aa, 0x39ab_dc45_29b1_661c];
         let mut acc = [0u64; 4];
         for word in JUMP {
             for bit in 0..64 {
@@ -486,7 +485,7 @@ impl Xoshiro256StarStar {
     }
 }
 
-/// Standard normal variates by the Marsaglia polar method, which needs only
+/// Standard normal variates by the polar method, which needs only
 /// a logarithm and a square root (no sine or cosine) and yields two per
 /// accepted pair.
 struct Gaussian {
@@ -765,10 +764,11 @@ mod tests {
         let (dt, s, n) = (1e-3, 0.005, 200_000);
         let w = ColouredNoise { sigma: vec![1.3], smoothness: s, seed: 99 }.generate(dt, n).unwrap();
         let x: Vec<f64> = w.channel(0).collect();
-        // Bartlett's formula for ρ(τ) = exp(−τ²/(4s²)) gives a standard error
-        // rising from 0 at lag 0 to 1/√N_eff at long lags and never above
-        // it, so four times 1/√N_eff (≈ 0.032 here) bounds every lag's error
-        // at four standard errors or more.
+        // The large-sample variance of a sample autocorrelation, evaluated
+        // for ρ(τ) = exp(−τ²/(4s²)), gives a standard error rising from 0 at
+        // lag 0 to 1/√N_eff at long lags and never above it, so four times
+        // 1/√N_eff (≈ 0.032 here) is at least four standard errors at every
+        // lag.
         let tolerance = 4.0 / effective_samples(n, dt, s).sqrt();
         for lag in [1, 2, 3, 5, 8, 10, 15, 20, 30] {
             let tau = lag as f64 * dt;
@@ -820,11 +820,16 @@ mod tests {
         // order shows up as a failure instead of silently new noise.
         let w = ColouredNoise { sigma: vec![1.0, 0.25], smoothness: 0.01, seed: 2020 }.generate(1e-3, 1000).unwrap();
         let got: Vec<u64> = [w.sample(0), w.sample(1), w.sample(999)].concat().iter().map(|v| v.to_bits()).collect();
-        let expected: [u64; 6] = PINNED;
+        let expected: [u64; 6] = [
+            13836569771189549922,
+            13817966927564225935,
+            13836720795011034598,
+            13816491604914564748,
+            13829115591764504395,
+            4602395800215774114,
+        ];
         assert_eq!(got, expected, "{:?}", [w.sample(0), w.sample(1), w.sample(999)].concat());
     }
-
-    const PINNED: [u64; 6] = [0, 0, 0, 0, 0, 0];
 
     #[test]
     fn channels_are_uncorrelated() {
@@ -853,7 +858,8 @@ mod tests {
     #[test]
     fn channel_depends_only_on_its_own_parameters() {
         let one = ColouredNoise { sigma: vec![1.0], smoothness: 0.01, seed: 42 }.generate(1e-3, 800).unwrap();
-        let three = ColouredNoise { sigma: vec![2.0, 5.0, 1.0], smoothness: 0.01, seed: 42 }.generate(1e-3, 800).unwrap();
+        let three =
+            ColouredNoise { sigma: vec![2.0, 5.0, 1.0], smoothness: 0.01, seed: 42 }.generate(1e-3, 800).unwrap();
         let (a, b): (Vec<f64>, Vec<f64>) = (one.channel(0).collect(), three.channel(0).collect());
         assert!(a.iter().zip(&b).all(|(x, y)| 2.0 * x == *y));
         assert!(a.iter().zip(three.channel(2)).all(|(x, y)| *x != y));

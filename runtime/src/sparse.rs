@@ -133,19 +133,33 @@ impl OrderTables<'_> {
     }
 
     /// Free energy of eq. 5.3 at this order; `scratch` needs `n(k+1) + q(k+1)`.
-    pub fn free_energy(&self, belief: &[f64], output: &[f64], reference: &[f64], states: usize, outputs: usize, scratch: &mut [f64]) -> f64 {
+    pub fn free_energy(
+        &self,
+        belief: &[f64],
+        output: &[f64],
+        reference: &[f64],
+        states: usize,
+        outputs: usize,
+        scratch: &mut [f64],
+    ) -> f64 {
         let n_k = states * (self.order + 1);
         let q_k = outputs * (self.order + 1);
         let (eps_mu, rest) = scratch.split_at_mut(n_k);
         let eps_y = &mut rest[..q_k];
-        for r in 0..n_k {
-            eps_mu[r] = self.model_error.row_dot(r, &belief[..n_k]) - self.model_error.row_dot(r, &reference[..n_k]);
+        for (r, e) in eps_mu.iter_mut().enumerate() {
+            *e = self.model_error.row_dot(r, &belief[..n_k]) - self.model_error.row_dot(r, &reference[..n_k]);
         }
         for (r, e) in eps_y.iter_mut().enumerate() {
             *e = output[r] - self.output.row_dot(r, belief);
         }
         0.5 * (self.process_precision.quadratic_form(eps_mu) + self.observation_precision.quadratic_form(eps_y))
     }
+}
+
+/// The embedding order an on-line agent runs at after `filled` samples: the
+/// highest order `k` whose window (`window_lens[k]` samples) is full.
+pub fn active_order(window_lens: &[usize], filled: usize) -> usize {
+    window_lens.iter().rposition(|&len| len <= filled).unwrap_or(0)
 }
 
 /// Shifts a window of `q`-channel samples (oldest first) by one sample and

@@ -11,7 +11,9 @@ use num_traits::{One, Signed, Zero};
 use proc_macro2::{Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
-use crate::derive::{Derived, OrderDerived};
+use activeinf_runtime::exact::orders::TABLE_NAMES;
+
+use crate::derive::Derived;
 
 fn index(i: usize) -> Literal {
     Literal::usize_unsuffixed(i)
@@ -68,7 +70,12 @@ fn linear(terms: impl IntoIterator<Item = (Rational, TokenStream)>) -> (TokenStr
     (out, count)
 }
 
-fn row_terms<'a>(m: &'a Matrix, r: usize, var: &'a TokenStream, sign: Rational) -> impl Iterator<Item = (Rational, TokenStream)> + 'a {
+fn row_terms<'a>(
+    m: &'a Matrix,
+    r: usize,
+    var: &'a TokenStream,
+    sign: Rational,
+) -> impl Iterator<Item = (Rational, TokenStream)> + 'a {
     m.row(r).iter().enumerate().map(move |(j, c)| {
         let j = index(j);
         (c * &sign, quote!(#var[#j]))
@@ -88,7 +95,8 @@ fn const_matrix(name: &str, doc: &str, m: &Matrix) -> TokenStream {
         let entries = row.iter().map(format_rational);
         quote!([#(#entries),*])
     });
-    let mut doc = format!("{doc}\n\nEach entry is the correctly rounded f64 of the exact rational in [`Self::{name}_EXACT`].");
+    let mut doc =
+        format!("{doc}\n\nEach entry is the correctly rounded f64 of the exact rational in [`Self::{name}_EXACT`].");
     if m.cols() <= 12 {
         doc.push_str("\n\n```text\n");
         doc.push_str(&aligned(m));
@@ -144,37 +152,6 @@ fn sparse_exact(m: &Matrix) -> TokenStream {
     let values = m.row_iter().flatten().filter(|v| !v.is_zero()).map(format_rational);
     quote!(&[#(#values),*])
 }
-
-/// The ten tables of one order, in [`TABLE_NAMES`] order.
-pub fn order_matrices(o: &OrderDerived) -> [&Matrix; 10] {
-    let f = &o.folded;
-    [
-        &o.difference,
-        &f.belief_gain,
-        &f.prior_gain,
-        &f.output_gain,
-        &f.action_output_gain,
-        &f.action_belief_gain,
-        &f.model_error,
-        &f.output,
-        &f.process_precision,
-        &f.observation_precision,
-    ]
-}
-
-/// Field names of `OrderTables`, in the order of [`order_matrices`].
-pub const TABLE_NAMES: [&str; 10] = [
-    "difference",
-    "belief_gain",
-    "prior_gain",
-    "output_gain",
-    "action_output_gain",
-    "action_belief_gain",
-    "model_error",
-    "output",
-    "process_precision",
-    "observation_precision",
-];
 
 /// Multiply-adds of one full-order step: the constant-matrix products plus
 /// forward Euler (two per belief entry with a higher order, one otherwise,
@@ -239,16 +216,28 @@ pub fn emit(d: &Derived) -> TokenStream {
             ),
             &full.difference,
         ),
-        const_matrix("PROCESS_PRECISION", "Generalised process-noise precision `Π_w = S(s_w²)⁻¹ ⊗ Σ_w⁻¹` (eq. 3.14).", &f.process_precision),
+        const_matrix(
+            "PROCESS_PRECISION",
+            "Generalised process-noise precision `Π_w = S(s_w²)⁻¹ ⊗ Σ_w⁻¹` (eq. 3.14).",
+            &f.process_precision,
+        ),
         const_matrix(
             "OBSERVATION_PRECISION",
             "Generalised observation-noise precision `Π_z = S(s_z²)⁻¹ ⊗ Σ_z⁻¹` (eq. 3.14).",
             &f.observation_precision,
         ),
-        const_matrix("MODEL_ERROR", "`D̃ − Ã`: maps μ̃ to the model prediction error before the prior (eq. 5.2).", &f.model_error),
+        const_matrix(
+            "MODEL_ERROR",
+            "`D̃ − Ã`: maps μ̃ to the model prediction error before the prior (eq. 5.2).",
+            &f.model_error,
+        ),
         const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
         const_matrix("FORWARD_MODEL", "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).", &f.forward.matrix),
-        const_matrix("BELIEF_GAIN", "`K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`: μ̃ in the perception gradient (eq. 5.4).", &f.belief_gain),
+        const_matrix(
+            "BELIEF_GAIN",
+            "`K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`: μ̃ in the perception gradient (eq. 5.4).",
+            &f.belief_gain,
+        ),
         const_matrix("PRIOR_GAIN", "`(D̃−Ã)ᵀΠ_w`: the prior ξ̃ in the perception gradient (eq. 5.4).", &f.prior_gain),
         const_matrix("OUTPUT_GAIN", "`C̃ᵀΠ_z`: ỹ in the perception gradient (eq. 5.4).", &f.output_gain),
         const_matrix("ACTION_OUTPUT_GAIN", "`G̃ᵀΠ_z`: ỹ in the action gradient (eq. 5.5).", &f.action_output_gain),
@@ -259,12 +248,12 @@ pub fn emit(d: &Derived) -> TokenStream {
     let tables = d.orders.iter().map(|o| {
         let k = index(o.order);
         let wl = index(o.stencil.window_len());
-        let mats = order_matrices(o).map(sparse);
+        let mats = o.tables().map(sparse);
         let fields = &field_idents;
         quote!(#private::OrderTables { order: #k, window_len: #wl, #(#fields: #mats),* })
     });
     let tables_exact = d.orders.iter().map(|o| {
-        let mats = order_matrices(o).map(sparse_exact);
+        let mats = o.tables().map(sparse_exact);
         quote!([#(#mats),*])
     });
     let table_names = TABLE_NAMES;
@@ -289,8 +278,12 @@ pub fn emit(d: &Derived) -> TokenStream {
     });
     let action_gradient = (0..lp).map(|r| {
         let var = format_ident!("grad_u_{}", r);
-        let terms = row_terms(&f.action_output_gain, r, &y, Rational::one())
-            .chain(row_terms(&f.action_belief_gain, r, &mu, -Rational::one()));
+        let terms = row_terms(&f.action_output_gain, r, &y, Rational::one()).chain(row_terms(
+            &f.action_belief_gain,
+            r,
+            &mu,
+            -Rational::one(),
+        ));
         let (expr, _) = linear(terms);
         quote!(let #var = #expr;)
     });
@@ -443,9 +436,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                 #private::push_sample(&mut self.window, &y);
                 if self.filled < #w_ {
                     self.filled += 1;
-                    while self.order < #p_ && Self::WINDOW_LENS[self.order + 1] <= self.filled {
-                        self.order += 1;
-                    }
+                    self.order = #private::active_order(&Self::WINDOW_LENS, self.filled);
                 }
                 if self.order == #p_ {
                     self.differentiate_full();
@@ -547,6 +538,11 @@ pub fn emit(d: &Derived) -> TokenStream {
                 let mut sample = [0.0; #q_];
                 sample.copy_from_slice(&y[..#q_]);
                 #name::observe(self, sample);
+            }
+            fn observe_generalised(&mut self, y: &[f64], order: usize) {
+                self.order = if order < #p_ { order } else { #p_ };
+                self.filled = Self::WINDOW_LENS[self.order];
+                self.output.copy_from_slice(&y[..#qp_]);
             }
             fn update(&mut self) {
                 #name::update(self);

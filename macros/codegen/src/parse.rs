@@ -10,6 +10,7 @@
 //! ```
 
 use proc_macro2::{Span, TokenStream};
+use quote::ToTokens;
 use syn::parse::{Parse, ParseStream, Parser};
 use syn::punctuated::Punctuated;
 use syn::{braced, bracketed, Attribute, Ident, Token, Visibility};
@@ -22,8 +23,6 @@ pub struct Spec {
     pub vis: Visibility,
     /// Name of the generated type.
     pub name: Ident,
-    /// Span of the braces around the fields, for "missing key" errors.
-    pub body_span: Span,
     /// The fields in source order.
     pub fields: Vec<Field>,
 }
@@ -65,13 +64,46 @@ pub enum ListItem {
 }
 
 /// A number as written: its text (sign, digits, optional `/ denominator`)
-/// and where.
+/// and its tokens, so that errors underline all of it.
 #[derive(Clone)]
 pub struct Number {
     /// Normalised text, e.g. `-1/3`, `0.05`, `1e-3`.
     pub text: String,
-    /// Span of the whole number.
-    pub span: Span,
+    /// The tokens, from the sign to the last digit.
+    pub tokens: TokenStream,
+}
+
+/// Something an error can point at.
+pub trait Locate {
+    /// An error at this place.
+    fn error(&self, message: String) -> syn::Error;
+}
+
+impl Locate for Span {
+    fn error(&self, message: String) -> syn::Error {
+        syn::Error::new(*self, message)
+    }
+}
+
+impl Locate for &Number {
+    fn error(&self, message: String) -> syn::Error {
+        syn::Error::new_spanned(&self.tokens, message)
+    }
+}
+
+impl Locate for &Value {
+    fn error(&self, message: String) -> syn::Error {
+        match self {
+            Value::Number(n) => (&n).error(message),
+            other => syn::Error::new(other.span(), message),
+        }
+    }
+}
+
+impl Locate for &Attribute {
+    fn error(&self, message: String) -> syn::Error {
+        syn::Error::new_spanned(self, message)
+    }
 }
 
 impl Value {
@@ -81,7 +113,9 @@ impl Value {
             Value::Block { span, .. } => *span,
             Value::List(list) => list.span,
             Value::Ident(ident) => ident.span(),
-            Value::Number(number) => number.span,
+            Value::Number(number) => {
+                number.tokens.clone().into_iter().next().map_or_else(Span::call_site, |t| t.span())
+            }
         }
     }
 }
@@ -99,12 +133,12 @@ impl Parse for Spec {
             syn::Error::new(e.span(), "expected the name of the agent type, e.g. `pub PointMass { ... }`")
         })?;
         let content;
-        let brace = braced!(content in input);
+        braced!(content in input);
         let fields = parse_fields(&content)?;
         if !input.is_empty() {
             return Err(input.error("unexpected tokens after the agent definition: one agent per `activeinf!`"));
         }
-        Ok(Spec { attrs, vis, name, body_span: brace.span.join(), fields })
+        Ok(Spec { attrs, vis, name, fields })
     }
 }
 
@@ -115,7 +149,8 @@ fn parse_fields(input: ParseStream) -> syn::Result<Vec<Field>> {
 
 impl Parse for Field {
     fn parse(input: ParseStream) -> syn::Result<Self> {
-        let key: Ident = input.parse().map_err(|e| syn::Error::new(e.span(), "expected a key such as `sample_time`"))?;
+        let key: Ident =
+            input.parse().map_err(|e| syn::Error::new(e.span(), "expected a key such as `sample_time`"))?;
         input.parse::<Token![:]>().map_err(|e| syn::Error::new(e.span(), format!("expected `:` after `{key}`")))?;
         let value = parse_value(input)?;
         Ok(Field { key, value })
@@ -160,33 +195,46 @@ fn parse_list(input: ParseStream) -> syn::Result<List> {
 
 /// `-`? literal (`/` `-`? literal)?
 pub fn parse_number(input: ParseStream) -> syn::Result<Number> {
-    let start = input.span();
-    let mut text = parse_signed_literal(input)?;
-    let mut end = start;
+    let mut tokens = TokenStream::new();
+    let mut text = parse_signed_literal(input, &mut tokens)?;
     if input.peek(Token![/]) {
-        input.parse::<Token![/]>()?;
-        end = input.span();
+        let slash: Token![/] = input.parse()?;
+        slash.to_tokens(&mut tokens);
         text.push('/');
-        text.push_str(&parse_signed_literal(input)?);
+        text.push_str(&parse_signed_literal(input, &mut tokens)?);
     }
-    Ok(Number { text, span: start.join(end).unwrap_or(start) })
+    Ok(Number { text, tokens })
 }
 
-fn parse_signed_literal(input: ParseStream) -> syn::Result<String> {
+fn parse_signed_literal(input: ParseStream, tokens: &mut TokenStream) -> syn::Result<String> {
     let mut text = String::new();
     if input.peek(Token![-]) {
-        input.parse::<Token![-]>()?;
+        let minus: Token![-] = input.parse()?;
+        minus.to_tokens(tokens);
         text.push('-');
     }
-    let lookahead = input.lookahead1();
-    if lookahead.peek(syn::LitInt) {
+    if input.peek(syn::LitInt) {
         let lit: syn::LitInt = input.parse()?;
         reject_suffix(lit.suffix(), lit.span())?;
         text.push_str(lit.base10_digits());
-    } else if lookahead.peek(syn::LitFloat) {
+        lit.to_tokens(tokens);
+    } else if input.peek(syn::LitFloat) {
         let lit: syn::LitFloat = input.parse()?;
         reject_suffix(lit.suffix(), lit.span())?;
         text.push_str(lit.base10_digits());
+        lit.to_tokens(tokens);
+    } else if input.peek(syn::LitStr) {
+        let lit: syn::LitStr = input.parse()?;
+        return Err(syn::Error::new(
+            lit.span(),
+            format!("expected a number, found the string {lit:?}: remove the quotes", lit = lit.value()),
+        ));
+    } else if input.peek(Ident) {
+        let ident: Ident = input.parse()?;
+        return Err(syn::Error::new(
+            ident.span(),
+            format!("expected a number such as `0.05`, `-1` or `1/3`, found `{ident}`"),
+        ));
     } else {
         return Err(syn::Error::new(input.span(), "expected a number such as `0.05`, `-1` or `1/3`"));
     }

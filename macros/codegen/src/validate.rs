@@ -4,11 +4,11 @@
 use activeinf_runtime::exact::folding::{AgentModel, NoiseModel};
 use activeinf_runtime::exact::stencil::Stencil;
 use activeinf_runtime::exact::{parse_rational, Matrix, Rational};
-use num_traits::Signed;
+use num_traits::{Signed, Zero};
 use proc_macro2::Span;
 use syn::{Attribute, Ident, Visibility};
 
-use crate::parse::{Field, List, ListItem, Number, Spec, Value};
+use crate::parse::{Field, List, ListItem, Locate, Number, Spec, Value};
 
 /// Largest supported embedding order. Beyond it the entries of S⁻¹ grow like
 /// (2p−1)!!/(2s²)^p and the finite-difference gains like 2^p/h^p, so an f64
@@ -66,9 +66,9 @@ const RATE_KEYS: &[&str] = &["perception", "action"];
 pub struct Errors(Option<syn::Error>);
 
 impl Errors {
-    /// Adds an error at `span`.
-    pub fn push(&mut self, span: Span, message: impl std::fmt::Display) {
-        let error = syn::Error::new(span, message);
+    /// Adds an error at `place`.
+    pub fn push(&mut self, place: impl Locate, message: impl std::fmt::Display) {
+        let error = place.error(message.to_string());
         match &mut self.0 {
             Some(all) => all.combine(error),
             None => self.0 = Some(error),
@@ -90,22 +90,24 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
     for attr in &spec.attrs {
         if !attr.path().is_ident("doc") {
             errors.push(
-                syn::spanned::Spanned::span(attr),
+                attr,
                 "only doc comments are allowed on the agent; the generated type derives Debug and Clone itself",
             );
         }
     }
-    let top = Block::new(&spec.fields, TOP_KEYS, "agent", &mut errors);
+    let top = Block::new(&spec.fields, TOP_KEYS, "agent", spec.name.span(), &mut errors);
 
-    let plant = top.required("plant", spec.body_span, "the plant `{ A: [[..]], B: [[..]], C: [[..]] }`", &mut errors);
-    let plant = plant.and_then(|v| block_fields(v, &mut errors)).map(|f| Block::new(f, PLANT_KEYS, "plant", &mut errors));
+    let plant = top.required("plant", "the plant `{ A: [[..]], B: [[..]], C: [[..]] }`", &mut errors);
+    let plant = plant
+        .and_then(|v| block_fields(v, &mut errors).map(|f| (f, v.span())))
+        .map(|(f, place)| Block::new(f, PLANT_KEYS, "plant", place, &mut errors));
     let matrix = |key: &str, errors: &mut Errors| -> Option<(Matrix, Span)> {
         let block = plant.as_ref()?;
         let value = if key == "D" {
             block.get(key)?
         } else {
             let what = format!("the {key} matrix, e.g. `{key}: [[1]]`");
-            block.required(key, block.span.unwrap_or(spec.body_span), &what, errors)?
+            block.required(key, &what, errors)?
         };
         exact_matrix(value, key, errors).map(|m| (m, value.span()))
     };
@@ -115,7 +117,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
     let d = matrix("D", &mut errors);
 
     let order = top
-        .required("embedding_order", spec.body_span, "the embedding order p, e.g. `embedding_order: 3`", &mut errors)
+        .required("embedding_order", "the embedding order p, e.g. `embedding_order: 3`", &mut errors)
         .and_then(|v| small_integer(v, "embedding_order", 0, MAX_ORDER, ORDER_CAP_REASON, &mut errors));
     let accuracy = match top.get("accuracy") {
         Some(v) => small_integer(v, "accuracy", 1, MAX_ACCURACY, ACCURACY_REASON, &mut errors),
@@ -125,37 +127,44 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         Some(Value::Ident(ident)) => match ident.to_string().parse::<Stencil>() {
             Ok(s) if ident != "b" && ident != "c" && ident != "f" => Some(s),
             _ => {
-                let hint = suggestion(&ident.to_string(), &["backward", "central", "forward"]);
-                errors.push(ident.span(), format!("unknown stencil `{ident}`: expected `backward`, `central` or `forward`{hint}"));
+                let hint = closest(&ident.to_string(), &["backward", "central", "forward"])
+                    .map_or(String::new(), |k| format!("; did you mean `{k}`?"));
+                errors.push(
+                    ident.span(),
+                    format!("unknown stencil `{ident}`: expected `backward`, `central` or `forward`{hint}"),
+                );
                 None
             }
         },
         Some(other) => {
-            errors.push(other.span(), "expected a stencil name: `backward`, `central` or `forward`");
+            errors.push(other, "expected a stencil name: `backward`, `central` or `forward`");
             None
         }
         None => Some(Stencil::Backward),
     };
     let sample_time = top
-        .required("sample_time", spec.body_span, "the sample time h in seconds, e.g. `sample_time: 0.001`", &mut errors)
+        .required("sample_time", "the sample time h in seconds, e.g. `sample_time: 0.001`", &mut errors)
         .and_then(|v| positive_number(v, "sample_time", "the sample time", &mut errors));
 
     let states = a.as_ref().map(|(m, _)| m.rows());
     let outputs = c.as_ref().map(|(m, _)| m.rows());
-    let process = noise(&top, "process_noise", states, "state", spec.body_span, &mut errors);
-    let observation = noise(&top, "observation_noise", outputs, "output", spec.body_span, &mut errors);
+    let process = noise(&top, "process_noise", states, "state", &mut errors);
+    let observation = noise(&top, "observation_noise", outputs, "output", &mut errors);
 
     let rates = top
-        .required("learning_rate", spec.body_span, "the default learning rates `{ perception: 0.2, action: 0.1 }`", &mut errors)
-        .and_then(|v| block_fields(v, &mut errors))
-        .map(|f| Block::new(f, RATE_KEYS, "learning_rate", &mut errors));
+        .required("learning_rate", "the default learning rates `{ perception: 0.2, action: 0.1 }`", &mut errors)
+        .and_then(|v| block_fields(v, &mut errors).map(|f| (f, v.span())))
+        .map(|(f, place)| Block::new(f, RATE_KEYS, "learning_rate", place, &mut errors));
     let rate = |key: &str, errors: &mut Errors| {
         let block = rates.as_ref()?;
         let what = format!("the {key} learning rate, e.g. `{key}: 0.1`");
-        let value = block.required(key, block.span.unwrap_or(spec.body_span), &what, errors)?;
+        let value = block.required(key, &what, errors)?;
         let q = number(value, key, errors)?;
         if q.is_negative() {
-            errors.push(value.span(), format!("the {key} learning rate must not be negative"));
+            errors.push(
+                value,
+                format!("the {key} learning rate must not be negative: got {}; use a value ≥ 0", text_of(value)),
+            );
             return None;
         }
         Some(q)
@@ -209,36 +218,48 @@ const ACCURACY_REASON: &str = "longer windows only add lag and round-off";
 /// The fields of one `{ ... }` level, with duplicate and unknown keys reported.
 struct Block<'a> {
     fields: Vec<&'a Field>,
-    span: Option<Span>,
+    /// Where "missing key" errors point: the block's braces (or, at the top
+    /// level, the agent's name).
+    place: Span,
+    /// Known keys that an unknown key was taken for: not reported missing again.
+    suggested: Vec<&'static str>,
 }
 
 impl<'a> Block<'a> {
-    fn new(fields: &'a [Field], known: &[&str], level: &str, errors: &mut Errors) -> Self {
+    fn new(fields: &'a [Field], known: &[&'static str], level: &str, place: Span, errors: &mut Errors) -> Self {
         let mut kept: Vec<&Field> = Vec::new();
+        let mut suggested = Vec::new();
         for field in fields {
             let key = field.key.to_string();
             if !known.contains(&key.as_str()) {
-                let hint = suggestion(&key, known);
-                let hint = if hint.is_empty() { format!("; known keys: {}", quoted(known)) } else { hint };
-                errors.push(field.key.span(), format!("unknown key `{key}` in {level}{hint}"));
-            } else if kept.iter().any(|f| f.key == field.key) {
+                match closest(&key, known) {
+                    Some(k) => {
+                        errors.push(field.key.span(), format!("unknown key `{key}` in {level}; did you mean `{k}`?"));
+                        suggested.push(k);
+                    }
+                    None => errors.push(
+                        field.key.span(),
+                        format!("unknown key `{key}` in {level}; known keys: {}", quoted(known)),
+                    ),
+                }
+            } else if let Some(first) = kept.iter().find(|f| f.key == field.key) {
                 errors.push(field.key.span(), format!("duplicate key `{key}`: give each key once"));
+                errors.push(first.key.span(), format!("`{key}` is first given here"));
             } else {
                 kept.push(field);
             }
         }
-        let span = fields.first().map(|f| f.key.span());
-        Block { fields: kept, span }
+        Block { fields: kept, place, suggested }
     }
 
     fn get(&self, key: &str) -> Option<&'a Value> {
         self.fields.iter().find(|f| f.key == key).map(|f| &f.value)
     }
 
-    fn required(&self, key: &str, span: Span, what: &str, errors: &mut Errors) -> Option<&'a Value> {
+    fn required(&self, key: &str, what: &str, errors: &mut Errors) -> Option<&'a Value> {
         let value = self.get(key);
-        if value.is_none() {
-            errors.push(span, format!("missing key `{key}`: {what}"));
+        if value.is_none() && !self.suggested.contains(&key) {
+            errors.push(self.place, format!("missing key `{key}`: {what}"));
         }
         value
     }
@@ -248,7 +269,7 @@ fn block_fields<'a>(value: &'a Value, errors: &mut Errors) -> Option<&'a [Field]
     match value {
         Value::Block { fields, .. } => Some(fields),
         other => {
-            errors.push(other.span(), "expected a block `{ key: value, ... }`");
+            errors.push(other, "expected a block `{ key: value, ... }`");
             None
         }
     }
@@ -259,26 +280,24 @@ fn noise(
     key: &str,
     channels: Option<usize>,
     channel_name: &str,
-    body: Span,
     errors: &mut Errors,
 ) -> Option<NoiseModel> {
     let what = "its parameters `{ sigma: [0.05], smoothness: 0.1 }`";
-    let value = top.required(key, body, what, errors)?;
+    let value = top.required(key, what, errors)?;
     let fields = block_fields(value, errors)?;
-    let block = Block::new(fields, NOISE_KEYS, key, errors);
-    let inner = block.span.unwrap_or(value.span());
-    let sigma_value = block.required("sigma", inner, "one standard deviation per channel, e.g. `sigma: [0.05]`", errors);
-    let smoothness_value = block.required("smoothness", inner, "the kernel width s, e.g. `smoothness: 0.1`", errors);
+    let block = Block::new(fields, NOISE_KEYS, key, value.span(), errors);
+    let sigma_value = block.required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors);
+    let smoothness_value = block.required("smoothness", "the kernel width s, e.g. `smoothness: 0.1`", errors);
     let smoothness = smoothness_value.and_then(|v| positive_number(v, "smoothness", "the smoothness s", errors));
     let sigma = sigma_value.and_then(|v| {
         let list = match v {
             Value::List(list) if list.items.iter().all(|i| matches!(i, ListItem::Number(_))) => list,
             Value::Number(_) => {
-                errors.push(v.span(), "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`");
+                errors.push(v, "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`");
                 return None;
             }
             other => {
-                errors.push(other.span(), "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`");
+                errors.push(other, "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`");
                 return None;
             }
         };
@@ -287,7 +306,7 @@ fn noise(
             if let ListItem::Number(n) = item {
                 let q = exact(n, errors)?;
                 if !q.is_positive() {
-                    errors.push(n.span, format!("σ must be positive (it is a standard deviation): got {}", n.text));
+                    errors.push(n, format!("σ must be positive (it is a standard deviation): got {}", n.text));
                     return None;
                 }
                 values.push(q);
@@ -298,7 +317,10 @@ fn noise(
                 let plural = if expected == 1 { "" } else { "s" };
                 errors.push(
                     list.span,
-                    format!("{key}.sigma needs one σ per {channel_name}: expected {expected} value{plural}, found {}", values.len()),
+                    format!(
+                        "{key}.sigma needs one σ per {channel_name}: expected {expected} value{plural}, found {}",
+                        values.len()
+                    ),
                 );
                 return None;
             }
@@ -350,7 +372,13 @@ fn check_shapes(
         if d.rows() != c.rows() || d.cols() != b.cols() {
             errors.push(
                 *span,
-                format!("D must be q × l = {} × {} (outputs of C × inputs of B): it is {} × {}", c.rows(), b.cols(), d.rows(), d.cols()),
+                format!(
+                    "D must be q × l = {} × {} (outputs of C × inputs of B): it is {} × {}",
+                    c.rows(),
+                    b.cols(),
+                    d.rows(),
+                    d.cols()
+                ),
             );
         }
     }
@@ -367,7 +395,7 @@ fn exact_matrix(value: &Value, name: &str, errors: &mut Errors) -> Option<Matrix
     let list: &List = match value {
         Value::List(list) => list,
         other => {
-            errors.push(other.span(), format!("expected {name} as a matrix of rows, e.g. `{name}: [[-1, 0], [0, -2]]`"));
+            errors.push(other, format!("expected {name} as a matrix of rows, e.g. `{name}: [[-1, 0], [0, -2]]`"));
             return None;
         }
     };
@@ -382,7 +410,7 @@ fn exact_matrix(value: &Value, name: &str, errors: &mut Errors) -> Option<Matrix
         let (span, entries) = match item {
             ListItem::Row { span, entries } => (*span, entries),
             ListItem::Number(n) => {
-                errors.push(n.span, format!("{name} must be a list of rows: write `[[{}]]`, not `[{}]`", n.text, n.text));
+                errors.push(n, format!("{name} must be a list of rows: write `[[{}]]`, not `[{}]`", n.text, n.text));
                 return None;
             }
         };
@@ -394,7 +422,15 @@ fn exact_matrix(value: &Value, name: &str, errors: &mut Errors) -> Option<Matrix
         match width {
             None => width = Some(entries.len()),
             Some(w) if w != entries.len() => {
-                errors.push(span, format!("row {} of {name} has {} entries but row 1 has {w}: rows must have equal length", index + 1, entries.len()));
+                let found = entries.len();
+                let noun = if found == 1 { "entry" } else { "entries" };
+                errors.push(
+                    span,
+                    format!(
+                        "row {} of {name} has {found} {noun} but row 1 has {w}: rows must have equal length",
+                        index + 1
+                    ),
+                );
                 ok = false;
                 continue;
             }
@@ -412,12 +448,16 @@ fn exact_matrix(value: &Value, name: &str, errors: &mut Errors) -> Option<Matrix
 fn exact(n: &Number, errors: &mut Errors) -> Option<Rational> {
     match parse_rational(&n.text) {
         Ok(q) if !activeinf_runtime::exact::to_f64(&q).is_finite() => {
-            errors.push(n.span, format!("{} is beyond the range of f64", n.text));
+            errors.push(n, format!("{} is beyond the range of f64 (about ±1.8e308)", n.text));
+            None
+        }
+        Ok(q) if !q.is_zero() && activeinf_runtime::exact::to_f64(&q) == 0.0 => {
+            errors.push(n, format!("{} is too small for f64 (it would round to zero); rescale the model", n.text));
             None
         }
         Ok(q) => Some(q),
         Err(e) => {
-            errors.push(n.span, e);
+            errors.push(n, e);
             None
         }
     }
@@ -427,7 +467,7 @@ fn number(value: &Value, key: &str, errors: &mut Errors) -> Option<Rational> {
     match value {
         Value::Number(n) => exact(n, errors),
         other => {
-            errors.push(other.span(), format!("expected a number for `{key}`, e.g. `{key}: 0.1`"));
+            errors.push(other, format!("expected a number for `{key}`, e.g. `{key}: 0.1`"));
             None
         }
     }
@@ -438,7 +478,7 @@ fn positive_number(value: &Value, key: &str, what: &str, errors: &mut Errors) ->
     if q.is_positive() {
         Some(q)
     } else {
-        errors.push(value.span(), format!("{what} must be positive: got {}", text_of(value)));
+        errors.push(value, format!("{what} must be positive: got {}", text_of(value)));
         None
     }
 }
@@ -446,19 +486,19 @@ fn positive_number(value: &Value, key: &str, what: &str, errors: &mut Errors) ->
 fn small_integer(value: &Value, key: &str, min: usize, max: usize, reason: &str, errors: &mut Errors) -> Option<usize> {
     let q = number(value, key, errors)?;
     if !q.is_integer() || q.is_negative() {
-        errors.push(value.span(), format!("`{key}` must be a whole number from {min} to {max}: got {}", text_of(value)));
+        errors.push(value, format!("`{key}` must be a whole number from {min} to {max}: got {}", text_of(value)));
         return None;
     }
     let v: Option<usize> = q.to_integer().try_into().ok();
     match v {
         Some(v) if v < min => {
             let why = if key == "accuracy" { " (the error of the finite differences is O(h^o))" } else { "" };
-            errors.push(value.span(), format!("`{key}` must be at least {min}{why}: got {v}"));
+            errors.push(value, format!("`{key}` must be at least {min}{why}: got {v}"));
             None
         }
         Some(v) if v <= max => Some(v),
         _ => {
-            errors.push(value.span(), format!("`{key}` {} exceeds the supported maximum {max}: {reason}", text_of(value)));
+            errors.push(value, format!("`{key}` {} exceeds the supported maximum {max}: {reason}", text_of(value)));
             None
         }
     }
@@ -476,12 +516,12 @@ fn quoted(keys: &[&str]) -> String {
     keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")
 }
 
-/// `"; did you mean `x`?"` for the closest known word, if it is close.
-fn suggestion(word: &str, known: &[&str]) -> String {
+/// The known word closest to `word`, if it is close.
+fn closest(word: &str, known: &[&'static str]) -> Option<&'static str> {
     let best = known.iter().map(|k| (edit_distance(&word.to_lowercase(), &k.to_lowercase()), *k)).min();
     match best {
-        Some((distance, k)) if distance <= 1.max(k.len() / 3) => format!("; did you mean `{k}`?"),
-        _ => String::new(),
+        Some((distance, k)) if distance <= 1.max(k.len() / 3) => Some(k),
+        _ => None,
     }
 }
 
@@ -499,16 +539,15 @@ fn edit_distance(a: &str, b: &str) -> usize {
     previous[b.len()]
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn suggestions_are_close_words_only() {
-        assert_eq!(suggestion("embeding_order", TOP_KEYS), "; did you mean `embedding_order`?");
-        assert_eq!(suggestion("sigmas", NOISE_KEYS), "; did you mean `sigma`?");
-        assert_eq!(suggestion("zzz", TOP_KEYS), "");
+        assert_eq!(closest("embeding_order", TOP_KEYS), Some("embedding_order"));
+        assert_eq!(closest("sigmas", NOISE_KEYS), Some("sigma"));
+        assert_eq!(closest("zzz", TOP_KEYS), None);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }

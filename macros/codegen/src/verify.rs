@@ -7,7 +7,9 @@ use activeinf_runtime::exact::{format_rational, to_f64, Matrix, Rational};
 use num_bigint::BigInt;
 use num_traits::{One, Zero};
 
-use crate::derive::{Derived, OrderDerived};
+use activeinf_runtime::exact::orders::{ExactOrder, TABLE_NAMES};
+
+use crate::derive::Derived;
 
 /// A failed obligation.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -29,7 +31,7 @@ pub fn verify(derived: &Derived) -> syn::Result<()> {
 }
 
 fn verify_order(
-    order: &OrderDerived,
+    order: &ExactOrder,
     model: &activeinf_runtime::exact::folding::AgentModel,
     h: &Rational,
 ) -> Result<(), Violation> {
@@ -39,7 +41,11 @@ fn verify_order(
         return Err(Violation("the emitted difference matrix is not E ⊗ I_q of the verified stencil".into()));
     }
     let k = order.order;
-    inverse_identity("process", &temporal_covariance(k, &model.process.smoothness), &order.folded.process_temporal_precision)?;
+    inverse_identity(
+        "process",
+        &temporal_covariance(k, &model.process.smoothness),
+        &order.folded.process_temporal_precision,
+    )?;
     inverse_identity(
         "observation",
         &temporal_covariance(k, &model.observation.smoothness),
@@ -50,16 +56,16 @@ fn verify_order(
 }
 
 /// Every constant that will be emitted is a finite f64 once rounded.
-pub fn representable(order: &OrderDerived) -> Result<(), Violation> {
-    let named = crate::emit::TABLE_NAMES.iter().zip(crate::emit::order_matrices(order));
+pub fn representable(order: &ExactOrder) -> Result<(), Violation> {
+    let named = TABLE_NAMES.iter().zip(order.tables());
     let all = named.chain(std::iter::once((&"forward_model", &order.folded.forward.matrix)));
     for (name, m) in all {
         for (r, row) in m.row_iter().enumerate() {
             for (c, v) in row.iter().enumerate() {
                 if !to_f64(v).is_finite() {
                     return Err(Violation(format!(
-                        "{name}[{r}][{c}] = {} is beyond the range of f64 (choose a larger sample time or smoothness, \
-                         or a smaller embedding order)",
+                        "{name}[{r}][{c}] = {} is beyond the range of f64: rescale the model (sample time, smoothness, \
+                         σ or plant entries) or lower the embedding order",
                         abbreviated(v)
                     )));
                 }
@@ -119,7 +125,7 @@ pub fn inverse_identity(which: &str, covariance: &Matrix, precision: &Matrix) ->
 /// and block `(d, k)` of G̃ equals `C M_{k−d+1}` (plus D on the diagonal)
 /// above the diagonal and zero below it.
 pub fn steady_state_relations(
-    order: &OrderDerived,
+    order: &ExactOrder,
     model: &activeinf_runtime::exact::folding::AgentModel,
 ) -> Result<(), Violation> {
     let forward = &order.folded.forward;

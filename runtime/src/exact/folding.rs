@@ -219,8 +219,10 @@ impl FoldedAgent {
     pub fn free_energy(&self, belief: &[Rational], output: &[Rational], prior: &[Rational]) -> Rational {
         let eps_mu: Vec<Rational> = self.model_error.mul_vec(belief).iter().zip(prior).map(|(a, b)| a - b).collect();
         let eps_y: Vec<Rational> = output.iter().zip(self.output.mul_vec(belief)).map(|(a, b)| a - b).collect();
-        let quad = |m: &Matrix, v: &[Rational]| m.mul_vec(v).iter().zip(v).fold(Rational::zero(), |acc, (a, b)| acc + a * b);
-        (quad(&self.process_precision, &eps_mu) + quad(&self.observation_precision, &eps_y)) / Rational::from_integer(2.into())
+        let quad =
+            |m: &Matrix, v: &[Rational]| m.mul_vec(v).iter().zip(v).fold(Rational::zero(), |acc, (a, b)| acc + a * b);
+        (quad(&self.process_precision, &eps_mu) + quad(&self.observation_precision, &eps_y))
+            / Rational::from_integer(2.into())
     }
 }
 
@@ -258,7 +260,9 @@ mod tests {
     #[test]
     fn folding_equals_dense_products() {
         let mut seed = 0x1234_5678_9abc_def1;
-        for (n, q, l, p, ft) in [(1, 1, 1, 3, false), (2, 1, 1, 2, true), (3, 2, 2, 3, false), (2, 3, 1, 4, true), (4, 2, 3, 1, false)] {
+        for (n, q, l, p, ft) in
+            [(1, 1, 1, 3, false), (2, 1, 1, 2, true), (3, 2, 2, 3, false), (2, 3, 1, 4, true), (4, 2, 3, 1, false)]
+        {
             let m = random_model(&mut seed, n, q, l, p, ft);
             let f = m.fold().unwrap();
             let dense_a = Matrix::identity(p + 1).kron(&m.a);
@@ -267,7 +271,8 @@ mod tests {
             let pw = f.process_precision.clone();
             let pz = f.observation_precision.clone();
             let g = &f.forward.matrix;
-            let expect_k = model_error.transpose().mul(&pw).mul(&model_error).add(&c_tilde.transpose().mul(&pz).mul(&c_tilde));
+            let expect_k =
+                model_error.transpose().mul(&pw).mul(&model_error).add(&c_tilde.transpose().mul(&pz).mul(&c_tilde));
             assert_eq!(f.belief_gain, expect_k);
             assert_eq!(f.prior_gain, model_error.transpose().mul(&pw));
             assert_eq!(f.output_gain, c_tilde.transpose().mul(&pz));
@@ -282,7 +287,15 @@ mod tests {
         // Point mass, p = 3, μ_ref = [2, 0, 0, 0]: ξ = (D − Ã) μ_ref = [2, 0, 0, 0] (section 5.4.1).
         let one = |x: i64| Matrix::from_rows(alloc::vec![alloc::vec![r(x, 1)]]);
         let noise = NoiseModel { sigma: alloc::vec![r(1, 20)], smoothness: r(1, 10) };
-        let m = AgentModel { a: one(-1), b: one(1), c: one(1), d: None, order: 3, process: noise.clone(), observation: noise };
+        let m = AgentModel {
+            a: one(-1),
+            b: one(1),
+            c: one(1),
+            d: None,
+            order: 3,
+            process: noise.clone(),
+            observation: noise,
+        };
         let f = m.fold().unwrap();
         let reference = [r(2, 1), r(0, 1), r(0, 1), r(0, 1)];
         assert_eq!(f.prior(&reference), alloc::vec![r(2, 1), r(0, 1), r(0, 1), r(0, 1)]);
@@ -290,6 +303,9 @@ mod tests {
         assert_eq!(f.free_energy(&reference, &reference, &f.prior(&reference)), r(0, 1));
         // With μ = 0, ỹ = 0: F = ½ ξᵀ Π_w ξ = ½ · 2² · S⁻¹[0][0] / σ².
         let zero = [r(0, 1), r(0, 1), r(0, 1), r(0, 1)];
-        assert_eq!(f.free_energy(&zero, &zero, &f.prior(&reference)), r(800, 1) * &f.process_temporal_precision[(0, 0)]);
+        assert_eq!(
+            f.free_energy(&zero, &zero, &f.prior(&reference)),
+            r(800, 1) * &f.process_temporal_precision[(0, 0)]
+        );
     }
 }

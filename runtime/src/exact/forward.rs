@@ -28,7 +28,13 @@ pub struct ForwardModel {
 
 /// Builds G̃ for embedding order `p`. Fails if `A` is singular: the forward
 /// model is a steady-state relation and needs `A⁻¹`.
-pub fn forward_model(a: &Matrix, b: &Matrix, c: &Matrix, d: Option<&Matrix>, p: usize) -> Result<ForwardModel, SingularMatrix> {
+pub fn forward_model(
+    a: &Matrix,
+    b: &Matrix,
+    c: &Matrix,
+    d: Option<&Matrix>,
+    p: usize,
+) -> Result<ForwardModel, SingularMatrix> {
     let a_inverse = a.inverse()?;
     let (q, l) = (c.rows(), b.cols());
     let mut state_gains = Vec::with_capacity(p + 1);

@@ -123,7 +123,9 @@ impl Matrix {
     pub fn mul_vec(&self, x: &[Rational]) -> Vec<Rational> {
         assert_eq!(self.cols, x.len(), "vector length differs");
         self.row_iter()
-            .map(|row| row.iter().zip(x).filter(|(a, _)| !a.is_zero()).fold(Rational::zero(), |acc, (a, b)| acc + a * b))
+            .map(|row| {
+                row.iter().zip(x).filter(|(a, _)| !a.is_zero()).fold(Rational::zero(), |acc, (a, b)| acc + a * b)
+            })
             .collect()
     }
 
@@ -139,7 +141,11 @@ impl Matrix {
 
     fn zip_with(&self, rhs: &Matrix, f: impl Fn(&Rational, &Rational) -> Rational) -> Self {
         assert_eq!((self.rows, self.cols), (rhs.rows, rhs.cols), "shapes differ");
-        Matrix { rows: self.rows, cols: self.cols, data: self.data.iter().zip(&rhs.data).map(|(a, b)| f(a, b)).collect() }
+        Matrix {
+            rows: self.rows,
+            cols: self.cols,
+            data: self.data.iter().zip(&rhs.data).map(|(a, b)| f(a, b)).collect(),
+        }
     }
 
     /// Every entry times `k`.

@@ -11,6 +11,7 @@
 //! | [`covariance`] | temporal covariance S (eq. 3.11–3.12), generalised precision (eq. 3.14) |
 //! | [`forward`] | generalised forward model G̃ (eq. 5.6–5.7) |
 //! | [`folding`] | shift D, Ã, C̃, prior ξ, folded updates of eq. 5.4–5.5, free energy (eq. 5.3) |
+//! | [`orders`] | the matrices of every warm-up order `0..=p` of the on-line agent |
 
 mod matrix;
 mod number;
@@ -18,6 +19,7 @@ mod number;
 pub mod covariance;
 pub mod folding;
 pub mod forward;
+pub mod orders;
 pub mod stencil;
 
 pub use matrix::{Matrix, SingularMatrix};

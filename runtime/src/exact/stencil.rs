@@ -274,7 +274,10 @@ mod tests {
         );
         // Third derivative, d + o = 4 even, so one more sample: (−1, 2, 0, −2, 1)/2.
         assert_eq!(Stencil::Central.offsets(3, 1), vec![-2, -1, 0, 1, 2]);
-        assert_eq!(derivative_weights(&Stencil::Central.offsets(3, 1), 3), vec![r(-1, 2), r(1, 1), r(0, 1), r(-1, 1), r(1, 2)]);
+        assert_eq!(
+            derivative_weights(&Stencil::Central.offsets(3, 1), 3),
+            vec![r(-1, 2), r(1, 1), r(0, 1), r(-1, 1), r(1, 2)]
+        );
     }
 
     #[test]

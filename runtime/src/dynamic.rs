@@ -1,0 +1,299 @@
+//! The run-time-parameter agent: the same agent the `activeinf!` macro
+//! generates, built at run time from the shared exact algebra, for parameter
+//! sweeps and configuration files.
+//!
+//! Construction derives every matrix exactly (as the macro does at compile
+//! time) and rounds each entry once. Stepping uses the sparse table path of
+//! [`crate::sparse::OrderTables`] at every order, the same code the
+//! generated agents run while their window fills; generated agents differ
+//! only in running the full order as unrolled straight-line code.
+
+use alloc::string::String;
+use alloc::vec;
+use alloc::vec::Vec;
+use core::fmt;
+
+use crate::agent::{Agent, Dimensions, LearningRates};
+use crate::exact::folding::AgentModel;
+use crate::exact::orders::{derive_orders, ExactOrder};
+use crate::exact::stencil::Stencil;
+use crate::exact::{to_f64, Matrix, Rational};
+use crate::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
+
+/// Everything that defines a run-time agent, in exact numbers.
+#[derive(Debug, Clone)]
+pub struct AgentConfig {
+    /// Plant model, embedding order and noise.
+    pub model: AgentModel,
+    /// Finite-difference stencil.
+    pub stencil: Stencil,
+    /// Accuracy order o ≥ 1.
+    pub accuracy: usize,
+    /// Sample time h > 0.
+    pub sample_time: Rational,
+    /// Learning rates.
+    pub rates: LearningRates,
+}
+
+/// Why an [`AgentConfig`] cannot make an agent.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ConfigError(pub String);
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for ConfigError {}
+
+/// A sparse matrix that owns its storage.
+#[derive(Debug, Clone)]
+struct OwnedSparse {
+    rows: usize,
+    cols: usize,
+    row_starts: Vec<u32>,
+    columns: Vec<u32>,
+    values: Vec<f64>,
+}
+
+impl OwnedSparse {
+    fn from_exact(m: &Matrix) -> Self {
+        let mut row_starts = vec![0u32];
+        let (mut columns, mut values) = (Vec::new(), Vec::new());
+        for row in m.row_iter() {
+            for (j, v) in row.iter().enumerate() {
+                if !num_traits::Zero::is_zero(v) {
+                    columns.push(j as u32);
+                    values.push(to_f64(v));
+                }
+            }
+            row_starts.push(columns.len() as u32);
+        }
+        OwnedSparse { rows: m.rows(), cols: m.cols(), row_starts, columns, values }
+    }
+
+    fn view(&self) -> SparseMatrix<'_> {
+        SparseMatrix {
+            rows: self.rows,
+            cols: self.cols,
+            row_starts: &self.row_starts,
+            columns: &self.columns,
+            values: &self.values,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+struct OwnedTables {
+    order: usize,
+    window_len: usize,
+    tables: [OwnedSparse; 10],
+}
+
+impl OwnedTables {
+    fn from_exact(order: &ExactOrder) -> Self {
+        OwnedTables {
+            order: order.order,
+            window_len: order.stencil.window_len(),
+            tables: order.tables().map(OwnedSparse::from_exact),
+        }
+    }
+
+    fn view(&self) -> OrderTables<'_> {
+        let t = &self.tables;
+        OrderTables {
+            order: self.order,
+            window_len: self.window_len,
+            difference: t[0].view(),
+            belief_gain: t[1].view(),
+            prior_gain: t[2].view(),
+            output_gain: t[3].view(),
+            action_output_gain: t[4].view(),
+            action_belief_gain: t[5].view(),
+            model_error: t[6].view(),
+            output: t[7].view(),
+            process_precision: t[8].view(),
+            observation_precision: t[9].view(),
+        }
+    }
+}
+
+/// An Active Inference agent whose parameters are chosen at run time.
+#[derive(Debug, Clone)]
+pub struct RuntimeAgent {
+    dimensions: Dimensions,
+    sample_time: f64,
+    rates: LearningRates,
+    orders: Vec<OwnedTables>,
+    window_lens: Vec<usize>,
+    window: Vec<f64>,
+    filled: usize,
+    order: usize,
+    belief: Vec<f64>,
+    output: Vec<f64>,
+    action: Vec<f64>,
+    reference: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl RuntimeAgent {
+    /// Derives the agent's matrices exactly and rounds them. The reference
+    /// is `[set_point, 0, …]`; see [`RuntimeAgent::set_reference`].
+    pub fn new(config: &AgentConfig, set_point: &[f64]) -> Result<Self, ConfigError> {
+        let model = &config.model;
+        let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
+        check_shapes(model)?;
+        if config.accuracy == 0 {
+            return Err(ConfigError("the accuracy order must be at least 1".into()));
+        }
+        if set_point.len() != n {
+            return Err(ConfigError(alloc::format!(
+                "the set point needs {n} values (one per state), got {}",
+                set_point.len()
+            )));
+        }
+        let exact = derive_orders(model, config.stencil, config.accuracy, &config.sample_time)
+            .map_err(|_| ConfigError("A is singular (the forward model needs A⁻¹) or a σ is zero".into()))?;
+        let orders: Vec<OwnedTables> = exact.iter().map(OwnedTables::from_exact).collect();
+        let window_lens: Vec<usize> = orders.iter().map(|o| o.window_len).collect();
+        let w = window_lens[p];
+        let np = n * (p + 1);
+        let mut reference = vec![0.0; np];
+        reference[..n].copy_from_slice(set_point);
+        Ok(RuntimeAgent {
+            dimensions: Dimensions { states: n, outputs: q, inputs: l, order: p, window_len: w },
+            sample_time: to_f64(&config.sample_time),
+            rates: config.rates,
+            orders,
+            window_lens,
+            window: vec![0.0; q * w],
+            filled: 0,
+            order: 0,
+            belief: vec![0.0; np],
+            output: vec![0.0; q * (p + 1)],
+            action: vec![0.0; l * (p + 1)],
+            reference,
+            scratch: vec![0.0; 2 * np + (l * (p + 1)).max(q * (p + 1))],
+        })
+    }
+
+    /// Changes the generalised reference μ̃_ref (length `n(p+1)`).
+    pub fn set_reference(&mut self, reference: &[f64]) {
+        self.reference.copy_from_slice(reference);
+    }
+
+    /// Sets the zeroth order of the belief (as listing B.9 does with x₀).
+    pub fn set_initial_belief(&mut self, state: &[f64]) {
+        let n = self.dimensions.states;
+        self.belief[..n].copy_from_slice(state);
+    }
+
+    /// Sets the zeroth order of the action.
+    pub fn set_initial_action(&mut self, action: &[f64]) {
+        let l = self.dimensions.inputs;
+        self.action[..l].copy_from_slice(action);
+    }
+
+    /// The sample time h the agent integrates with.
+    pub fn sample_time(&self) -> f64 {
+        self.sample_time
+    }
+}
+
+fn check_shapes(model: &AgentModel) -> Result<(), ConfigError> {
+    let n = model.a.rows();
+    let bad = |what: &str| Err(ConfigError(String::from(what)));
+    if model.a.cols() != n || n == 0 {
+        return bad("A must be square and non-empty");
+    }
+    if model.b.rows() != n {
+        return bad("B must have one row per state of A");
+    }
+    if model.c.cols() != n {
+        return bad("C must have one column per state of A");
+    }
+    if let Some(d) = &model.d {
+        if d.rows() != model.c.rows() || d.cols() != model.b.cols() {
+            return bad("D must have one row per output of C and one column per input of B");
+        }
+    }
+    if model.process.sigma.len() != n || model.observation.sigma.len() != model.c.rows() {
+        return bad("give one process σ per state and one observation σ per output");
+    }
+    Ok(())
+}
+
+impl Agent for RuntimeAgent {
+    fn dimensions(&self) -> Dimensions {
+        self.dimensions
+    }
+
+    fn observe(&mut self, y: &[f64]) {
+        let q = self.dimensions.outputs;
+        push_sample(&mut self.window, &y[..q]);
+        if self.filled < self.dimensions.window_len {
+            self.filled += 1;
+            self.order = active_order(&self.window_lens, self.filled);
+        }
+        self.orders[self.order].view().differentiate(&self.window, q, &mut self.output);
+    }
+
+    fn observe_generalised(&mut self, y: &[f64], order: usize) {
+        self.order = order.min(self.dimensions.order);
+        self.filled = self.window_lens[self.order];
+        let len = self.output.len();
+        self.output.copy_from_slice(&y[..len]);
+    }
+
+    fn update(&mut self) {
+        let state = AgentState {
+            states: self.dimensions.states,
+            inputs: self.dimensions.inputs,
+            belief: &mut self.belief,
+            action: &mut self.action,
+            output: &self.output,
+            reference: &self.reference,
+            scratch: &mut self.scratch,
+        };
+        self.orders[self.order].view().update(state, self.rates, self.sample_time);
+    }
+
+    fn belief(&self) -> &[f64] {
+        &self.belief
+    }
+
+    fn generalised_output(&self) -> &[f64] {
+        &self.output
+    }
+
+    fn generalised_action(&self) -> &[f64] {
+        &self.action
+    }
+
+    fn free_energy(&self) -> f64 {
+        let d = self.dimensions;
+        let mut scratch = vec![0.0; (d.states + d.outputs) * (d.order + 1)];
+        self.orders[self.order].view().free_energy(
+            &self.belief,
+            &self.output,
+            &self.reference,
+            d.states,
+            d.outputs,
+            &mut scratch,
+        )
+    }
+
+    fn active_order(&self) -> usize {
+        self.order
+    }
+
+    fn learning_rates(&self) -> LearningRates {
+        self.rates
+    }
+
+    fn set_learning_rates(&mut self, rates: LearningRates) {
+        self.rates = rates;
+    }
+}

@@ -1,0 +1,456 @@
+//! The simulation scenarios of listing B.8/B.9 (`gp` 0–3), run with any
+//! [`Agent`]: the macro-generated one or the run-time one.
+//!
+//! Per sample `k` (listing B.9): the plant emits `y_k = C x_k + z_k` with the
+//! action `u_k` it holds; it advances `x_{k+1} = x_k + h (A x_k + B u_k + w_k)`;
+//! the agent observes and updates, giving `u_{k+1}`. What is recorded at `k`
+//! is `x_k`, `μ̃_k`, `ũ_k`, `ỹ_k`, the noise, and `F(μ̃_k, ỹ_k)`.
+
+use std::vec::Vec;
+
+use crate::agent::Agent;
+use crate::exact::stencil::{DifferenceMatrix, Stencil};
+use crate::exact::{to_f64, Rational};
+use crate::noise::NoiseSignal;
+use crate::plant::{LtiPlant, PlantError};
+use crate::sparse::active_order;
+
+/// How the agent gets its generalised output (listing B.8's `gp`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scenario {
+    /// `gp = 0`: the plant is not generalised; the agent differentiates its
+    /// output samples on-line by backward differences, with the embedding
+    /// order growing while its window fills (thesis §5.4).
+    Online,
+    /// `gp = 1`: a generalised plant (eq. 5.8) driven by generalised noise
+    /// from finite differences of a noise signal with enough extra samples
+    /// that every order is available from the start (thesis §5.5).
+    GeneralisedPlant(Stencil),
+    /// `gp = 2`: as `gp = 1` with backward differences but no extra samples:
+    /// the higher orders of the noise are zero for the first samples.
+    GeneralisedPlantLimited,
+    /// `gp = 3`: as `gp = 2`, and the embedding order grows as the noise
+    /// derivatives become available, like `gp = 0`.
+    GeneralisedPlantGrowing,
+}
+
+impl Scenario {
+    /// The scenario for listing B.8's integer `gp`; `stencil` matters for `gp = 1` only.
+    pub fn from_gp(gp: u8, stencil: Stencil) -> Option<Scenario> {
+        match gp {
+            0 => Some(Scenario::Online),
+            1 => Some(Scenario::GeneralisedPlant(stencil)),
+            2 => Some(Scenario::GeneralisedPlantLimited),
+            3 => Some(Scenario::GeneralisedPlantGrowing),
+            _ => None,
+        }
+    }
+
+    /// Listing B.8's `gp`.
+    pub fn gp(self) -> u8 {
+        match self {
+            Scenario::Online => 0,
+            Scenario::GeneralisedPlant(_) => 1,
+            Scenario::GeneralisedPlantLimited => 2,
+            Scenario::GeneralisedPlantGrowing => 3,
+        }
+    }
+
+    /// Noise samples a run of `steps` samples needs: `gp = 1` reads a window
+    /// of future samples at the last step.
+    pub fn noise_samples(self, steps: usize, order: usize, accuracy: usize) -> usize {
+        match self {
+            Scenario::GeneralisedPlant(stencil) => {
+                steps + DifferenceMatrix::new(stencil, order, accuracy).window_len() - 1
+            }
+            _ => steps,
+        }
+    }
+}
+
+/// A run's settings beyond the agent and the plant.
+#[derive(Debug, Clone)]
+pub struct RunSettings {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Number of samples N (listing B.9: `T/dt + 1`).
+    pub steps: usize,
+    /// Sample time h, exact (the generalised noise of `gp = 1..3` uses it).
+    pub sample_time: Rational,
+    /// Accuracy order of the noise differentiation in `gp = 1..3`.
+    pub accuracy: usize,
+    /// A run stops when any state, belief or action entry is not finite or
+    /// exceeds this magnitude.
+    pub divergence_bound: f64,
+}
+
+/// Default [`RunSettings::divergence_bound`]: far beyond any physically
+/// meaningful value of the thesis's models, far below f64 overflow.
+pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e6;
+
+/// Where and why a run stopped early.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Divergence {
+    /// The sample index at which a value left the bound.
+    pub step: usize,
+    /// Its time `step · h`.
+    pub time: f64,
+    /// Which quantity: `"state"`, `"belief"` or `"action"`.
+    pub quantity: &'static str,
+    /// The offending value.
+    pub value: f64,
+}
+
+/// Recorded signals, one row per sample, each row a flat slice.
+#[derive(Debug, Clone, Default)]
+pub struct Series {
+    width: usize,
+    data: Vec<f64>,
+}
+
+impl Series {
+    fn new(width: usize) -> Self {
+        Series { width, data: Vec::new() }
+    }
+    fn push(&mut self, row: &[f64]) {
+        self.data.extend_from_slice(&row[..self.width]);
+    }
+    /// Entries per row.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.data.len().checked_div(self.width).unwrap_or(0)
+    }
+    /// True if nothing was recorded.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Row `k`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        &self.data[k * self.width..(k + 1) * self.width]
+    }
+    /// Column `i` over all rows.
+    pub fn column(&self, i: usize) -> impl Iterator<Item = f64> + '_ {
+        self.data.iter().skip(i).step_by(self.width.max(1)).copied()
+    }
+}
+
+/// A simulated run.
+#[derive(Debug, Clone)]
+pub struct Trajectory {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// Sample time h.
+    pub dt: f64,
+    /// States n, outputs q, inputs l, embedding order p.
+    pub dims: (usize, usize, usize, usize),
+    /// Plant state: `x` (n) for `gp = 0`, the generalised `x̃` (n(p+1)) otherwise.
+    pub state: Series,
+    /// Belief μ̃ (n(p+1)).
+    pub belief: Series,
+    /// Generalised action ũ (l(p+1)).
+    pub action: Series,
+    /// Generalised output ỹ (q(p+1)).
+    pub output: Series,
+    /// Process noise as applied: `w` (n) or `w̃` (n(p+1)).
+    pub process_noise: Series,
+    /// Observation noise as applied: `z` (q) or `z̃` (q(p+1)).
+    pub observation_noise: Series,
+    /// Free energy `F(μ̃_k, ỹ_k)`.
+    pub free_energy: Vec<f64>,
+    /// Set if the run stopped early.
+    pub divergence: Option<Divergence>,
+}
+
+/// Why a run could not start.
+#[derive(Debug)]
+pub enum SimulationError {
+    /// Plant and agent disagree on a dimension, or a vector is too short.
+    Plant(PlantError),
+    /// Noise has the wrong number of channels or too few samples.
+    Noise(std::string::String),
+}
+
+impl core::fmt::Display for SimulationError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SimulationError::Plant(e) => write!(f, "{e}"),
+            SimulationError::Noise(e) => f.write_str(e),
+        }
+    }
+}
+
+impl std::error::Error for SimulationError {}
+
+impl From<PlantError> for SimulationError {
+    fn from(e: PlantError) -> Self {
+        SimulationError::Plant(e)
+    }
+}
+
+/// Runs a scenario. `plant` holds the initial state x₀ (zeroth order for the
+/// generalised scenarios); the agent's initial belief and action are its own.
+pub fn run(
+    agent: &mut dyn Agent,
+    plant: &LtiPlant,
+    process: &NoiseSignal,
+    observation: &NoiseSignal,
+    settings: &RunSettings,
+) -> Result<Trajectory, SimulationError> {
+    let dims = agent.dimensions();
+    let (n, q, l, p) = (dims.states, dims.outputs, dims.inputs, dims.order);
+    if plant.states() != n || plant.outputs() != q || plant.inputs() != l {
+        return Err(SimulationError::Noise(std::format!(
+            "the plant has {} states, {} outputs and {} inputs but the agent expects {n}, {q} and {l}",
+            plant.states(),
+            plant.outputs(),
+            plant.inputs()
+        )));
+    }
+    let needed = settings.scenario.noise_samples(settings.steps, p, settings.accuracy);
+    for (signal, channels, name) in [(process, n, "process"), (observation, q, "observation")] {
+        if signal.channels() != channels || signal.len() < needed {
+            return Err(SimulationError::Noise(std::format!(
+                "the {name} noise needs {channels} channels and {needed} samples; it has {} and {}",
+                signal.channels(),
+                signal.len()
+            )));
+        }
+    }
+    let dt = to_f64(&settings.sample_time);
+    match settings.scenario {
+        Scenario::Online => Ok(run_online(agent, plant.clone(), process, observation, settings, dt)),
+        scenario => {
+            let w = generalise(process, scenario, p, settings, needed);
+            let z = generalise(observation, scenario, p, settings, needed);
+            Ok(run_generalised(agent, plant, &w, &z, settings, dt))
+        }
+    }
+}
+
+fn empty_trajectory(
+    scenario: Scenario,
+    dt: f64,
+    dims: (usize, usize, usize, usize),
+    state_width: usize,
+    noise_widths: (usize, usize),
+) -> Trajectory {
+    let (n, q, l, p) = dims;
+    Trajectory {
+        scenario,
+        dt,
+        dims,
+        state: Series::new(state_width),
+        belief: Series::new(n * (p + 1)),
+        action: Series::new(l * (p + 1)),
+        output: Series::new(q * (p + 1)),
+        process_noise: Series::new(noise_widths.0),
+        observation_noise: Series::new(noise_widths.1),
+        free_energy: Vec::new(),
+        divergence: None,
+    }
+}
+
+fn run_online(
+    agent: &mut dyn Agent,
+    mut plant: LtiPlant,
+    process: &NoiseSignal,
+    observation: &NoiseSignal,
+    settings: &RunSettings,
+    dt: f64,
+) -> Trajectory {
+    let d = agent.dimensions();
+    let (n, q, l) = (d.states, d.outputs, d.inputs);
+    let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, d.order), n, (n, q));
+    let mut y = std::vec![0.0; q];
+    let mut u: Vec<f64> = agent.generalised_action()[..l].to_vec();
+    for k in 0..settings.steps {
+        let (w, z) = (process.sample(k), observation.sample(k));
+        plant.output_into(&u, z, &mut y).expect("dimensions were checked");
+        agent.observe(&y);
+        t.state.push(plant.state());
+        t.belief.push(agent.belief());
+        t.action.push(agent.generalised_action());
+        t.output.push(agent.generalised_output());
+        t.process_noise.push(w);
+        t.observation_noise.push(z);
+        t.free_energy.push(agent.free_energy());
+        if k + 1 == settings.steps {
+            break;
+        }
+        plant.advance(&u, w, dt).expect("dimensions were checked");
+        agent.update();
+        u.copy_from_slice(&agent.generalised_action()[..l]);
+        if let Some(div) = diverged(k + 1, dt, settings.divergence_bound, plant.state(), agent) {
+            t.divergence = Some(div);
+            break;
+        }
+    }
+    t
+}
+
+/// The generalised plant of eq. 5.8: `p + 1` copies of the plant, one per
+/// derivative order, each driven by its order of ũ and w̃.
+fn run_generalised(
+    agent: &mut dyn Agent,
+    plant: &LtiPlant,
+    w: &NoiseSignal,
+    z: &NoiseSignal,
+    settings: &RunSettings,
+    dt: f64,
+) -> Trajectory {
+    let d = agent.dimensions();
+    let (n, q, l, p) = (d.states, d.outputs, d.inputs, d.order);
+    let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, p), n * (p + 1), (n * (p + 1), q * (p + 1)));
+    let mut copies: Vec<LtiPlant> = (0..=p)
+        .map(|order| {
+            let mut copy = plant.clone();
+            if order > 0 {
+                copy.set_state(&std::vec![0.0; n]).expect("n states");
+            }
+            copy
+        })
+        .collect();
+    let growing = settings.scenario == Scenario::GeneralisedPlantGrowing;
+    let window_lens: Vec<usize> = (0..=p).map(|k| Stencil::Backward.sample_count(k, settings.accuracy)).collect();
+    let mut x = std::vec![0.0; n * (p + 1)];
+    let mut y = std::vec![0.0; q * (p + 1)];
+    for k in 0..settings.steps {
+        let order = if growing { active_order(&window_lens, k + 1) } else { p };
+        let (wk, zk) = (w.sample(k), z.sample(k));
+        let action = agent.generalised_action().to_vec();
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for (i, copy) in copies.iter().enumerate().take(order + 1) {
+            copy.output_into(&action[i * l..(i + 1) * l], &zk[i * q..(i + 1) * q], &mut y[i * q..(i + 1) * q])
+                .expect("dimensions were checked");
+            x[i * n..(i + 1) * n].copy_from_slice(copy.state());
+        }
+        agent.observe_generalised(&y, order);
+        t.state.push(&x);
+        t.belief.push(agent.belief());
+        t.action.push(&action);
+        t.output.push(agent.generalised_output());
+        t.process_noise.push(wk);
+        t.observation_noise.push(zk);
+        t.free_energy.push(agent.free_energy());
+        if k + 1 == settings.steps {
+            break;
+        }
+        for (i, copy) in copies.iter_mut().enumerate().take(order + 1) {
+            copy.advance(&action[i * l..(i + 1) * l], &wk[i * n..(i + 1) * n], dt).expect("dimensions were checked");
+        }
+        agent.update();
+        let worst = copies.iter().flat_map(|c| c.state().iter().copied()).collect::<Vec<f64>>();
+        if let Some(div) = diverged(k + 1, dt, settings.divergence_bound, &worst, agent) {
+            t.divergence = Some(div);
+            break;
+        }
+    }
+    t
+}
+
+fn diverged(step: usize, dt: f64, bound: f64, state: &[f64], agent: &dyn Agent) -> Option<Divergence> {
+    let check = |quantity: &'static str, values: &[f64]| {
+        values.iter().find(|v| !v.is_finite() || v.abs() > bound).map(|&value| Divergence {
+            step,
+            time: step as f64 * dt,
+            quantity,
+            value,
+        })
+    };
+    check("state", state)
+        .or_else(|| check("belief", agent.belief()))
+        .or_else(|| check("action", agent.generalised_action()))
+}
+
+/// Generalised noise for `gp = 1..3` (listing B.9, "GENERALISED NOISE").
+fn generalise(
+    signal: &NoiseSignal,
+    scenario: Scenario,
+    p: usize,
+    settings: &RunSettings,
+    samples: usize,
+) -> NoiseSignal {
+    let c = signal.channels();
+    let h = &settings.sample_time;
+    let o = settings.accuracy;
+    let steps = settings.steps;
+    let mut data = std::vec![0.0; steps * c * (p + 1)];
+    let flat = signal.as_slice();
+    match scenario {
+        Scenario::GeneralisedPlant(stencil) => {
+            // Window k covers samples k .. k + W − 1, so every order exists from k = 0.
+            let e = rounded(&DifferenceMatrix::new(stencil, p, o), h, c);
+            let window = e.1;
+            for k in 0..steps.min(samples + 1 - window) {
+                apply(&e.0, &flat[k * c..(k + window) * c], &mut data[k * c * (p + 1)..(k + 1) * c * (p + 1)]);
+            }
+        }
+        _ => {
+            // Backward differences of the samples so far, at the highest order they support.
+            let orders: Vec<(Vec<f64>, usize)> =
+                (0..=p).map(|k| rounded(&DifferenceMatrix::new(Stencil::Backward, k, o), h, c)).collect();
+            let lens: Vec<usize> = orders.iter().map(|o| o.1).collect();
+            for k in 0..steps {
+                let order = active_order(&lens, k + 1);
+                let (e, window) = &orders[order];
+                let start = (k + 1 - window) * c;
+                apply(e, &flat[start..(k + 1) * c], &mut data[k * c * (p + 1)..k * c * (p + 1) + c * (order + 1)]);
+            }
+        }
+    }
+    NoiseSignal::from_sample_major(c * (p + 1), data).expect("sizes are consistent")
+}
+
+/// `E ⊗ I_c` rounded, row-major, and the window length in samples.
+fn rounded(e: &DifferenceMatrix, h: &Rational, c: usize) -> (Vec<f64>, usize) {
+    let m = e.for_channels(h, c);
+    (m.row_iter().flat_map(|r| r.iter().map(to_f64)).collect(), e.window_len())
+}
+
+fn apply(e: &[f64], window: &[f64], out: &mut [f64]) {
+    let cols = window.len();
+    for (r, slot) in out.iter_mut().enumerate() {
+        *slot = e[r * cols..(r + 1) * cols].iter().zip(window).map(|(a, b)| a * b).sum();
+    }
+}
+
+/// Summary statistics of a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Samples simulated.
+    pub steps: usize,
+    /// Per state: RMSE of `x` against the set point over `t ≥ settling time`.
+    pub rmse_x: Vec<f64>,
+    /// Per state: mean over all samples of `(μ − x)²` (zeroth order).
+    /// Listing B.9 prints `(Σ (μ − x))²` instead, the square of the summed
+    /// error, which is neither a mean nor of squares.
+    pub mse_mu_x: Vec<f64>,
+}
+
+/// Summarises `t` against `set_point` (n values), with the RMSE taken over
+/// samples at or after `settling_time` seconds.
+pub fn summarise(t: &Trajectory, set_point: &[f64], settling_time: f64) -> Summary {
+    let n = t.dims.0;
+    let steps = t.belief.len();
+    let first = ((settling_time / t.dt).round() as usize).min(steps);
+    let rmse_x = (0..n)
+        .map(|i| {
+            let errors: Vec<f64> = t.state.column(i).skip(first).map(|x| (x - set_point[i]).powi(2)).collect();
+            if errors.is_empty() {
+                f64::NAN
+            } else {
+                (errors.iter().sum::<f64>() / errors.len() as f64).sqrt()
+            }
+        })
+        .collect();
+    let mse_mu_x = (0..n)
+        .map(|i| {
+            let sum: f64 = t.belief.column(i).zip(t.state.column(i)).map(|(m, x)| (m - x).powi(2)).sum();
+            sum / steps.max(1) as f64
+        })
+        .collect();
+    Summary { steps, rmse_x, mse_mu_x }
+}

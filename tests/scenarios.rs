@@ -1,0 +1,123 @@
+//! The thesis's qualitative results (§5.4), with the macro-generated agent
+//! and with the run-time agent, which must agree.
+
+use activeinf::runtime::agent::{Agent, LearningRates};
+use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
+use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
+use activeinf::runtime::exact::stencil::Stencil;
+use activeinf::runtime::exact::{parse_rational, Matrix, Rational};
+use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
+use activeinf::runtime::plant::LtiPlant;
+use activeinf::runtime::simulation::{run, summarise, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
+
+activeinf::activeinf! {
+    /// Table 5.1.
+    Table51 {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 3,
+        accuracy: 1,
+        stencil: backward,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+
+const STEPS: usize = 5001; // 5 s at h = 1 ms, listing B.9's `0:dt:T`
+
+fn q(text: &str) -> Rational {
+    parse_rational(text).unwrap()
+}
+
+fn config(order: usize) -> AgentConfig {
+    let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
+    let noise = NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
+    AgentConfig {
+        model: AgentModel {
+            a: one("-1"),
+            b: one("1"),
+            c: one("1"),
+            d: None,
+            order,
+            process: noise.clone(),
+            observation: noise,
+        },
+        stencil: Stencil::Backward,
+        accuracy: 1,
+        sample_time: q("0.001"),
+        rates: LearningRates { perception: 0.2, action: 0.1 },
+    }
+}
+
+fn noise(seed: u64) -> NoiseSignal {
+    ColouredNoise { sigma: vec![0.05], smoothness: 0.1, seed }.generate(0.001, STEPS).unwrap()
+}
+
+fn simulate(agent: &mut dyn Agent, seeds: (u64, u64)) -> Trajectory {
+    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
+    let settings = RunSettings {
+        scenario: Scenario::Online,
+        steps: STEPS,
+        sample_time: q("0.001"),
+        accuracy: 1,
+        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+    };
+    run(agent, &plant, &noise(seeds.0), &noise(seeds.1), &settings).unwrap()
+}
+
+#[test]
+fn table_5_1_tracks_two_metres_per_second() {
+    for seeds in [(4, 6), (1, 2), (11, 12)] {
+        let t = simulate(&mut Table51::new([2.0]), seeds);
+        assert!(t.divergence.is_none());
+        let summary = summarise(&t, &[2.0], 1.0);
+        let x_end = t.state.row(t.state.len() - 1)[0];
+        // Within noise of the set point: the process noise (σ = 0.05, s = 0.1)
+        // moves the first-order plant by about σ·s ≈ 0.005–0.05 m/s.
+        assert!((x_end - 2.0).abs() < 0.2, "x(5 s) = {x_end}");
+        assert!(summary.rmse_x[0] < 0.5, "{summary:?}");
+    }
+}
+
+#[test]
+fn orders_above_three_diverge_on_line() {
+    for p in [4, 5] {
+        let mut agent = RuntimeAgent::new(&config(p), &[2.0]).unwrap();
+        let t = simulate(&mut agent, (4, 6));
+        let div = t.divergence.expect("the thesis reports divergence for p ≥ 4");
+        assert!(div.time < 5.0, "{div:?}");
+    }
+    let mut agent = RuntimeAgent::new(&config(3), &[2.0]).unwrap();
+    assert!(simulate(&mut agent, (4, 6)).divergence.is_none());
+}
+
+/// The run-time agent and the generated one share every f64 constant (both
+/// are the correctly rounded exact values) and the warm-up code; at full
+/// order they differ only in the order of summation inside each dot
+/// product. One reordering changes a sum of m terms by at most
+/// m·ε·Σ|terms| ≈ 1e-13 relative here; the loop feeds that back through
+/// gains up to 1/h³ = 1e9 on the output derivative but the belief and
+/// action integrate with dt, so over 5000 steps the differences stay near
+/// 1e-10 relative. We allow 1e-8.
+#[test]
+fn runtime_agent_matches_generated_agent() {
+    let generated = simulate(&mut Table51::new([2.0]), (4, 6));
+    let mut runtime = RuntimeAgent::new(&config(3), &[2.0]).unwrap();
+    let dynamic = simulate(&mut runtime, (4, 6));
+    let scale = |s: &activeinf::runtime::simulation::Series| {
+        (0..s.len()).flat_map(|k| s.row(k).iter().copied()).fold(0.0f64, |m, v| m.max(v.abs()))
+    };
+    for (name, a, b) in [
+        ("belief", &generated.belief, &dynamic.belief),
+        ("action", &generated.action, &dynamic.action),
+        ("state", &generated.state, &dynamic.state),
+    ] {
+        assert_eq!(a.len(), b.len());
+        let s = scale(a);
+        let worst = (0..a.len())
+            .flat_map(|k| a.row(k).iter().zip(b.row(k)).map(|(x, y)| (x - y).abs()).collect::<Vec<_>>())
+            .fold(0.0f64, f64::max);
+        assert!(worst <= 1e-8 * s, "{name}: max difference {worst:e} vs scale {s:e}");
+    }
+}
