@@ -33,4 +33,6 @@ pub mod dynamic;
 #[cfg(all(feature = "std", feature = "exact"))]
 pub mod simulation;
 
+#[cfg(all(feature = "std", feature = "exact"))] pub mod fd_study;
+
 pub use agent::Agent;

@@ -1,0 +1,527 @@
+//! The finite-difference study of thesis §4.2 (listings B.4 and B.5):
+//! derivatives of the known signal
+//!
+//! ```text
+//! y(t) = sin t + 3 cos(t/10) + t³/100          (eq. 4.13)
+//! ```
+//!
+//! estimated from its samples by backward, forward and central differences,
+//! and compared with the closed-form derivatives.
+//!
+//! # What is computed, and how it follows the listings
+//!
+//! * **Samples.** `N = round(T/h) + 1` samples at `t_k = k·h`, `k = 0..N`
+//!   (the listing's `t = 0:dt:T`); each `t_k` is the correctly rounded exact
+//!   product, and `y` is evaluated in `f64` at that `t_k`.
+//! * **Weights.** Each derivative order `d` uses *its own* stencil of the
+//!   chosen family: `d + o` samples (backward, forward) or the odd count
+//!   `d + o` / `d + o + 1` (central), as the rows of listing B.3's matrix
+//!   do. The estimate is `Σ_j (w_j / h^d) · y_{k+j}` summed oldest sample
+//!   first, with each `w_j / h^d` computed exactly and then rounded once to
+//!   `f64` ([`DifferenceMatrix::scaled`] and [`to_f64`]).
+//! * **Missing estimates.** Listing B.4 shrinks the embedding order near the
+//!   ends of the signal to the largest one whose stencil still fits, and leaves
+//!   the rows above it at 0. Because every row uses its own stencil, this is
+//!   the same as: the estimate of order `d` at sample `k` exists exactly when
+//!   its own stencil fits inside `0..N`. Here a missing estimate is `None`
+//!   rather than 0.
+//! * **MSE.** Listing B.5 averages the squared error over the Matlab indices
+//!   `skip : N−skip+1` with `skip = p + o`, `p` the *highest* order (6), for
+//!   every order and every stencil alike: the first and the last `p + o − 1`
+//!   samples are left out ([`evaluation_range`]). That is exactly where the
+//!   backward and forward estimates of order `p` are missing, so the mean
+//!   never includes a missing estimate (central stencils are narrower), and all
+//!   entries of a table average over the same samples.
+//!
+//! Each MSE entry also carries two independent estimates that tell which
+//! error it measures ([`MseEntry`]): the mean square of the leading term of
+//! the Taylor expansion of the estimate's error (truncation), and the size of
+//! the error that the rounding of the samples can cause (round-off).
+//!
+//! ```
+//! use activeinf_runtime::exact::parse_rational;
+//! use activeinf_runtime::exact::stencil::Stencil;
+//! use activeinf_runtime::fd_study::mse_table;
+//!
+//! let table = mse_table(&parse_rational("0.01").unwrap(), 1, 10.0, 6);
+//! let first = table.mse(Stencil::Backward)[0];
+//! // Thesis table 4.2 prints 0.0124·10⁻³.
+//! assert!((first / 0.0124e-3 - 1.0).abs() < 0.05);
+//! ```
+
+use core::ops::Range;
+use std::vec::Vec;
+
+use num_traits::{One, Signed, Zero};
+
+use crate::exact::stencil::{DifferenceMatrix, Stencil};
+use crate::exact::{to_f64, Rational};
+use crate::noise::{sample_count, ColouredNoise, NoiseError};
+
+/// The signal of eq. 4.13, `sin t + 3 cos(t/10) + t³/100`.
+pub fn signal(t: f64) -> f64 {
+    signal_derivative(0, t)
+}
+
+/// The `d`-th derivative of [`signal`] in closed form:
+///
+/// ```text
+/// sin⁽ᵈ⁾(t) + 3·10⁻ᵈ·cos⁽ᵈ⁾(t/10) + (t³/100)⁽ᵈ⁾
+/// ```
+///
+/// where the derivatives of `sin` and `cos` cycle with period 4 and the cubic
+/// gives `3t²/100`, `6t/100`, `6/100` and then 0. The cycle is written out
+/// rather than as `sin(t + dπ/2)`, whose rounded `π` would add an error of
+/// its own.
+pub fn signal_derivative(d: usize, t: f64) -> f64 {
+    let sine = match d % 4 {
+        0 => t.sin(),
+        1 => t.cos(),
+        2 => -t.sin(),
+        _ => -t.cos(),
+    };
+    let u = t / 10.0;
+    let cosine = match d % 4 {
+        0 => u.cos(),
+        1 => -u.sin(),
+        2 => -u.cos(),
+        _ => u.sin(),
+    };
+    let cubic = match d {
+        0 => t * t * t / 100.0,
+        1 => 3.0 * t * t / 100.0,
+        2 => 6.0 * t / 100.0,
+        3 => 6.0 / 100.0,
+        _ => 0.0,
+    };
+    // 10^d overflows to infinity only past d = 308, where the term is 0 anyway.
+    sine + 3.0 * cosine / 10f64.powi(d.min(400) as i32) + cubic
+}
+
+/// `N = round(T/h) + 1`, the number of samples at `0, h, …, T`.
+///
+/// # Panics
+///
+/// When `h` is not positive or `duration` is negative or not finite.
+pub fn sample_total(h: &Rational, duration: f64) -> usize {
+    assert!(h.is_positive(), "the sampling time must be positive");
+    match sample_count(duration, to_f64(h)) {
+        Ok(n) => n,
+        Err(e) => panic!("invalid sampling: {e}"),
+    }
+}
+
+/// The sample times `t_k = k·h` for `k = 0..samples`, each the correctly
+/// rounded exact product (rather than a running sum, whose error grows).
+pub fn sample_times(h: &Rational, samples: usize) -> Vec<f64> {
+    (0..samples).map(|k| to_f64(&(h * Rational::from_integer(k.into())))).collect()
+}
+
+/// The indices of the samples listing B.5 averages the squared error over:
+/// all but the first and the last `max_order + accuracy − 1`, for every order
+/// and stencil alike. Empty when the signal is too short.
+pub fn evaluation_range(samples: usize, max_order: usize, accuracy: usize) -> Range<usize> {
+    let skip = (max_order + accuracy).saturating_sub(1);
+    skip..samples.saturating_sub(skip).max(skip)
+}
+
+/// The estimator of one derivative order with one stencil, in `f64`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FloatStencil {
+    /// The stencil family.
+    pub stencil: Stencil,
+    /// The derivative order `d`.
+    pub order: usize,
+    /// The accuracy order `o`.
+    pub accuracy: usize,
+    /// The sample offsets `j` relative to `k`, oldest first: this order's own
+    /// [`Stencil::offsets`].
+    pub offsets: Vec<i64>,
+    /// `w_j / h^d`, computed exactly and rounded once.
+    pub weights: Vec<f64>,
+    /// `Σ_j |w_j / h^d|`, the factor by which an error common to all samples
+    /// can be amplified.
+    pub abs_weight_sum: f64,
+    /// The leading error term: the estimate is
+    /// `y⁽ᵈ⁾(t) + coefficient · y⁽ᵐ⁾(t) + …` with `m = leading_order`
+    /// (0, with coefficient 0, for order 0, which is the sample itself).
+    pub leading_order: usize,
+    /// `M_m / m! · h^(m−d)` with the moment `M_m = Σ_j w_j j^m`, the first
+    /// nonzero one past the orders the stencil reproduces exactly.
+    pub leading_coefficient: f64,
+}
+
+impl FloatStencil {
+    /// The estimator of derivative `order` at accuracy `accuracy` for sampling
+    /// time `h`.
+    ///
+    /// # Panics
+    ///
+    /// When `accuracy` is 0 or `h` is not positive.
+    pub fn new(stencil: Stencil, order: usize, accuracy: usize, h: &Rational) -> Self {
+        assert!(h.is_positive(), "the sampling time must be positive");
+        let matrix = DifferenceMatrix::new(stencil, order, accuracy);
+        let scaled = matrix.scaled(h);
+        let first = matrix.offsets[0];
+        let offsets = stencil.offsets(order, accuracy);
+        let column = |j: i64| (j - first) as usize;
+        let weights: Vec<f64> = offsets.iter().map(|&j| to_f64(&scaled[(order, column(j))])).collect();
+        let abs_sum = offsets.iter().fold(Rational::zero(), |acc, &j| acc + scaled[(order, column(j))].abs());
+
+        // Taylor: Σ w_j y(t + jh) = Σ_m M_m h^m y⁽ᵐ⁾(t) / m!, and M_m = d! δ_md
+        // for every m below the sample count, so the first nonzero moment past
+        // that gives the leading error. Symmetric stencils can skip one order.
+        let raw = |j: i64| &matrix.weights[(order, column(j))];
+        let mut factorial = Rational::one();
+        let mut leading = None;
+        for m in 1..offsets.len() + 8 {
+            factorial *= Rational::from_integer(m.into());
+            if m < offsets.len() {
+                continue;
+            }
+            let moment = offsets.iter().fold(Rational::zero(), |acc, &j| {
+                acc + raw(j) * Rational::from_integer(j.into()).pow(m as i32)
+            });
+            if !moment.is_zero() {
+                let coefficient = moment / &factorial * h.pow((m - order) as i32);
+                leading = Some((m, to_f64(&coefficient)));
+                break;
+            }
+        }
+        // Only order 0, the sample itself, has no error at all.
+        let (leading_order, leading_coefficient) = match leading {
+            Some(term) => term,
+            None if order == 0 => (0, 0.0),
+            None => unreachable!("a stencil of {} samples is not exact for every degree", offsets.len()),
+        };
+        FloatStencil {
+            stencil,
+            order,
+            accuracy,
+            offsets,
+            weights,
+            abs_weight_sum: to_f64(&abs_sum),
+            leading_order,
+            leading_coefficient,
+        }
+    }
+
+    /// The estimate at sample `k`, or `None` when the stencil reaches past
+    /// either end of `samples` (where listing B.4 leaves 0).
+    pub fn apply(&self, samples: &[f64], k: usize) -> Option<f64> {
+        let first = k.checked_add_signed(*self.offsets.first()? as isize)?;
+        let last = k.checked_add_signed(*self.offsets.last()? as isize)?;
+        let window = samples.get(first..=last)?;
+        Some(window.iter().zip(&self.weights).fold(0.0, |acc, (y, w)| acc + w * y))
+    }
+
+    /// [`apply`](Self::apply) at every sample.
+    pub fn series(&self, samples: &[f64]) -> Vec<Option<f64>> {
+        (0..samples.len()).map(|k| self.apply(samples, k)).collect()
+    }
+}
+
+/// The estimates of one stencil family.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StencilEstimates {
+    /// The stencil family.
+    pub stencil: Stencil,
+    /// `orders[d][k]`: the estimate of `y⁽ᵈ⁾(t_k)` for `d = 0..=max_order`,
+    /// `None` where the stencil of order `d` does not fit. Order 0 is the
+    /// sample itself.
+    pub orders: Vec<Vec<Option<f64>>>,
+}
+
+/// Derivative estimates of eq. 4.13 next to the true derivatives, for plots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DerivativeEstimates {
+    /// Sampling time `h`.
+    pub h: Rational,
+    /// Accuracy order `o`.
+    pub accuracy: usize,
+    /// `t_k`, see [`sample_times`].
+    pub times: Vec<f64>,
+    /// The differentiated samples: `y(t_k)`, plus the noise if any.
+    pub samples: Vec<f64>,
+    /// `truth[d][k] = y⁽ᵈ⁾(t_k)` of the noise-free signal, `d = 0..=max_order`.
+    pub truth: Vec<Vec<f64>>,
+    /// One entry per stencil, in the order of [`Stencil::ALL`] (backward,
+    /// forward, central: the thesis's column order).
+    pub estimates: Vec<StencilEstimates>,
+}
+
+/// Samples eq. 4.13 for `duration` seconds every `h`, adds `noise` to the
+/// samples if given (channel 0 of a signal generated with the same `h` and
+/// sample count), and estimates derivatives `0..=max_order` with every
+/// stencil at accuracy `accuracy`.
+///
+/// # Errors
+///
+/// The noise's own [`NoiseError`] when it cannot be generated.
+///
+/// # Panics
+///
+/// When `h` is not positive, `accuracy` is 0 or `duration` is negative or
+/// not finite.
+pub fn derivative_estimates(
+    h: &Rational,
+    accuracy: usize,
+    duration: f64,
+    max_order: usize,
+    noise: Option<&ColouredNoise>,
+) -> Result<DerivativeEstimates, NoiseError> {
+    assert!(accuracy >= 1, "accuracy order must be at least 1");
+    let n = sample_total(h, duration);
+    let times = sample_times(h, n);
+    let truth: Vec<Vec<f64>> =
+        (0..=max_order).map(|d| times.iter().map(|&t| signal_derivative(d, t)).collect()).collect();
+    let mut samples = truth[0].clone();
+    if let Some(noise) = noise {
+        let z = noise.generate(to_f64(h), n)?;
+        for (y, w) in samples.iter_mut().zip(z.channel(0)) {
+            *y += w;
+        }
+    }
+    let estimates = Stencil::ALL
+        .iter()
+        .map(|&stencil| StencilEstimates {
+            stencil,
+            orders: (0..=max_order).map(|d| FloatStencil::new(stencil, d, accuracy, h).series(&samples)).collect(),
+        })
+        .collect();
+    Ok(DerivativeEstimates { h: h.clone(), accuracy, times, samples, truth, estimates })
+}
+
+/// One entry of an MSE table, with the two estimates that explain it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MseEntry {
+    /// Mean squared error of the estimates over [`MseTable::evaluated`].
+    pub mse: f64,
+    /// Mean square of the leading Taylor term of the error,
+    /// `mean((c · y⁽ᵐ⁾(t_k))²)` with `c`, `m` from [`FloatStencil`]: what the
+    /// MSE would be in exact arithmetic, to leading order in `h`.
+    pub truncation: f64,
+    /// `ε · Σ_j |w_j/h^d| · max_k (|y_k| + |t_k y'_k|)`: the size of the error
+    /// that rounding the samples can cause. Evaluating `y` rounds it by a few
+    /// units of `ε|y|`, and rounding `t_k` shifts the sample by `|y'|·ε|t|/2`;
+    /// the stencil multiplies both by up to `Σ|w_j|/h^d`. It is an estimate of
+    /// the worst case; typical errors are a few times smaller because the
+    /// rounding errors of neighbouring samples partly cancel.
+    pub roundoff: f64,
+}
+
+impl MseEntry {
+    /// Whether the MSE is mostly round-off: more than twice the truncation
+    /// estimate, while the squared round-off estimate could account for the
+    /// excess.
+    pub fn roundoff_dominated(&self) -> bool {
+        self.mse > 2.0 * self.truncation && self.roundoff * self.roundoff >= self.mse - self.truncation
+    }
+}
+
+/// The MSE entries of one stencil family for orders `1..=max_order`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MseColumn {
+    /// The stencil family.
+    pub stencil: Stencil,
+    /// `entries[d − 1]` for derivative order `d`.
+    pub entries: Vec<MseEntry>,
+}
+
+/// Mean squared errors of the derivative estimates (thesis tables 4.2–4.4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MseTable {
+    /// Sampling time `h`.
+    pub h: Rational,
+    /// Accuracy order `o`.
+    pub accuracy: usize,
+    /// Duration `T` in seconds.
+    pub duration: f64,
+    /// Highest derivative order `p`; it also sets the excluded samples.
+    pub max_order: usize,
+    /// Number of samples `N`.
+    pub samples: usize,
+    /// The samples averaged over, see [`evaluation_range`].
+    pub evaluated: Range<usize>,
+    /// One column per stencil, in the order of [`Stencil::ALL`].
+    pub columns: Vec<MseColumn>,
+}
+
+impl MseTable {
+    /// The MSE of orders `1..=max_order` for `stencil`.
+    pub fn mse(&self, stencil: Stencil) -> Vec<f64> {
+        self.column(stencil).entries.iter().map(|e| e.mse).collect()
+    }
+
+    /// The column of `stencil`.
+    pub fn column(&self, stencil: Stencil) -> &MseColumn {
+        self.columns.iter().find(|c| c.stencil == stencil).expect("every stencil has a column")
+    }
+}
+
+/// The MSE of the estimates of orders `1..=max_order` of eq. 4.13 sampled
+/// every `h` for `duration` seconds, with accuracy `accuracy`, for every
+/// stencil, averaged as listing B.5 does. Entries are NaN when the signal is
+/// too short to leave any sample.
+///
+/// # Panics
+///
+/// As [`derivative_estimates`].
+pub fn mse_table(h: &Rational, accuracy: usize, duration: f64, max_order: usize) -> MseTable {
+    let study = derivative_estimates(h, accuracy, duration, max_order, None).expect("no noise, no noise error");
+    let n = study.times.len();
+    let evaluated = evaluation_range(n, max_order, accuracy);
+    let count = evaluated.len() as f64;
+    let mean = |f: &dyn Fn(usize) -> f64| evaluated.clone().map(f).sum::<f64>() / count;
+    let scale = evaluated
+        .clone()
+        .map(|k| study.truth[0][k].abs() + (study.times[k] * signal_derivative(1, study.times[k])).abs())
+        .fold(0.0, f64::max);
+    let columns = study
+        .estimates
+        .iter()
+        .map(|column| MseColumn {
+            stencil: column.stencil,
+            entries: (1..=max_order)
+                .map(|d| {
+                    let estimator = FloatStencil::new(column.stencil, d, accuracy, h);
+                    let estimates = &column.orders[d];
+                    let truth = &study.truth[d];
+                    let mse = mean(&|k| {
+                        let e = estimates[k].expect("the evaluated samples have every estimate") - truth[k];
+                        e * e
+                    });
+                    let truncation = mean(&|k| {
+                        let e = estimator.leading_coefficient
+                            * signal_derivative(estimator.leading_order, study.times[k]);
+                        e * e
+                    });
+                    let roundoff = f64::EPSILON * estimator.abs_weight_sum * scale;
+                    MseEntry { mse, truncation, roundoff }
+                })
+                .collect(),
+        })
+        .collect();
+    MseTable { h: h.clone(), accuracy, duration, max_order, samples: n, evaluated, columns }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::exact::parse_rational;
+
+    fn r(text: &str) -> Rational {
+        parse_rational(text).unwrap()
+    }
+
+    #[test]
+    fn closed_form_derivatives_match_difference_quotients() {
+        // Central quotients of the closed forms, with h small enough for the
+        // O(h²) error and large enough for round-off not to matter.
+        let h = 1e-5;
+        for d in 0..8 {
+            for &t in &[0.0, 1.3, 4.7, 9.9] {
+                let quotient = (signal_derivative(d, t + h) - signal_derivative(d, t - h)) / (2.0 * h);
+                let exact = signal_derivative(d + 1, t);
+                assert!((quotient - exact).abs() < 1e-6 * (1.0 + exact.abs()), "d={d} t={t}");
+            }
+        }
+        assert_eq!(signal(2.0), 2f64.sin() + 3.0 * 0.2f64.cos() + 0.08);
+    }
+
+    #[test]
+    fn backward_third_derivative_of_a_cubic_is_exact_up_to_round_off() {
+        // y = 2t³ − t² + 3t + 1 has y''' = 12 everywhere; the 4-sample backward
+        // stencil (o = 1) is exact on cubics, so only rounding remains:
+        // ε·Σ|w|·max|y| / h³ with Σ|w| = 8.
+        let h = r("1/100");
+        let times = sample_times(&h, 501);
+        let samples: Vec<f64> = times.iter().map(|&t| ((2.0 * t - 1.0) * t + 3.0) * t + 1.0).collect();
+        let estimator = FloatStencil::new(Stencil::Backward, 3, 1, &h);
+        assert_eq!(estimator.offsets, [-3, -2, -1, 0]);
+        assert_eq!(estimator.weights, [-1e6, 3e6, -3e6, 1e6]);
+        let max_y = samples.iter().fold(0.0f64, |m, y| m.max(y.abs()));
+        let bound = 4.0 * f64::EPSILON * 8.0 * max_y * 1e6;
+        let series = estimator.series(&samples);
+        assert!(series[..3].iter().all(Option::is_none));
+        for (k, estimate) in series.iter().enumerate().skip(3) {
+            let e = estimate.unwrap();
+            assert!((e - 12.0).abs() <= bound, "k={k}: {e}");
+        }
+    }
+
+    #[test]
+    fn first_derivative_mse_is_the_taylor_leading_term() {
+        let table = mse_table(&r("0.01"), 1, 10.0, 6);
+        let backward = table.mse(Stencil::Backward)[0];
+        // Thesis table 4.2: 0.0124·10⁻³.
+        assert!(backward > 0.0124e-3 / 2.0 && backward < 0.0124e-3 * 2.0, "{backward}");
+        // Taylor: (y_k − y_{k−1})/h = y' − (h/2) y'' + O(h²), so the MSE is
+        // mean((h/2 · y'')²) over the same samples, computed here from the
+        // closed form alone.
+        let h = 0.01;
+        let times = sample_times(&r("0.01"), table.samples);
+        let taylor = table.evaluated.clone().map(|k| (h / 2.0 * signal_derivative(2, times[k])).powi(2)).sum::<f64>()
+            / table.evaluated.len() as f64;
+        assert!((backward / taylor - 1.0).abs() < 0.1, "MSE {backward} vs Taylor {taylor}");
+        let entry = table.column(Stencil::Backward).entries[0];
+        assert!((entry.truncation / taylor - 1.0).abs() < 1e-9);
+        assert!(!entry.roundoff_dominated());
+    }
+
+    #[test]
+    fn evaluated_samples_follow_listing_b5() {
+        // skip = p + o in Matlab's 1-based indices: keep skip..=N−skip+1.
+        assert_eq!(evaluation_range(1001, 6, 1), 6..995);
+        assert_eq!(evaluation_range(1001, 6, 2), 7..994);
+        assert_eq!(evaluation_range(10001, 6, 1).len(), 9989);
+        assert!(evaluation_range(10, 6, 1).is_empty());
+        let table = mse_table(&r("0.01"), 2, 10.0, 6);
+        assert_eq!((table.samples, table.evaluated.clone()), (1001, 7..994));
+    }
+
+    #[test]
+    fn missing_estimates_are_where_the_stencil_does_not_fit() {
+        let study = derivative_estimates(&r("0.01"), 1, 1.0, 6, None).unwrap();
+        let n = study.times.len();
+        assert_eq!(n, 101);
+        for column in &study.estimates {
+            for (d, series) in column.orders.iter().enumerate() {
+                let offsets = column.stencil.offsets(d, 1);
+                let (lo, hi) = (offsets[0], *offsets.last().unwrap());
+                for (k, value) in series.iter().enumerate() {
+                    let fits = k as i64 + lo >= 0 && k as i64 + hi < n as i64;
+                    assert_eq!(value.is_some(), fits, "{} d={d} k={k}", column.stencil);
+                }
+            }
+        }
+        // Backward order d first appears at sample d + o − 1, as in listing B.4.
+        let backward = &study.estimates[0];
+        assert_eq!(backward.stencil, Stencil::Backward);
+        assert_eq!(backward.orders[6].iter().position(Option::is_some), Some(6));
+    }
+
+    #[test]
+    fn central_first_order_leading_term() {
+        // (y_{k+1} − y_{k−1}) / 2h = y' + h²/6 y''' + …
+        let e = FloatStencil::new(Stencil::Central, 1, 1, &r("0.01"));
+        assert_eq!(e.leading_order, 3);
+        assert!((e.leading_coefficient - 1e-4 / 6.0).abs() < 1e-18);
+        // Symmetry removes the odd moment: the 3-point second difference is O(h²).
+        let e = FloatStencil::new(Stencil::Central, 2, 1, &r("0.01"));
+        assert_eq!(e.leading_order, 4);
+        assert!((e.leading_coefficient - 1e-4 / 12.0).abs() < 1e-18);
+    }
+
+    #[test]
+    fn noise_is_added_to_the_samples() {
+        let noise = ColouredNoise { sigma: std::vec![1e-3], smoothness: 0.5, seed: 1 };
+        let clean = derivative_estimates(&r("0.01"), 1, 2.0, 2, None).unwrap();
+        let noisy = derivative_estimates(&r("0.01"), 1, 2.0, 2, Some(&noise)).unwrap();
+        assert_eq!(clean.truth, noisy.truth);
+        let z: Vec<f64> = noise.generate(0.01, 201).unwrap().channel(0).collect();
+        for k in 0..201 {
+            assert_eq!(noisy.samples[k], clean.samples[k] + z[k]);
+        }
+    }
+}
