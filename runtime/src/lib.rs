@@ -32,6 +32,8 @@ pub mod plant;
 pub mod dynamic;
 #[cfg(all(feature = "std", feature = "exact"))]
 pub mod simulation;
+#[cfg(feature = "analysis")]
+pub mod stability;
 
 #[cfg(all(feature = "std", feature = "exact"))] pub mod fd_study;
 

@@ -1,0 +1,288 @@
+//! Closed-loop stability of the on-line scenario (`gp = 0`) once the window
+//! has filled: the exact transition matrix of one noise-free sample period
+//! and its eigenvalues.
+//!
+//! The loop state at sample k is `z_k = [x_k, s_k, μ̃_k, ũ_k]`, where `s_k`
+//! are the `W − 1` past output samples the stencil still needs (oldest
+//! first). One period of listing B.9 without noise is
+//!
+//! ```text
+//! y_k     = C x_k + D u_k            ỹ_k = E [s_k; y_k]
+//! x_{k+1} = x_k + h (A x_k + B u_k)  s_{k+1} = [s_k without its oldest; y_k]
+//! μ̃_{k+1} = μ̃_k + h (D̃ μ̃_k − α_μ (K μ̃_k − b − H ỹ_k))
+//! ũ_{k+1} = ũ_k − h α_u (G_y ỹ_k − G_μ μ̃_k)
+//! ```
+//!
+//! which is affine in `z_k`; its linear part `M` (exact, from the same
+//! rationals the agent is built from) decides stability: the loop converges
+//! iff every eigenvalue of `M` lies inside the unit circle, apart from the
+//! modes of ũ's orders above zero, which nothing reads back (they are exact
+//! eigenvalues 1 and are reported separately as marginal).
+
+use std::string::String;
+use std::vec::Vec;
+
+use nalgebra::{Complex, DMatrix, DVector};
+use num_traits::{One, Zero};
+
+use crate::dynamic::AgentConfig;
+use crate::exact::orders::derive_orders;
+use crate::exact::{to_f64, Matrix, Rational};
+
+/// A block of the loop state.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Block {
+    /// `"x"`, `"window"`, `"mu"` or `"u"`.
+    pub name: &'static str,
+    /// First index in the state vector.
+    pub start: usize,
+    /// Number of entries.
+    pub len: usize,
+}
+
+/// The loop's exact transition matrix and the layout of its state.
+#[derive(Debug, Clone)]
+pub struct Transition {
+    /// `M`, exact.
+    pub matrix: Matrix,
+    /// Blocks of the state, in order.
+    pub blocks: Vec<Block>,
+    /// Indices of state entries that nothing reads (ũ orders above zero):
+    /// each is an exact eigenvalue 1.
+    pub unread: Vec<usize>,
+}
+
+/// One eigenvalue and where its eigenvector lives.
+#[derive(Debug, Clone)]
+pub struct Mode {
+    /// The eigenvalue.
+    pub eigenvalue: Complex<f64>,
+    /// Its magnitude.
+    pub magnitude: f64,
+    /// Share of the eigenvector's squared norm per block, in block order.
+    pub weights: Vec<(&'static str, f64)>,
+}
+
+/// The result of [`analyse`].
+#[derive(Debug, Clone)]
+pub struct Stability {
+    /// Largest eigenvalue magnitude, excluding the unread ũ orders.
+    pub spectral_radius: f64,
+    /// True if `spectral_radius < 1`.
+    pub stable: bool,
+    /// Modes with `|λ| ≥ 1`, largest first.
+    pub unstable_modes: Vec<Mode>,
+    /// Number of exact marginal modes (ũ orders above zero that never reach
+    /// the plant).
+    pub marginal_unread: usize,
+    /// Size of the loop state.
+    pub dimension: usize,
+}
+
+/// Why the analysis could not run.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AnalysisError(pub String);
+
+impl core::fmt::Display for AnalysisError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for AnalysisError {}
+
+/// Builds the exact transition matrix for `config` with learning rates
+/// given exactly.
+pub fn transition(config: &AgentConfig, perception: &Rational, action: &Rational) -> Result<Transition, AnalysisError> {
+    let model = &config.model;
+    let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
+    let orders = derive_orders(model, config.stencil, config.accuracy, &config.sample_time)
+        .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
+    let full = orders.last().expect("orders 0..=p");
+    let f = &full.folded;
+    let h = &config.sample_time;
+    let w = full.stencil.window_len();
+    let (np, lp, past) = (n * (p + 1), l * (p + 1), q * (w - 1));
+    let (ix, is, imu, iu) = (0, n, n + past, n + past + np);
+    let dim = iu + lp;
+    let mut m = Matrix::zeros(dim, dim);
+
+    // y_k = C x_k + D u_k^(0), as rows over the state.
+    let mut y_rows = Matrix::zeros(q, dim);
+    y_rows.set_block(0, ix, &model.c);
+    if let Some(d) = &model.d {
+        y_rows.set_block(0, iu, d);
+    }
+    // ỹ_k = E_past s_k + E_new y_k.
+    let e = &full.difference;
+    let e_past = e.block(0, 0, e.rows(), past);
+    let e_new = e.block(0, past, e.rows(), q);
+    let mut ytilde = e_new.mul(&y_rows);
+    for r in 0..e.rows() {
+        for c in 0..past {
+            ytilde[(r, is + c)] += &e_past[(r, c)];
+        }
+    }
+
+    // x_{k+1} = (I + hA) x_k + h B u_k^(0)
+    m.set_block(ix, ix, &Matrix::identity(n).add(&model.a.scale(h)));
+    m.set_block(ix, iu, &model.b.scale(h));
+    // Window shift.
+    for c in 0..past.saturating_sub(q) {
+        m[(is + c, is + c + q)] = Rational::one();
+    }
+    if past > 0 {
+        m.set_block(is + past - q, 0, &y_rows);
+    }
+    // μ̃_{k+1} = (I + h D̃ − h α_μ K) μ̃ + h α_μ H ỹ
+    let h_mu = h * perception;
+    let h_u = h * action;
+    let mu_block = Matrix::identity(np).add(&f.shift.scale(h)).sub(&f.belief_gain.scale(&h_mu));
+    m.set_block(imu, imu, &mu_block);
+    add_rows(&mut m, imu, &f.output_gain.scale(&h_mu).mul(&ytilde));
+    // ũ_{k+1} = ũ − h α_u G_y ỹ + h α_u G_μ μ̃
+    for i in 0..lp {
+        m[(iu + i, iu + i)] += Rational::one();
+    }
+    add_rows(&mut m, iu, &f.action_output_gain.scale(&-h_u.clone()).mul(&ytilde));
+    let g_mu = f.action_belief_gain.scale(&h_u);
+    for r in 0..lp {
+        for c in 0..np {
+            m[(iu + r, imu + c)] += &g_mu[(r, c)];
+        }
+    }
+
+    let unread = (iu + l..dim)
+        .filter(|&j| (0..dim).all(|i| if i == j { m[(i, j)].is_one() } else { m[(i, j)].is_zero() }))
+        .collect();
+    let blocks = std::vec![
+        Block { name: "x", start: ix, len: n },
+        Block { name: "window", start: is, len: past },
+        Block { name: "mu", start: imu, len: np },
+        Block { name: "u", start: iu, len: lp },
+    ];
+    Ok(Transition { matrix: m, blocks, unread })
+}
+
+/// `m[start.., ..] += rows`.
+fn add_rows(m: &mut Matrix, start: usize, rows: &Matrix) {
+    for r in 0..rows.rows() {
+        for c in 0..rows.cols() {
+            if !rows[(r, c)].is_zero() {
+                m[(start + r, c)] += &rows[(r, c)];
+            }
+        }
+    }
+}
+
+/// Eigenvalues of the transition matrix (f64), with the unread ũ orders
+/// taken out exactly first.
+pub fn analyse(t: &Transition) -> Stability {
+    let keep: Vec<usize> = (0..t.matrix.rows()).filter(|i| !t.unread.contains(i)).collect();
+    let k = keep.len();
+    let reduced = DMatrix::from_fn(k, k, |i, j| to_f64(&t.matrix[(keep[i], keep[j])]));
+    let eigenvalues = reduced.clone().complex_eigenvalues();
+    let spectral_radius = eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let mut unstable: Vec<Mode> = eigenvalues
+        .iter()
+        .filter(|z| z.norm() >= 1.0)
+        .map(|&z| Mode { eigenvalue: z, magnitude: z.norm(), weights: block_weights(&reduced, z, &keep, &t.blocks) })
+        .collect();
+    unstable.sort_by(|a, b| b.magnitude.total_cmp(&a.magnitude));
+    Stability {
+        spectral_radius,
+        stable: spectral_radius < 1.0,
+        unstable_modes: unstable,
+        marginal_unread: t.unread.len(),
+        dimension: t.matrix.rows(),
+    }
+}
+
+/// Where the eigenvector of `lambda` lives, by inverse iteration on the
+/// complex matrix `M − λ'I` with `λ'` a hair away from `λ`.
+fn block_weights(m: &DMatrix<f64>, lambda: Complex<f64>, keep: &[usize], blocks: &[Block]) -> Vec<(&'static str, f64)> {
+    let k = m.nrows();
+    let shift = lambda + Complex::new(1e-9 * lambda.norm().max(1.0), 1e-9);
+    let a = DMatrix::from_fn(k, k, |i, j| {
+        Complex::new(m[(i, j)], 0.0) - if i == j { shift } else { Complex::new(0.0, 0.0) }
+    });
+    let lu = a.lu();
+    let mut v = DVector::from_element(k, Complex::new(1.0, 0.0));
+    for _ in 0..3 {
+        match lu.solve(&v) {
+            Some(next) => {
+                let norm = next.norm();
+                if !norm.is_finite() || norm == 0.0 {
+                    break;
+                }
+                v = next / Complex::new(norm, 0.0);
+            }
+            None => break,
+        }
+    }
+    let total: f64 = v.iter().map(|z| z.norm_sqr()).sum();
+    blocks
+        .iter()
+        .map(|b| {
+            let share: f64 = keep
+                .iter()
+                .enumerate()
+                .filter(|(_, &s)| s >= b.start && s < b.start + b.len)
+                .map(|(i, _)| v[i].norm_sqr())
+                .sum();
+            (b.name, if total > 0.0 { share / total } else { 0.0 })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::agent::LearningRates;
+    use crate::exact::folding::{AgentModel, NoiseModel};
+    use crate::exact::parse_rational;
+    use crate::exact::stencil::Stencil;
+
+    fn q(s: &str) -> Rational {
+        parse_rational(s).unwrap()
+    }
+
+    fn table_5_1(p: usize) -> AgentConfig {
+        let one = |v: &str| Matrix::from_rows(std::vec![std::vec![q(v)]]);
+        let noise = NoiseModel { sigma: std::vec![q("0.05")], smoothness: q("0.1") };
+        AgentConfig {
+            model: AgentModel {
+                a: one("-1"),
+                b: one("1"),
+                c: one("1"),
+                d: None,
+                order: p,
+                process: noise.clone(),
+                observation: noise,
+            },
+            stencil: Stencil::Backward,
+            accuracy: 1,
+            sample_time: q("0.001"),
+            rates: LearningRates { perception: 0.2, action: 0.1 },
+        }
+    }
+
+    #[test]
+    fn thesis_orders_three_and_four() {
+        let s3 = analyse(&transition(&table_5_1(3), &q("0.2"), &q("0.1")).unwrap());
+        assert!(s3.stable, "p = 3 should be stable: ρ = {}", s3.spectral_radius);
+        assert_eq!(s3.marginal_unread, 3);
+        let s4 = analyse(&transition(&table_5_1(4), &q("0.2"), &q("0.1")).unwrap());
+        assert!(!s4.stable, "p = 4 diverges in the thesis: ρ = {}", s4.spectral_radius);
+    }
+
+    /// With learning rates zero the agent is inert: the plant's own pole
+    /// 1 + hA, the window's shift (zeros) and unit eigenvalues of μ̃ + hD̃μ̃.
+    #[test]
+    fn inert_agent_has_the_open_loop_spectrum() {
+        let t = transition(&table_5_1(2), &q("0"), &q("0")).unwrap();
+        let s = analyse(&t);
+        assert!((s.spectral_radius - 1.0).abs() < 1e-9, "{}", s.spectral_radius);
+        assert_eq!(t.matrix[(0, 0)], q("999/1000"));
+    }
+}
