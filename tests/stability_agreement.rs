@@ -1,0 +1,67 @@
+//! The closed-loop stability analysis agrees with simulation: on a grid of
+//! configurations, those predicted unstable diverge in a noise-free run and
+//! those predicted stable do not.
+
+use activeinf::runtime::agent::LearningRates;
+use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
+use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
+use activeinf::runtime::exact::stencil::Stencil;
+use activeinf::runtime::exact::{parse_rational, to_f64, Matrix, Rational};
+use activeinf::runtime::noise::NoiseSignal;
+use activeinf::runtime::plant::LtiPlant;
+use activeinf::runtime::simulation::{run, RunSettings, Scenario};
+use activeinf::runtime::stability::{analyse, transition};
+
+fn q(text: &str) -> Rational {
+    parse_rational(text).unwrap()
+}
+
+fn config(p: usize, perception: &Rational, action: &Rational) -> AgentConfig {
+    let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
+    let noise = NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
+    AgentConfig {
+        model: AgentModel { a: one("-1"), b: one("1"), c: one("1"), d: None, order: p, process: noise.clone(), observation: noise },
+        stencil: Stencil::Backward,
+        accuracy: 1,
+        sample_time: q("0.001"),
+        rates: LearningRates { perception: to_f64(perception), action: to_f64(action) },
+    }
+}
+
+/// Noise-free run of `steps` samples; returns whether it diverged.
+fn diverges(cfg: &AgentConfig, steps: usize) -> bool {
+    let mut agent = RuntimeAgent::new(cfg, &[2.0]).unwrap();
+    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
+    let zeros = NoiseSignal::from_sample_major(1, vec![0.0; steps]).unwrap();
+    let settings = RunSettings { scenario: Scenario::Online, steps, sample_time: cfg.sample_time.clone(), accuracy: 1, divergence_bound: 1e6 };
+    run(&mut agent, &plant, &zeros, &zeros, &settings).unwrap().divergence.is_some()
+}
+
+#[test]
+fn prediction_matches_simulation_on_a_grid() {
+    let perception = ["0.02", "0.2", "2", "20"];
+    let action = ["0.01", "0.1", "1", "10"];
+    let mut rows = Vec::new();
+    for p in 0..=6 {
+        for a_mu in perception {
+            for a_u in action {
+                let (a_mu, a_u) = (q(a_mu), q(a_u));
+                let cfg = config(p, &a_mu, &a_u);
+                let s = analyse(&transition(&cfg, &a_mu, &a_u).unwrap());
+                // Modes within 1e-3 of the unit circle grow or decay too slowly
+                // to decide in 10 s; they are counted but not asserted.
+                let decided = (s.spectral_radius - 1.0).abs() > 1e-3 || s.spectral_radius < 1.0;
+                let diverged = diverges(&cfg, 10_001);
+                rows.push((p, to_f64(&a_mu), to_f64(&a_u), s.spectral_radius, s.stable, diverged, decided));
+            }
+        }
+    }
+    assert!(rows.len() >= 100);
+    let disagreements: Vec<_> = rows.iter().filter(|r| r.6 && r.4 == r.5).collect();
+    for r in &rows {
+        eprintln!("p={} α_μ={} α_u={} ρ={:.6} stable={} diverged={}", r.0, r.1, r.2, r.3, r.4, r.5);
+    }
+    assert!(disagreements.is_empty(), "prediction and simulation disagree: {disagreements:?}");
+    let stable = rows.iter().filter(|r| r.4).count();
+    assert!(stable > 10 && stable < rows.len() - 10, "the grid must contain both kinds: {stable} stable");
+}
