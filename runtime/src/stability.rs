@@ -94,9 +94,19 @@ impl std::error::Error for AnalysisError {}
 /// Builds the exact transition matrix for `config` with learning rates
 /// given exactly.
 pub fn transition(config: &AgentConfig, perception: &Rational, action: &Rational) -> Result<Transition, AnalysisError> {
+    transition_strided(config, perception, action, 1)
+}
+
+/// [`transition`] for a stencil over samples `stride` periods apart.
+pub fn transition_strided(
+    config: &AgentConfig,
+    perception: &Rational,
+    action: &Rational,
+    stride: usize,
+) -> Result<Transition, AnalysisError> {
     let model = &config.model;
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
-    let orders = derive_orders(model, config.stencil, config.accuracy, &config.sample_time)
+    let orders = derive_orders(model, config.stencil, config.accuracy, stride, &config.sample_time)
         .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
     let full = orders.last().expect("orders 0..=p");
     let f = &full.folded;

@@ -18,6 +18,8 @@ pub const MAX_ORDER: usize = 12;
 /// Largest accuracy order: windows beyond p + 8 samples only add lag and
 /// round-off (thesis §4.2.1).
 pub const MAX_ACCURACY: usize = 8;
+/// Largest stride between stencil samples.
+pub const MAX_STRIDE: usize = 64;
 /// Largest number of states, outputs or inputs: the unrolled update has
 /// about (n(p+1))² multiply-adds, which past this size belongs in a
 /// run-time agent with matrix kernels rather than in straight-line code.
@@ -37,6 +39,8 @@ pub struct Model {
     pub stencil: Stencil,
     /// Accuracy order o.
     pub accuracy: usize,
+    /// Samples between stencil points (1 = consecutive samples).
+    pub stride: usize,
     /// Sample time h, exact.
     pub sample_time: Rational,
     /// Default α_μ.
@@ -52,6 +56,7 @@ const TOP_KEYS: &[&str] = &[
     "embedding_order",
     "accuracy",
     "stencil",
+    "stride",
     "sample_time",
     "process_noise",
     "observation_noise",
@@ -142,6 +147,10 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         }
         None => Some(Stencil::Backward),
     };
+    let stride = match top.get("stride") {
+        Some(v) => small_integer(v, "stride", 1, MAX_STRIDE, STRIDE_REASON, &mut errors),
+        None => Some(1),
+    };
     let sample_time = top
         .required("sample_time", "the sample time h in seconds, e.g. `sample_time: 0.001`", &mut errors)
         .and_then(|v| positive_number(v, "sample_time", "the sample time", &mut errors));
@@ -199,6 +208,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
             },
             stencil: stencil?,
             accuracy: accuracy?,
+            stride: stride?,
             sample_time: sample_time?,
             perception_rate: perception_rate?,
             action_rate: action_rate?,
@@ -213,6 +223,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
 
 const ORDER_CAP_REASON: &str =
     "beyond it S⁻¹ entries grow like (2p−1)!!/(2s²)^p and finite-difference gains like 2^p/h^p, leaving an f64 agent no accuracy";
+const STRIDE_REASON: &str = "the window holds every sample in between, (p + o − 1)·stride + 1 in all";
 const ACCURACY_REASON: &str = "longer windows only add lag and round-off";
 
 /// The fields of one `{ ... }` level, with duplicate and unknown keys reported.

@@ -56,19 +56,21 @@ impl ExactOrder {
     }
 }
 
-/// Orders `0..=model.order` for `stencil` at accuracy `accuracy` and sample
-/// time `h`. Fails only if A is singular or a σ is zero.
+/// Orders `0..=model.order` for `stencil` at accuracy `accuracy` over
+/// samples `stride` periods apart, at sample time `h`. Fails only if A is
+/// singular or a σ is zero.
 pub fn derive_orders(
     model: &AgentModel,
     stencil: Stencil,
     accuracy: usize,
+    stride: usize,
     h: &Rational,
 ) -> Result<Vec<ExactOrder>, SingularMatrix> {
     let q = model.outputs();
     (0..=model.order)
         .map(|k| {
             let folded = model.with_order(k).fold()?;
-            let stencil = DifferenceMatrix::new(stencil, k, accuracy);
+            let stencil = DifferenceMatrix::strided(stencil, k, accuracy, stride);
             let difference = stencil.for_channels(h, q);
             Ok(ExactOrder { order: k, stencil, difference, folded })
         })

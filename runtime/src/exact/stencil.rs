@@ -137,6 +137,9 @@ pub struct DifferenceMatrix {
     pub offsets: Vec<i64>,
     /// `(p+1) × offsets.len()`: entry `(d, c)` weighs `y_{k+offsets[c]}` in `h^d y^(d)`.
     pub weights: Matrix,
+    /// Samples between stencil points: 1 reads consecutive samples; `k`
+    /// reads every k-th, so the estimate's gain is `1/(k h)^d` instead of `1/h^d`.
+    pub stride: usize,
 }
 
 impl DifferenceMatrix {
@@ -157,7 +160,32 @@ impl DifferenceMatrix {
                 weights[(d, (j - first) as usize)] = w;
             }
         }
-        DifferenceMatrix { stencil, order: p, accuracy: o, offsets, weights }
+        DifferenceMatrix { stencil, order: p, accuracy: o, offsets, weights, stride: 1 }
+    }
+
+    /// The same stencil over samples `stride` periods apart. The window
+    /// holds every sample in between (their weights are zero), and row `d`
+    /// is divided by `stride^d`, so that it still estimates `h^d y^(d)` at
+    /// the original sample time `h`.
+    pub fn strided(stencil: Stencil, p: usize, o: usize, stride: usize) -> Self {
+        assert!(stride >= 1, "the stride must be at least 1");
+        let base = Self::new(stencil, p, o);
+        if stride == 1 {
+            return base;
+        }
+        let first = base.offsets[0] * stride as i64;
+        let last = base.offsets[base.offsets.len() - 1] * stride as i64;
+        let offsets: Vec<i64> = (first..=last).collect();
+        let mut weights = Matrix::zeros(p + 1, offsets.len());
+        let k = Rational::from_integer(BigInt::from(stride));
+        let mut power = Rational::one();
+        for d in 0..=p {
+            for (c, &j) in base.offsets.iter().enumerate() {
+                weights[(d, (j * stride as i64 - first) as usize)] = &base.weights[(d, c)] / &power;
+            }
+            power *= &k;
+        }
+        DifferenceMatrix { stencil, order: p, accuracy: o, offsets, weights, stride }
     }
 
     /// Number of samples in the window.
@@ -353,6 +381,34 @@ mod tests {
         // The p = 5 example printed under eq. 4.12 (h = 1): row 3 is [1, −1, −1, −1, 0, 0].
         let q = recursive_matrix(5, &r(1, 1));
         assert_eq!(q.row(3), ints(&[1, -1, -1, -1, 0, 0]).as_slice());
+    }
+
+    /// A strided stencil is still exact on polynomials of its degree, read
+    /// at the original sample time.
+    #[test]
+    fn strided_rows_are_exact_on_polynomials() {
+        let h = r(1, 1000);
+        for (stencil, p, o, k) in
+            [(Stencil::Backward, 4, 1, 10), (Stencil::Central, 3, 2, 3), (Stencil::Forward, 2, 2, 5)]
+        {
+            let e = DifferenceMatrix::strided(stencil, p, o, k);
+            assert_eq!(e.window_len(), (Stencil::offsets(stencil, p, o).len() - 1) * k + 1);
+            let scaled = e.scaled(&h);
+            for d in 0..=p {
+                let degree = stencil.sample_count(d, o) - 1;
+                let samples: Vec<Rational> =
+                    e.offsets.iter().map(|&j| num_traits::pow(&h * r(j, 1) + r(1, 3), degree)).collect();
+                let estimate = scaled.row(d).iter().zip(&samples).fold(Rational::zero(), |acc, (w, y)| acc + w * y);
+                // d-th derivative of (t + 1/3)^m at 0 is m!/(m−d)! (1/3)^(m−d).
+                let truth = if d <= degree {
+                    let falling: i64 = ((degree - d + 1)..=degree).map(|v| v as i64).product();
+                    r(falling, 1) * num_traits::pow(r(1, 3), degree - d)
+                } else {
+                    Rational::zero()
+                };
+                assert_eq!(estimate, truth, "{stencil} p={p} o={o} k={k} d={d}");
+            }
+        }
     }
 
     #[test]
