@@ -29,6 +29,7 @@
 //!         embedding_order: 3,                          // p, 0..=12
 //!         accuracy: 1,                                 // o, 1..=8 (default 1)
 //!         stencil: backward,                           // backward | central | forward (default backward)
+//!         stride: 1,                                   // samples between stencil points (default 1)
 //!         sample_time: 0.001,                          // h in seconds, > 0
 //!         process_noise: { sigma: [0.05], smoothness: 0.1 },      // σ per state, s > 0
 //!         observation_noise: { sigma: [0.05], smoothness: 0.1 },  // σ per output, s > 0
