@@ -22,19 +22,20 @@ fn main() {
             "Table {name}: h = {h} s, T = 10 s, o = {accuracy}; mean over samples {}..{} of {}",
             table.evaluated.start, table.evaluated.end, table.samples
         );
-        println!("{:>2}  {:>9} {:>28} {:>28} {:>28}", "d", "", "backward", "forward", "central");
-        println!("{:>2}  {:>9} {:>28} {:>28} {:>28}", "", "", "MSE / Taylor / round-off²", "", "");
+        println!("  d  stencil         MSE   Taylor²  round-off²");
         for d in 1..=table.max_order {
-            let cells: Vec<String> = Stencil::ALL
-                .iter()
-                .map(|&stencil| {
-                    let e = table.column(stencil).entries[d - 1];
-                    let mark = if e.roundoff_dominated() { '*' } else { ' ' };
-                    format!("{:9.3e}{mark} {:8.2e} {:8.2e}", e.mse, e.truncation, e.roundoff * e.roundoff)
-                })
-                .collect();
-            println!("{d:>2}  {:>9} {}", "", cells.join(" "));
+            for stencil in Stencil::ALL {
+                let e = table.column(stencil).entries[d - 1];
+                let mark = if e.roundoff_dominated() { '*' } else { ' ' };
+                println!(
+                    "  {d}  {:<9} {:9.3e}{mark} {:8.2e}  {:8.2e}",
+                    stencil.name(),
+                    e.mse,
+                    e.truncation,
+                    e.roundoff * e.roundoff
+                );
+            }
         }
-        println!("   * round-off dominated\n");
+        println!("  * round-off dominated\n");
     }
 }

@@ -20,7 +20,15 @@ fn config(p: usize, perception: &Rational, action: &Rational) -> AgentConfig {
     let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
     let noise = NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
     AgentConfig {
-        model: AgentModel { a: one("-1"), b: one("1"), c: one("1"), d: None, order: p, process: noise.clone(), observation: noise },
+        model: AgentModel {
+            a: one("-1"),
+            b: one("1"),
+            c: one("1"),
+            d: None,
+            order: p,
+            process: noise.clone(),
+            observation: noise,
+        },
         stencil: Stencil::Backward,
         accuracy: 1,
         sample_time: q("0.001"),
@@ -33,7 +41,13 @@ fn diverges(cfg: &AgentConfig, steps: usize) -> bool {
     let mut agent = RuntimeAgent::new(cfg, &[2.0]).unwrap();
     let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
     let zeros = NoiseSignal::from_sample_major(1, vec![0.0; steps]).unwrap();
-    let settings = RunSettings { scenario: Scenario::Online, steps, sample_time: cfg.sample_time.clone(), accuracy: 1, divergence_bound: 1e6 };
+    let settings = RunSettings {
+        scenario: Scenario::Online,
+        steps,
+        sample_time: cfg.sample_time.clone(),
+        accuracy: 1,
+        divergence_bound: 1e6,
+    };
     run(&mut agent, &plant, &zeros, &zeros, &settings).unwrap().divergence.is_some()
 }
 
@@ -47,7 +61,7 @@ fn prediction_matches_simulation_on_a_grid() {
             for a_u in action {
                 let (a_mu, a_u) = (q(a_mu), q(a_u));
                 let cfg = config(p, &a_mu, &a_u);
-                let s = analyse(&transition(&cfg, &a_mu, &a_u).unwrap());
+                let s = analyse(&transition(&cfg, &a_mu, &a_u).unwrap()).unwrap();
                 // Modes within 1e-3 of the unit circle grow or decay too slowly
                 // to decide in 10 s; they are counted but not asserted.
                 let decided = (s.spectral_radius - 1.0).abs() > 1e-3 || s.spectral_radius < 1.0;

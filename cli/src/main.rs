@@ -6,11 +6,15 @@
 //! unreadable or unparsable files). Every error is one line on stderr.
 #![warn(missing_docs)]
 
+mod config;
 mod error;
 mod expand;
+mod finite_differences;
 mod format;
 mod inspect;
 mod parse;
+mod plot;
+mod simulate;
 
 use std::io::{self, Write};
 use std::process::ExitCode;
@@ -39,6 +43,11 @@ enum Command {
     ForwardModel(inspect::ForwardModelArgs),
     /// Print the code every activeinf! invocation in a Rust file expands to.
     Expand(expand::ExpandArgs),
+    /// Thesis §4.2: MSE of finite-difference derivative estimates (tables 4.2–4.4), figures 4.1–4.5 with --out.
+    FiniteDifferences(finite_differences::FiniteDifferencesArgs),
+    /// Run a closed-loop simulation of thesis §5.4–5.5 (listing B.8/B.9); without CONFIG.toml, table 5.1.
+    /// Exit status 3 when the run diverges.
+    Simulate(simulate::SimulateArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +62,8 @@ fn main() -> ExitCode {
         Command::Precision(args) => inspect::precision(args, &mut out),
         Command::ForwardModel(args) => inspect::forward(args, &mut out),
         Command::Expand(args) => expand::run(args, &mut out, &mut io::stderr()),
+        Command::FiniteDifferences(args) => finite_differences::run(args, &mut out, &mut io::stderr()),
+        Command::Simulate(args) => return simulate::command(args, &mut out, &mut io::stderr()),
     };
     let result = result.and_then(|()| out.flush().map_err(Failure::from));
     match result {

@@ -16,7 +16,7 @@ use core::fmt;
 use crate::agent::{Agent, Dimensions, LearningRates};
 use crate::exact::folding::AgentModel;
 use crate::exact::orders::{derive_orders, ExactOrder};
-use crate::exact::stencil::Stencil;
+use crate::exact::stencil::{Embedding, Stencil};
 use crate::exact::{to_f64, Matrix, Rational};
 use crate::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
@@ -154,7 +154,7 @@ impl RuntimeAgent {
                 set_point.len()
             )));
         }
-        let exact = derive_orders(model, config.stencil, config.accuracy, 1, &config.sample_time)
+        let exact = derive_orders(model, &Embedding::stencil(config.stencil, config.accuracy), &config.sample_time)
             .map_err(|_| ConfigError("A is singular (the forward model needs A⁻¹) or a σ is zero".into()))?;
         let orders: Vec<OwnedTables> = exact.iter().map(OwnedTables::from_exact).collect();
         let window_lens: Vec<usize> = orders.iter().map(|o| o.window_len).collect();

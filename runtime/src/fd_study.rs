@@ -10,9 +10,9 @@
 //!
 //! # What is computed, and how it follows the listings
 //!
-//! * **Samples.** `N = round(T/h) + 1` samples at `t_k = k·h`, `k = 0..N`
-//!   (the listing's `t = 0:dt:T`); each `t_k` is the correctly rounded exact
-//!   product, and `y` is evaluated in `f64` at that `t_k`.
+//! * **Samples.** `N = round(T/h) + 1` samples of `y` at the exact times
+//!   `k·h`, `k = 0..N` (the listing's `t = 0:dt:T`), each rounded (nearly)
+//!   once, as Matlab's symbolic evaluation gives them ([`sample_signal`]).
 //! * **Weights.** Each derivative order `d` uses *its own* stencil of the
 //!   chosen family: `d + o` samples (backward, forward) or the odd count
 //!   `d + o` / `d + o + 1` (central), as the rows of listing B.3's matrix
@@ -58,9 +58,78 @@ use crate::exact::stencil::{DifferenceMatrix, Stencil};
 use crate::exact::{to_f64, Rational};
 use crate::noise::{sample_count, ColouredNoise, NoiseError};
 
-/// The signal of eq. 4.13, `sin t + 3 cos(t/10) + t³/100`.
+/// The signal of eq. 4.13, `sin t + 3 cos(t/10) + t³/100`, rounded (nearly)
+/// once; see [`sample_signal`].
 pub fn signal(t: f64) -> f64 {
-    signal_derivative(0, t)
+    signal_near(t, 0.0)
+}
+
+/// `y(t + dt)` for a correction `|dt|` of an ulp of `t` or so, rounded
+/// (nearly) once.
+///
+/// The cubic and `3 cos(t/10)` are carried in double-double (with the
+/// rounding of `t/10` corrected to first order), the shift by `dt` is the
+/// first-order term `y'(t)·dt` (the next is below `10⁻³⁰`), and the terms are
+/// added with error-free sums. The only errors left before the final
+/// rounding are those of the library's `sin` and `cos`: under an ulp of
+/// values of at most 1, against the final half ulp of `|y|` up to 13.
+fn signal_near(t: f64, dt: f64) -> f64 {
+    // t³ = p3 + cube_lo up to ε²·t³.
+    let (p2, e2) = two_product(t, t);
+    let (p3, e3) = two_product(p2, t);
+    let cube_lo = e3 + e2 * t;
+    // t³/100 = q + q_lo; the remainder p3 − 100·q is exact with a fused multiply-add.
+    let q = p3 / 100.0;
+    let q_lo = ((-q).mul_add(100.0, p3) + cube_lo) / 100.0;
+    // t/10 = u + du; cos(u + du) ≈ cos u − du·sin u.
+    let u = t / 10.0;
+    let du = (-u).mul_add(10.0, t) / 10.0;
+    let (c, c_lo) = two_product(3.0, u.cos());
+    let c_lo = c_lo - 3.0 * du * u.sin();
+    let (a, a_lo) = two_sum(c, q);
+    let (b, b_lo) = two_sum(a, t.sin());
+    let shift = if dt == 0.0 { 0.0 } else { signal_derivative(1, t) * dt };
+    b + (b_lo + a_lo + c_lo + q_lo + shift)
+}
+
+/// The samples `y(k·h)`, `k = 0..samples`, at the *exact* times `k·h`, each
+/// rounded (nearly) once.
+///
+/// This is what listing B.5 differentiates: `subs` converts each double of
+/// `t = 0:dt:T` to a symbolic number with `sym`'s default rational
+/// approximation, which gives back the short fraction `k/100`, and evaluates
+/// the symbolic `y` there, so the samples are correctly rounded values at
+/// equally spaced times. Evaluating at the rounded times [`sample_times`]
+/// instead would add `y'·(t_k − k·h)`, up to about an ulp of `y`, a spacing
+/// error that the stencils amplify like the rounding of `y` itself (it
+/// roughly doubles the round-off-dominated MSE entries).
+pub fn sample_signal(h: &Rational, samples: usize) -> Vec<f64> {
+    exact_times(h, samples).into_iter().map(|(t, dt)| signal_near(t, dt)).collect()
+}
+
+/// `(t_k, k·h − t_k)` with `t_k` the correctly rounded `k·h` and the residual
+/// rounded too.
+fn exact_times(h: &Rational, samples: usize) -> Vec<(f64, f64)> {
+    (0..samples)
+        .map(|k| {
+            let exact = h * Rational::from_integer(k.into());
+            let t = to_f64(&exact);
+            (t, to_f64(&(exact - Rational::from_float(t).expect("a finite time"))))
+        })
+        .collect()
+}
+
+/// `a·b = p + e` exactly.
+fn two_product(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    (p, a.mul_add(b, -p))
+}
+
+/// `a + b = s + e` exactly (Knuth's branch-free sum).
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
 }
 
 /// The `d`-th derivative of [`signal`] in closed form:
@@ -72,8 +141,12 @@ pub fn signal(t: f64) -> f64 {
 /// where the derivatives of `sin` and `cos` cycle with period 4 and the cubic
 /// gives `3t²/100`, `6t/100`, `6/100` and then 0. The cycle is written out
 /// rather than as `sin(t + dπ/2)`, whose rounded `π` would add an error of
-/// its own.
+/// its own. Order 0 is [`signal`]; the others are plain `f64` expressions,
+/// whose rounding is far below the errors of any estimate.
 pub fn signal_derivative(d: usize, t: f64) -> f64 {
+    if d == 0 {
+        return signal(t);
+    }
     let sine = match d % 4 {
         0 => t.sin(),
         1 => t.cos(),
@@ -88,7 +161,6 @@ pub fn signal_derivative(d: usize, t: f64) -> f64 {
         _ => u.sin(),
     };
     let cubic = match d {
-        0 => t * t * t / 100.0,
         1 => 3.0 * t * t / 100.0,
         2 => 6.0 * t / 100.0,
         3 => 6.0 / 100.0,
@@ -139,8 +211,8 @@ pub struct FloatStencil {
     pub offsets: Vec<i64>,
     /// `w_j / h^d`, computed exactly and rounded once.
     pub weights: Vec<f64>,
-    /// `Σ_j |w_j / h^d|`, the factor by which an error common to all samples
-    /// can be amplified.
+    /// `Σ_j |w_j / h^d|`: errors of at most `δ` in each sample change the
+    /// estimate by at most `δ` times this.
     pub abs_weight_sum: f64,
     /// The leading error term: the estimate is
     /// `y⁽ᵈ⁾(t) + coefficient · y⁽ᵐ⁾(t) + …` with `m = leading_order`
@@ -179,9 +251,9 @@ impl FloatStencil {
             if m < offsets.len() {
                 continue;
             }
-            let moment = offsets.iter().fold(Rational::zero(), |acc, &j| {
-                acc + raw(j) * Rational::from_integer(j.into()).pow(m as i32)
-            });
+            let moment = offsets
+                .iter()
+                .fold(Rational::zero(), |acc, &j| acc + raw(j) * Rational::from_integer(j.into()).pow(m as i32));
             if !moment.is_zero() {
                 let coefficient = moment / &factorial * h.pow((m - order) as i32);
                 leading = Some((m, to_f64(&coefficient)));
@@ -239,11 +311,12 @@ pub struct DerivativeEstimates {
     pub h: Rational,
     /// Accuracy order `o`.
     pub accuracy: usize,
-    /// `t_k`, see [`sample_times`].
+    /// `t_k`, the correctly rounded `k·h` ([`sample_times`]), for plots.
     pub times: Vec<f64>,
-    /// The differentiated samples: `y(t_k)`, plus the noise if any.
+    /// The differentiated samples: `y(k·h)` ([`sample_signal`]), plus the
+    /// noise if any.
     pub samples: Vec<f64>,
-    /// `truth[d][k] = y⁽ᵈ⁾(t_k)` of the noise-free signal, `d = 0..=max_order`.
+    /// `truth[d][k] = y⁽ᵈ⁾(k·h)` of the noise-free signal, `d = 0..=max_order`.
     pub truth: Vec<Vec<f64>>,
     /// One entry per stencil, in the order of [`Stencil::ALL`] (backward,
     /// forward, central: the thesis's column order).
@@ -272,10 +345,17 @@ pub fn derivative_estimates(
 ) -> Result<DerivativeEstimates, NoiseError> {
     assert!(accuracy >= 1, "accuracy order must be at least 1");
     let n = sample_total(h, duration);
-    let times = sample_times(h, n);
-    let truth: Vec<Vec<f64>> =
-        (0..=max_order).map(|d| times.iter().map(|&t| signal_derivative(d, t)).collect()).collect();
-    let mut samples = truth[0].clone();
+    let exact = exact_times(h, n);
+    let times: Vec<f64> = exact.iter().map(|&(t, _)| t).collect();
+    let clean = sample_signal(h, n);
+    // The truth at the exact times too, shifted to first order like the samples.
+    let truth: Vec<Vec<f64>> = (0..=max_order)
+        .map(|d| match d {
+            0 => clean.clone(),
+            _ => exact.iter().map(|&(t, dt)| signal_derivative(d, t) + signal_derivative(d + 1, t) * dt).collect(),
+        })
+        .collect();
+    let mut samples = clean;
     if let Some(noise) = noise {
         let z = noise.generate(to_f64(h), n)?;
         for (y, w) in samples.iter_mut().zip(z.channel(0)) {
@@ -301,12 +381,12 @@ pub struct MseEntry {
     /// `mean((c · y⁽ᵐ⁾(t_k))²)` with `c`, `m` from [`FloatStencil`]: what the
     /// MSE would be in exact arithmetic, to leading order in `h`.
     pub truncation: f64,
-    /// `ε · Σ_j |w_j/h^d| · max_k (|y_k| + |t_k y'_k|)`: the size of the error
-    /// that rounding the samples can cause. Evaluating `y` rounds it by a few
-    /// units of `ε|y|`, and rounding `t_k` shifts the sample by `|y'|·ε|t|/2`;
-    /// the stencil multiplies both by up to `Σ|w_j|/h^d`. It is an estimate of
-    /// the worst case; typical errors are a few times smaller because the
-    /// rounding errors of neighbouring samples partly cancel.
+    /// `ε · Σ_j |w_j/h^d| · max_k |y_k|`: the size of the error that rounding
+    /// the samples can cause, each by up to half an ulp (`ε|y|/2`), amplified
+    /// by the stencil by up to `Σ|w_j|/h^d`, with a factor 2 for the rounding
+    /// of the sum itself. It is an estimate of the worst case; typical errors
+    /// are several times smaller because the rounding errors of neighbouring
+    /// samples partly cancel.
     pub roundoff: f64,
 }
 
@@ -373,10 +453,7 @@ pub fn mse_table(h: &Rational, accuracy: usize, duration: f64, max_order: usize)
     let evaluated = evaluation_range(n, max_order, accuracy);
     let count = evaluated.len() as f64;
     let mean = |f: &dyn Fn(usize) -> f64| evaluated.clone().map(f).sum::<f64>() / count;
-    let scale = evaluated
-        .clone()
-        .map(|k| study.truth[0][k].abs() + (study.times[k] * signal_derivative(1, study.times[k])).abs())
-        .fold(0.0, f64::max);
+    let max_y = evaluated.clone().map(|k| study.truth[0][k].abs()).fold(0.0, f64::max);
     let columns = study
         .estimates
         .iter()
@@ -392,11 +469,11 @@ pub fn mse_table(h: &Rational, accuracy: usize, duration: f64, max_order: usize)
                         e * e
                     });
                     let truncation = mean(&|k| {
-                        let e = estimator.leading_coefficient
-                            * signal_derivative(estimator.leading_order, study.times[k]);
+                        let e =
+                            estimator.leading_coefficient * signal_derivative(estimator.leading_order, study.times[k]);
                         e * e
                     });
-                    let roundoff = f64::EPSILON * estimator.abs_weight_sum * scale;
+                    let roundoff = f64::EPSILON * estimator.abs_weight_sum * max_y;
                     MseEntry { mse, truncation, roundoff }
                 })
                 .collect(),
@@ -426,7 +503,49 @@ mod tests {
                 assert!((quotient - exact).abs() < 1e-6 * (1.0 + exact.abs()), "d={d} t={t}");
             }
         }
-        assert_eq!(signal(2.0), 2f64.sin() + 3.0 * 0.2f64.cos() + 0.08);
+        for &t in &[0.5f64, 2.0, 7.3, 10.0] {
+            let plain = t.sin() + 3.0 * (t / 10.0).cos() + t * t * t / 100.0;
+            assert!((signal(t) - plain).abs() <= 8.0 * f64::EPSILON * plain.abs(), "t={t}");
+        }
+    }
+
+    /// `Σ_{n ≥ start, n ≡ start mod 2} (−1)^((n−start)/2) x^n / n!`: sine
+    /// (start 1) or cosine (start 0), summed exactly until the terms are
+    /// below 10⁻⁴⁰.
+    fn taylor(x: &Rational, start: u32) -> Rational {
+        let mut term = if start == 0 { Rational::one() } else { x.clone() };
+        let mut sum = Rational::zero();
+        let tiny = Rational::new(1.into(), num_bigint::BigInt::from(10u32).pow(40));
+        let mut n = start;
+        while term.abs() > tiny || n < 4 {
+            sum += &term;
+            term = -term * x * x / Rational::from_integer(((n + 1) * (n + 2)).into());
+            n += 2;
+        }
+        sum
+    }
+
+    #[test]
+    fn samples_are_the_correctly_rounded_signal_at_exact_times() {
+        // The reference evaluates eq. 4.13 at k/100 in exact arithmetic by
+        // Taylor series, independent of the platform's sin and cos.
+        let h = r("1/100");
+        let samples = sample_signal(&h, 1001);
+        // Every tenth sample: all within an ulp, and most correctly rounded
+        // (85 of 101 here, against 55 for plain f64 evaluation).
+        let mut correctly_rounded = 0;
+        for k in (0..1001).step_by(10) {
+            let t = &h * Rational::from_integer(k.into());
+            let ten = Rational::from_integer(10.into());
+            let exact = taylor(&t, 1)
+                + Rational::from_integer(3.into()) * taylor(&(&t / &ten), 0)
+                + &t * &t * &t / Rational::from_integer(100.into());
+            let reference = to_f64(&exact);
+            let ulp = f64::from_bits(reference.to_bits() + 1) - reference;
+            assert!((samples[k] - reference).abs() <= ulp, "k={k}: {} vs {reference}", samples[k]);
+            correctly_rounded += usize::from(samples[k] == reference);
+        }
+        assert!(correctly_rounded >= 75, "{correctly_rounded} of 101 correctly rounded");
     }
 
     #[test]
@@ -519,9 +638,10 @@ mod tests {
         let clean = derivative_estimates(&r("0.01"), 1, 2.0, 2, None).unwrap();
         let noisy = derivative_estimates(&r("0.01"), 1, 2.0, 2, Some(&noise)).unwrap();
         assert_eq!(clean.truth, noisy.truth);
-        let z: Vec<f64> = noise.generate(0.01, 201).unwrap().channel(0).collect();
-        for k in 0..201 {
-            assert_eq!(noisy.samples[k], clean.samples[k] + z[k]);
+        let z = noise.generate(0.01, 201).unwrap();
+        assert_eq!(noisy.samples.len(), 201);
+        for ((noisy, clean), z) in noisy.samples.iter().zip(&clean.samples).zip(z.channel(0)) {
+            assert_eq!(*noisy, clean + z);
         }
     }
 }

@@ -35,6 +35,7 @@ pub mod simulation;
 #[cfg(feature = "analysis")]
 pub mod stability;
 
-#[cfg(all(feature = "std", feature = "exact"))] pub mod fd_study;
+#[cfg(all(feature = "std", feature = "exact"))]
+pub mod fd_study;
 
 pub use agent::Agent;

@@ -18,17 +18,22 @@
 //!
 //! * **Truncated kernel.** The listing convolves with a kernel spanning
 //!   `±T`, which costs `O(N²)`. Here the kernel keeps the taps with
-//!   `|t| ≤ 6s` ([`KERNEL_CUTOFF`]), so a signal costs `O(N·(12s/dt + 1))`.
+//!   `|t| ≤ 9s` ([`KERNEL_CUTOFF`]), so a signal costs `O(N·(18s/dt + 1))`.
 //!   `h²` is a Gaussian of standard deviation `s/√2`, so the share of the
 //!   kernel's energy (hence of the noise variance) that the cut discards is
-//!   `erfc(6) ≈ 2.2·10⁻¹⁷` when `dt ≪ s`; over every ratio `dt/s` it is at
-//!   most `2·e⁻³⁶ ≈ 4.6·10⁻¹⁶` (reached when only one or two taps survive on
-//!   each side). Both are at or below the rounding of an `f64` sum, and the
-//!   test `kernel_truncation_loses_negligible_variance` measures them.
+//!   `erfc(9) ≈ 4.1·10⁻³⁷` when `dt ≪ s`; over every ratio `dt/s` it is at
+//!   most `2·e⁻⁸¹ ≈ 1.3·10⁻³⁵` (reached when only a few taps survive on each
+//!   side); the test `kernel_truncation_loses_negligible_variance` measures
+//!   them. The cut is this far out, rather than where the variance loss is
+//!   already negligible (about 6s), because the generalised noise of the
+//!   thesis takes finite differences up to order 6 or more: the end taps
+//!   (`e^{−40.5} ≈ 2.6·10⁻¹⁸` of the peak, below its f64 resolution) then
+//!   leave no visible step for `1/h^d` to amplify, as a cut at 6s
+//!   (`e^{−18} ≈ 1.5·10⁻⁸`) does.
 //! * **Full variance at both ends.** The listing's `'valid'` convolution of
 //!   white noise on `[0, T]` leaves the first and last samples with half the
 //!   kernel, hence half the variance. Here the white noise runs from
-//!   `−6s` to `T + 6s`, so every sample has the full variance.
+//!   `−9s` to `T + 9s`, so every sample has the full variance.
 //! * **Own generator.** Matlab's Mersenne Twister is not reproduced; see
 //!   [Reproducibility](#reproducibility).
 //!
@@ -73,10 +78,12 @@ use std::vec::Vec;
 
 /// The kernel keeps the taps with `|t| ≤ KERNEL_CUTOFF · s`.
 ///
-/// The variance this discards is at most `2·e⁻³⁶ ≈ 4.6·10⁻¹⁶` of the total
-/// for any `dt`, and `erfc(6) ≈ 2.2·10⁻¹⁷` when `dt ≪ s` (see the
+/// The variance this discards is at most `2·e⁻⁸¹ ≈ 1.3·10⁻³⁵` of the total
+/// for any `dt`, and `erfc(9) ≈ 4.1·10⁻³⁷` when `dt ≪ s`; the end taps are
+/// below the f64 resolution of the peak tap, so high-order finite
+/// differences of the noise see no step at the cut (see the
 /// [module documentation](crate::noise)).
-pub const KERNEL_CUTOFF: f64 = 6.0;
+pub const KERNEL_CUTOFF: f64 = 9.0;
 
 /// A specification of coloured noise: one white-noise standard deviation per
 /// channel, a common kernel width and a seed.
@@ -179,20 +186,20 @@ pub fn sample_count(duration: f64, dt: f64) -> Result<usize, NoiseError> {
 }
 
 /// The taps `h(j·dt)` of eq. 3.1 for `j = −K, …, K`, where `K` is the largest
-/// integer with `K·dt ≤ 6s` ([`KERNEL_CUTOFF`]; a relative slack of `10⁻¹²`
-/// keeps the end taps when `6s/dt` is an integer spoilt by rounding).
+/// integer with `K·dt ≤ 9s` ([`KERNEL_CUTOFF`]; a relative slack of `10⁻¹²`
+/// keeps the end taps when `9s/dt` is an integer spoilt by rounding).
 ///
 /// `Σ h²` is the factor by which the noise variance differs from `σ²`.
 ///
 /// # Errors
 ///
 /// [`NoiseError::Smoothness`] or [`NoiseError::TimeStep`] when `s` or `dt`
-/// is not positive and finite, [`NoiseError::TooLarge`] when `6s/dt` is too
+/// is not positive and finite, [`NoiseError::TooLarge`] when `9s/dt` is too
 /// large to store the kernel.
 ///
 /// ```
 /// let taps = activeinf_runtime::noise::gaussian_kernel(0.01, 1e-3)?;
-/// assert_eq!(taps.len(), 121);
+/// assert_eq!(taps.len(), 181);
 /// let energy: f64 = taps.iter().map(|h| h * h).sum();
 /// assert!((energy - 1.0).abs() < 1e-12);
 /// # Ok::<(), activeinf_runtime::noise::NoiseError>(())
@@ -380,7 +387,7 @@ pub enum NoiseError {
         channels: usize,
         /// Samples requested.
         samples: usize,
-        /// Kernel taps needed (`2·⌊6s/dt⌋ + 1`).
+        /// Kernel taps needed (`2·⌊9s/dt⌋ + 1`).
         taps: usize,
     },
 }
@@ -712,26 +719,26 @@ mod tests {
             }
             tail / (kept + tail)
         };
-        let erfc6 = 2.1519736712498913e-17;
-        let bound = 2.0 * exp(-36.0) * (1.0 + 1e-9);
+        let erfc9 = 4.137_031_746_513_81e-37;
+        let bound = 2.0 * exp(-81.0) * (1.0 + 1e-9);
         for ratio in [1e-3, 3.7e-3, 0.01, 0.05, 0.1] {
             let loss = lost(1.0, ratio);
-            assert!(loss <= erfc6 * 1.01, "dt/s = {ratio}: lost {loss:e}");
+            assert!(loss <= erfc9 * 1.01, "dt/s = {ratio}: lost {loss:e}");
         }
         let mut worst: f64 = 0.0;
         for i in 1..=2000 {
             let ratio = i as f64 / 250.0;
             worst = worst.max(lost(1.0, ratio));
         }
-        assert!(worst <= bound, "worst lost share {worst:e} exceeds 2e^-36");
-        // The bound is attained, not just respected: with 6s just short of
-        // 2dt one tap survives on each side and the next sits right at 6s.
-        assert!(lost(1.0, 3.0001) > 0.9 * 2.0 * exp(-36.0));
+        assert!(worst <= bound, "worst lost share {worst:e} exceeds 2e^-81");
+        // The bound is attained, not just respected: with 9s just short of
+        // 2dt one tap survives on each side and the next sits right at 9s.
+        assert!(lost(1.0, 4.5001) > 0.9 * 2.0 * exp(-81.0));
     }
 
     #[test]
     fn kernel_has_unit_energy_and_the_documented_reach() {
-        for (s, dt, half) in [(0.01, 1e-3, 60), (0.005, 1e-3, 30), (1.0, 0.5, 12), (0.1, 0.7, 0)] {
+        for (s, dt, half) in [(0.01, 1e-3, 90), (0.005, 1e-3, 45), (1.0, 0.5, 18), (0.1, 0.7, 1)] {
             let taps = gaussian_kernel(s, dt).unwrap();
             assert_eq!(taps.len(), 2 * half + 1, "s = {s}, dt = {dt}");
             assert!(taps.iter().zip(taps.iter().rev()).all(|(a, b)| a == b));
@@ -821,12 +828,12 @@ mod tests {
         let w = ColouredNoise { sigma: vec![1.0, 0.25], smoothness: 0.01, seed: 2020 }.generate(1e-3, 1000).unwrap();
         let got: Vec<u64> = [w.sample(0), w.sample(1), w.sample(999)].concat().iter().map(|v| v.to_bits()).collect();
         let expected: [u64; 6] = [
-            13836569771189549922,
-            13817966927564225935,
-            13836720795011034598,
-            13816491604914564748,
-            13829115591764504395,
-            4602395800215774114,
+            13828172835970221927,
+            4594193897437672422,
+            13827763317869724476,
+            4594766227578027618,
+            13814181572427198525,
+            13824095963794412130,
         ];
         assert_eq!(got, expected, "{:?}", [w.sample(0), w.sample(1), w.sample(999)].concat());
     }

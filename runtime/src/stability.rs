@@ -27,6 +27,7 @@ use num_traits::{One, Zero};
 
 use crate::dynamic::AgentConfig;
 use crate::exact::orders::derive_orders;
+use crate::exact::stencil::Embedding;
 use crate::exact::{to_f64, Matrix, Rational};
 
 /// A block of the loop state.
@@ -94,19 +95,19 @@ impl std::error::Error for AnalysisError {}
 /// Builds the exact transition matrix for `config` with learning rates
 /// given exactly.
 pub fn transition(config: &AgentConfig, perception: &Rational, action: &Rational) -> Result<Transition, AnalysisError> {
-    transition_strided(config, perception, action, 1)
+    transition_with(config, &Embedding::stencil(config.stencil, config.accuracy), perception, action)
 }
 
-/// [`transition`] for a stencil over samples `stride` periods apart.
-pub fn transition_strided(
+/// [`transition`] for another output embedding than the config's plain stencil.
+pub fn transition_with(
     config: &AgentConfig,
+    embedding: &Embedding,
     perception: &Rational,
     action: &Rational,
-    stride: usize,
 ) -> Result<Transition, AnalysisError> {
     let model = &config.model;
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
-    let orders = derive_orders(model, config.stencil, config.accuracy, stride, &config.sample_time)
+    let orders = derive_orders(model, embedding, &config.sample_time)
         .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
     let full = orders.last().expect("orders 0..=p");
     let f = &full.folded;
@@ -187,11 +188,15 @@ fn add_rows(m: &mut Matrix, start: usize, rows: &Matrix) {
 
 /// Eigenvalues of the transition matrix (f64), with the unread ũ orders
 /// taken out exactly first.
-pub fn analyse(t: &Transition) -> Stability {
+pub fn analyse(t: &Transition) -> Result<Stability, AnalysisError> {
     let keep: Vec<usize> = (0..t.matrix.rows()).filter(|i| !t.unread.contains(i)).collect();
     let k = keep.len();
     let reduced = DMatrix::from_fn(k, k, |i, j| to_f64(&t.matrix[(keep[i], keep[j])]));
-    let eigenvalues = reduced.clone().complex_eigenvalues();
+    // The QR iteration without a bound can cycle on some matrices; bound it
+    // and report failure instead of hanging.
+    let schur = nalgebra::linalg::Schur::try_new(reduced.clone(), f64::EPSILON, 100_000 + 1000 * k)
+        .ok_or_else(|| AnalysisError("the eigenvalue iteration did not converge".into()))?;
+    let eigenvalues = schur.complex_eigenvalues();
     let spectral_radius = eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max);
     let mut unstable: Vec<Mode> = eigenvalues
         .iter()
@@ -199,13 +204,13 @@ pub fn analyse(t: &Transition) -> Stability {
         .map(|&z| Mode { eigenvalue: z, magnitude: z.norm(), weights: block_weights(&reduced, z, &keep, &t.blocks) })
         .collect();
     unstable.sort_by(|a, b| b.magnitude.total_cmp(&a.magnitude));
-    Stability {
+    Ok(Stability {
         spectral_radius,
         stable: spectral_radius < 1.0,
         unstable_modes: unstable,
         marginal_unread: t.unread.len(),
         dimension: t.matrix.rows(),
-    }
+    })
 }
 
 /// Where the eigenvector of `lambda` lives, by inverse iteration on the
@@ -279,10 +284,10 @@ mod tests {
 
     #[test]
     fn thesis_orders_three_and_four() {
-        let s3 = analyse(&transition(&table_5_1(3), &q("0.2"), &q("0.1")).unwrap());
+        let s3 = analyse(&transition(&table_5_1(3), &q("0.2"), &q("0.1")).unwrap()).unwrap();
         assert!(s3.stable, "p = 3 should be stable: ρ = {}", s3.spectral_radius);
         assert_eq!(s3.marginal_unread, 3);
-        let s4 = analyse(&transition(&table_5_1(4), &q("0.2"), &q("0.1")).unwrap());
+        let s4 = analyse(&transition(&table_5_1(4), &q("0.2"), &q("0.1")).unwrap()).unwrap();
         assert!(!s4.stable, "p = 4 diverges in the thesis: ρ = {}", s4.spectral_radius);
     }
 
@@ -291,7 +296,7 @@ mod tests {
     #[test]
     fn inert_agent_has_the_open_loop_spectrum() {
         let t = transition(&table_5_1(2), &q("0"), &q("0")).unwrap();
-        let s = analyse(&t);
+        let s = analyse(&t).unwrap();
         assert!((s.spectral_radius - 1.0).abs() < 1e-9, "{}", s.spectral_radius);
         assert_eq!(t.matrix[(0, 0)], q("999/1000"));
     }

@@ -24,7 +24,7 @@ impl Derived {
 /// and every σ positive, so this cannot fail in practice; if it did, the
 /// error says why.
 pub fn derive(model: Model) -> syn::Result<Derived> {
-    let orders = derive_orders(&model.agent, model.stencil, model.accuracy, model.stride, &model.sample_time)
+    let orders = derive_orders(&model.agent, &model.embedding, &model.sample_time)
         .map_err(|e| syn::Error::new(model.span, format!("cannot fold the agent: {e}")))?;
     Ok(Derived { model, orders })
 }

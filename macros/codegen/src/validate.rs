@@ -2,7 +2,7 @@
 //! problem found is reported, each at the token it concerns.
 
 use activeinf_runtime::exact::folding::{AgentModel, NoiseModel};
-use activeinf_runtime::exact::stencil::Stencil;
+use activeinf_runtime::exact::stencil::{Embedding, Stencil};
 use activeinf_runtime::exact::{parse_rational, Matrix, Rational};
 use num_traits::{Signed, Zero};
 use proc_macro2::Span;
@@ -20,6 +20,9 @@ pub const MAX_ORDER: usize = 12;
 pub const MAX_ACCURACY: usize = 8;
 /// Largest stride between stencil samples.
 pub const MAX_STRIDE: usize = 64;
+/// Largest least-squares window: every generalised output reads every
+/// window sample, so the unrolled code grows like q(p+1)·window.
+pub const MAX_WINDOW: usize = 512;
 /// Largest number of states, outputs or inputs: the unrolled update has
 /// about (n(p+1))² multiply-adds, which past this size belongs in a
 /// run-time agent with matrix kernels rather than in straight-line code.
@@ -35,12 +38,8 @@ pub struct Model {
     pub name: Ident,
     /// Plant, embedding order and noise.
     pub agent: AgentModel,
-    /// Finite-difference stencil.
-    pub stencil: Stencil,
-    /// Accuracy order o.
-    pub accuracy: usize,
-    /// Samples between stencil points (1 = consecutive samples).
-    pub stride: usize,
+    /// How ỹ is estimated from the output samples.
+    pub embedding: Embedding,
     /// Sample time h, exact.
     pub sample_time: Rational,
     /// Default α_μ.
@@ -57,6 +56,8 @@ const TOP_KEYS: &[&str] = &[
     "accuracy",
     "stencil",
     "stride",
+    "window",
+    "degree",
     "sample_time",
     "process_noise",
     "observation_noise",
@@ -124,33 +125,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
     let order = top
         .required("embedding_order", "the embedding order p, e.g. `embedding_order: 3`", &mut errors)
         .and_then(|v| small_integer(v, "embedding_order", 0, MAX_ORDER, ORDER_CAP_REASON, &mut errors));
-    let accuracy = match top.get("accuracy") {
-        Some(v) => small_integer(v, "accuracy", 1, MAX_ACCURACY, ACCURACY_REASON, &mut errors),
-        None => Some(1),
-    };
-    let stencil = match top.get("stencil") {
-        Some(Value::Ident(ident)) => match ident.to_string().parse::<Stencil>() {
-            Ok(s) if ident != "b" && ident != "c" && ident != "f" => Some(s),
-            _ => {
-                let hint = closest(&ident.to_string(), &["backward", "central", "forward"])
-                    .map_or(String::new(), |k| format!("; did you mean `{k}`?"));
-                errors.push(
-                    ident.span(),
-                    format!("unknown stencil `{ident}`: expected `backward`, `central` or `forward`{hint}"),
-                );
-                None
-            }
-        },
-        Some(other) => {
-            errors.push(other, "expected a stencil name: `backward`, `central` or `forward`");
-            None
-        }
-        None => Some(Stencil::Backward),
-    };
-    let stride = match top.get("stride") {
-        Some(v) => small_integer(v, "stride", 1, MAX_STRIDE, STRIDE_REASON, &mut errors),
-        None => Some(1),
-    };
+    let embedding = embedding(&top, order, &mut errors);
     let sample_time = top
         .required("sample_time", "the sample time h in seconds, e.g. `sample_time: 0.001`", &mut errors)
         .and_then(|v| positive_number(v, "sample_time", "the sample time", &mut errors));
@@ -206,9 +181,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
                 process: process?,
                 observation: observation?,
             },
-            stencil: stencil?,
-            accuracy: accuracy?,
-            stride: stride?,
+            embedding: embedding?,
             sample_time: sample_time?,
             perception_rate: perception_rate?,
             action_rate: action_rate?,
@@ -218,6 +191,86 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         (Some(error), _) => Err(error),
         (None, Some(model)) => Ok(model),
         (None, None) => Err(syn::Error::new(Span::call_site(), "invalid agent definition")),
+    }
+}
+
+const STENCILS: [&str; 4] = ["backward", "central", "forward", "least_squares"];
+
+/// `stencil`, `accuracy`, `stride`, `window` and `degree` → an [`Embedding`].
+/// Every key is checked even when the stencil name is wrong, so that all
+/// problems are reported together.
+fn embedding(top: &Block, order: Option<usize>, errors: &mut Errors) -> Option<Embedding> {
+    // None: least squares; Some(None): unknown name (already reported).
+    let stencil: Option<Option<Stencil>> = match top.get("stencil") {
+        Some(Value::Ident(ident)) if ident == "least_squares" => None,
+        Some(Value::Ident(ident)) => {
+            match ident.to_string().parse::<Stencil>() {
+                Ok(s) if ident != "b" && ident != "c" && ident != "f" => Some(Some(s)),
+                _ => {
+                    let hint = closest(&ident.to_string(), &STENCILS)
+                        .map_or(String::new(), |k| format!("; did you mean `{k}`?"));
+                    errors.push(
+                    ident.span(),
+                    format!("unknown stencil `{ident}`: expected `backward`, `central`, `forward` or `least_squares`{hint}"),
+                );
+                    Some(None)
+                }
+            }
+        }
+        Some(other) => {
+            errors.push(other, "expected a stencil name: `backward`, `central`, `forward` or `least_squares`");
+            Some(None)
+        }
+        None => Some(Some(Stencil::Backward)),
+    };
+    let misplaced = |keys: &[&str], why: &str, errors: &mut Errors| {
+        for key in keys {
+            if let Some(field) = top.fields.iter().find(|f| f.key == key) {
+                errors.push(field.key.span(), format!("`{key}` {why}"));
+            }
+        }
+    };
+    match stencil {
+        None => {
+            misplaced(&["accuracy", "stride"], "applies to finite-difference stencils, not to `least_squares`", errors);
+            let window = top
+                .required("window", "the number of samples the least-squares fit uses, e.g. `window: 50`", errors)
+                .and_then(|v| {
+                    small_integer(v, "window", 1, MAX_WINDOW, "each output order reads every window sample", errors)
+                });
+            let p = order?;
+            let degree = match top.get("degree") {
+                Some(v) => small_integer(
+                    v,
+                    "degree",
+                    p,
+                    MAX_ORDER,
+                    "the fit's degree must be at least the embedding order",
+                    errors,
+                ),
+                None => Some(p),
+            };
+            let (window, degree) = (window?, degree?);
+            if degree >= window {
+                let v = top.get("window").expect("window was given");
+                errors
+                    .push(v, format!("the window must hold more samples than the fit's degree {degree}: got {window}"));
+                return None;
+            }
+            Some(Embedding::LeastSquares { degree, window })
+        }
+        Some(stencil) => {
+            misplaced(&["window", "degree"], "applies to `stencil: least_squares` only", errors);
+            let accuracy = match top.get("accuracy") {
+                Some(v) => small_integer(v, "accuracy", 1, MAX_ACCURACY, ACCURACY_REASON, errors),
+                None => Some(1),
+            };
+            let stride = match top.get("stride") {
+                Some(v) => small_integer(v, "stride", 1, MAX_STRIDE, STRIDE_REASON, errors),
+                None => Some(1),
+            };
+            Some(Embedding::Stencil { stencil: stencil?, accuracy: accuracy?, stride: stride? })
+        }
     }
 }
 
@@ -503,7 +556,11 @@ fn small_integer(value: &Value, key: &str, min: usize, max: usize, reason: &str,
     let v: Option<usize> = q.to_integer().try_into().ok();
     match v {
         Some(v) if v < min => {
-            let why = if key == "accuracy" { " (the error of the finite differences is O(h^o))" } else { "" };
+            let why = match key {
+                "accuracy" => " (the error of the finite differences is O(h^o))",
+                "degree" => " (the embedding order: the fitted polynomial must have a derivative of every order)",
+                _ => "",
+            };
             errors.push(value, format!("`{key}` must be at least {min}{why}: got {v}"));
             None
         }

@@ -88,7 +88,7 @@ fn abbreviated(v: &Rational) -> String {
 /// sample count.
 pub fn moment_conditions(e: &DifferenceMatrix) -> Result<(), Violation> {
     for d in 0..=e.order {
-        let count = e.stencil.sample_count(d, e.accuracy);
+        let count = e.moments[d];
         let mut factorial = BigInt::one();
         for m in 2..=d {
             factorial *= m;
@@ -100,8 +100,9 @@ pub fn moment_conditions(e: &DifferenceMatrix) -> Result<(), Violation> {
             let expected = if i == d { Rational::from_integer(factorial.clone()) } else { Rational::zero() };
             if moment != expected {
                 return Err(Violation(format!(
-                    "{} stencil row {d} (accuracy {}) violates its moment condition i = {i}: Σ j^{i} w_j = {}, expected {}",
-                    e.stencil,
+                    "{} row {d} (accuracy {}) violates its moment condition i = {i}: Σ j^{i} w_j = {}, expected {}",
+                    e.least_squares_degree
+                        .map_or_else(|| format!("{} stencil", e.stencil), |m| format!("least-squares degree-{m}")),
                     e.accuracy,
                     format_rational(&moment),
                     format_rational(&expected)

@@ -6,7 +6,7 @@
 use alloc::vec::Vec;
 
 use super::folding::{AgentModel, FoldedAgent};
-use super::stencil::{DifferenceMatrix, Stencil};
+use super::stencil::{DifferenceMatrix, Embedding};
 use super::{Matrix, Rational, SingularMatrix};
 
 /// The exact matrices of one embedding order.
@@ -56,21 +56,18 @@ impl ExactOrder {
     }
 }
 
-/// Orders `0..=model.order` for `stencil` at accuracy `accuracy` over
-/// samples `stride` periods apart, at sample time `h`. Fails only if A is
-/// singular or a σ is zero.
+/// Orders `0..=model.order` for the output `embedding` at sample time `h`.
+/// Fails only if A is singular or a σ is zero.
 pub fn derive_orders(
     model: &AgentModel,
-    stencil: Stencil,
-    accuracy: usize,
-    stride: usize,
+    embedding: &Embedding,
     h: &Rational,
 ) -> Result<Vec<ExactOrder>, SingularMatrix> {
     let q = model.outputs();
     (0..=model.order)
         .map(|k| {
             let folded = model.with_order(k).fold()?;
-            let stencil = DifferenceMatrix::strided(stencil, k, accuracy, stride);
+            let stencil = embedding.matrix(k, model.order);
             let difference = stencil.for_channels(h, q);
             Ok(ExactOrder { order: k, stencil, difference, folded })
         })

@@ -140,6 +140,11 @@ pub struct DifferenceMatrix {
     /// Samples between stencil points: 1 reads consecutive samples; `k`
     /// reads every k-th, so the estimate's gain is `1/(k h)^d` instead of `1/h^d`.
     pub stride: usize,
+    /// Row `d` differentiates every polynomial of degree below `moments[d]`
+    /// exactly: `Σ_j j^i w_j = d! δ_{id}` for `i < moments[d]`.
+    pub moments: Vec<usize>,
+    /// `Some(m)` for a least-squares (Savitzky–Golay) embedding of degree m.
+    pub least_squares_degree: Option<usize>,
 }
 
 impl DifferenceMatrix {
@@ -160,7 +165,70 @@ impl DifferenceMatrix {
                 weights[(d, (j - first) as usize)] = w;
             }
         }
-        DifferenceMatrix { stencil, order: p, accuracy: o, offsets, weights, stride: 1 }
+        let moments = (0..=p).map(|d| stencil.sample_count(d, o)).collect();
+        DifferenceMatrix {
+            stencil,
+            order: p,
+            accuracy: o,
+            offsets,
+            weights,
+            stride: 1,
+            moments,
+            least_squares_degree: None,
+        }
+    }
+
+    /// A causal least-squares (Savitzky–Golay) embedding: row `d` is the
+    /// `d`-th derivative, at the newest sample, of the polynomial of degree
+    /// `degree` that fits the last `window` samples best in least squares.
+    /// Each row is exact on polynomials of degree ≤ `degree`, and averaging
+    /// over the window damps the high frequencies that plain stencils
+    /// amplify by `(2/h)^d`.
+    ///
+    /// Panics unless `p ≤ degree < window`.
+    pub fn least_squares(p: usize, degree: usize, window: usize) -> Self {
+        assert!(p <= degree && degree < window, "need p ≤ degree < window");
+        let offsets: Vec<i64> = (-(window as i64 - 1)..=0).collect();
+        let m = degree + 1;
+        // Normal matrix VᵀV of power sums, V[j][i] = t_j^i.
+        let mut power_sums = alloc::vec![BigInt::zero(); 2 * m - 1];
+        for &t in &offsets {
+            let mut power = BigInt::one();
+            for sum in power_sums.iter_mut() {
+                *sum += &power;
+                power *= t;
+            }
+        }
+        let normal = Matrix::from_fn(m, m, |i, k| Rational::from_integer(power_sums[i + k].clone()));
+        let inverse = normal.inverse().expect("distinct nodes make VᵀV positive definite");
+        let mut weights = Matrix::zeros(p + 1, window);
+        let mut factorial = BigInt::one();
+        for d in 0..=p {
+            if d > 1 {
+                factorial *= d;
+            }
+            for (c, &t) in offsets.iter().enumerate() {
+                // w_c = d! · Σ_i (VᵀV)⁻¹[d][i] t_c^i
+                let mut acc = Rational::zero();
+                let mut power = Rational::one();
+                let tq = Rational::from_integer(BigInt::from(t));
+                for i in 0..m {
+                    acc += &inverse[(d, i)] * &power;
+                    power *= &tq;
+                }
+                weights[(d, c)] = acc * Rational::from_integer(factorial.clone());
+            }
+        }
+        DifferenceMatrix {
+            stencil: Stencil::Backward,
+            order: p,
+            accuracy: degree + 1 - p,
+            offsets,
+            weights,
+            stride: 1,
+            moments: alloc::vec![m; p + 1],
+            least_squares_degree: Some(degree),
+        }
     }
 
     /// The same stencil over samples `stride` periods apart. The window
@@ -185,7 +253,16 @@ impl DifferenceMatrix {
             }
             power *= &k;
         }
-        DifferenceMatrix { stencil, order: p, accuracy: o, offsets, weights, stride }
+        DifferenceMatrix {
+            stencil,
+            order: p,
+            accuracy: o,
+            offsets,
+            weights,
+            stride,
+            moments: base.moments,
+            least_squares_degree: None,
+        }
     }
 
     /// Number of samples in the window.
@@ -210,6 +287,55 @@ impl DifferenceMatrix {
     /// sample first, each sample a block of `q` channels.
     pub fn for_channels(&self, h: &Rational, q: usize) -> Matrix {
         self.scaled(h).kron(&Matrix::identity(q))
+    }
+}
+
+/// How the generalised output is estimated from samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Embedding {
+    /// The finite differences of thesis §4.1 (table 4.1), over samples
+    /// `stride` periods apart.
+    Stencil {
+        /// Which samples around `y_k`.
+        stencil: Stencil,
+        /// Accuracy order o ≥ 1.
+        accuracy: usize,
+        /// Periods between stencil samples (1 = consecutive).
+        stride: usize,
+    },
+    /// A causal least-squares (Savitzky–Golay) fit of degree `degree ≥ p`
+    /// over the last `window` samples ([`DifferenceMatrix::least_squares`]).
+    LeastSquares {
+        /// Polynomial degree at the full embedding order.
+        degree: usize,
+        /// Samples in the fit.
+        window: usize,
+    },
+}
+
+impl Embedding {
+    /// The plain stencil of the thesis: consecutive samples.
+    pub fn stencil(stencil: Stencil, accuracy: usize) -> Self {
+        Embedding::Stencil { stencil, accuracy, stride: 1 }
+    }
+
+    /// The difference matrix of embedding order `k ≤ p` for an agent of full
+    /// order `p`. For least squares, orders `1..=p` all use the full window
+    /// (and degree `degree − p + k`) and order 0 is the sample itself, so an
+    /// on-line agent runs at order 0 until the window is full and then at p:
+    /// short fits in between would bring back the high-gain estimates the
+    /// window is there to avoid.
+    pub fn matrix(&self, k: usize, p: usize) -> DifferenceMatrix {
+        match *self {
+            Embedding::Stencil { stencil, accuracy, stride } => DifferenceMatrix::strided(stencil, k, accuracy, stride),
+            Embedding::LeastSquares { degree, window } => {
+                if k == 0 {
+                    DifferenceMatrix::least_squares(0, 0, 1)
+                } else {
+                    DifferenceMatrix::least_squares(k, degree - p + k, window)
+                }
+            }
+        }
     }
 }
 
@@ -409,6 +535,45 @@ mod tests {
                 assert_eq!(estimate, truth, "{stencil} p={p} o={o} k={k} d={d}");
             }
         }
+    }
+
+    /// Least squares over exactly `degree + 1` samples is interpolation: the
+    /// plain backward stencil of accuracy `degree + 1 − d`... for the top
+    /// row. Longer windows are exact on polynomials of the fitted degree.
+    #[test]
+    fn least_squares_embedding() {
+        // Window = degree + 1: the fit interpolates, so every row equals the
+        // derivative of the interpolant over the same nodes.
+        let e = DifferenceMatrix::least_squares(3, 3, 4);
+        let offsets: Vec<i64> = (-3..=0).collect();
+        for d in 0..=3 {
+            assert_eq!(e.weights.row(d), derivative_weights(&offsets, d).as_slice(), "d={d}");
+        }
+        // Classic 5-point linear fit, slope at the end: (−2,−1,0,1,2)·(t) → end-point
+        // weights of a degree-1 fit over t = −4..0: w_j = (t_j − t̄)/Σ(t − t̄)² = (t_j + 2)/10.
+        let e = DifferenceMatrix::least_squares(1, 1, 5);
+        assert_eq!(e.weights.row(1), [r(-2, 10), r(-1, 10), r(0, 1), r(1, 10), r(2, 10)].as_slice());
+        // Exact on polynomials of the fitted degree, for a long window.
+        let e = DifferenceMatrix::least_squares(4, 5, 40);
+        let h = r(1, 100);
+        let scaled = e.scaled(&h);
+        for d in 0..=4 {
+            let samples: Vec<Rational> =
+                e.offsets.iter().map(|&j| num_traits::pow(&h * r(j, 1) - r(1, 2), 5)).collect();
+            let estimate = scaled.row(d).iter().zip(&samples).fold(Rational::zero(), |acc, (w, y)| acc + w * y);
+            let falling: i64 = ((5 - d + 1)..=5).map(|v| v as i64).product();
+            assert_eq!(estimate, r(falling, 1) * num_traits::pow(r(-1, 2), 5 - d), "d={d}");
+        }
+        // Averaging damps the alternating (Nyquist) signal that plain
+        // stencils amplify by 2^d.
+        let alternating: Vec<Rational> = (0..40).map(|j| r(if j % 2 == 0 { 1 } else { -1 }, 1)).collect();
+        let gain: Rational =
+            e.weights.row(4).iter().zip(&alternating).fold(Rational::zero(), |acc, (w, y)| acc + w * y);
+        let plain: Rational = derivative_weights(&Stencil::Backward.offsets(4, 1), 4)
+            .iter()
+            .zip(&alternating)
+            .fold(Rational::zero(), |acc, (w, y)| acc + w * y);
+        assert!(crate::exact::to_f64(&gain).abs() < 0.01 * crate::exact::to_f64(&plain).abs(), "{gain} vs {plain}");
     }
 
     #[test]

@@ -1,0 +1,1082 @@
+//! The configuration of `activeinf simulate`: a TOML file whose keys mirror
+//! listing B.8, read into exact numbers, and its checks.
+//!
+//! # Keys
+//!
+//! | key | listing B.8 | default (table 5.1) |
+//! |---|---|---|
+//! | `scenario` | `gp` (0–3) | `0` |
+//! | `[plant] A`, `B`, `C`, optional `D` | `A`, `B`, `C` | `[[-1]]`, `[[1]]`, `[[1]]`, none |
+//! | `set_point` | `xref` | `[2]` |
+//! | `initial_state`, `initial_input` | `x0`, `u0` | zeros |
+//! | `[process_noise] sigma`, `smoothness`, `seed` or `file` | `sigma_w`, `s_w`, `seed_w` | `[0.05]`, `0.1`, `4` |
+//! | `[observation_noise]` the same | `sigma_z`, `s_z`, `seed_z` | `[0.05]`, `0.1`, `6` |
+//! | `stencil` | `diffmethod` | `"backward"` |
+//! | `accuracy` | `o` | `1` |
+//! | `embedding_order` | `p` | `3` |
+//! | `[learning_rate] perception`, `action` | `alpha_mu`, `alpha_u` | `0.2`, `0.1` |
+//! | `sample_time`, `duration` | `dt`, `T` | `0.001`, `5` |
+//! | `settling_time` | — (RMSE from this time on) | `1` |
+//! | `divergence_bound` | — | `1e6` |
+//!
+//! Every key is optional and falls back to table 5.1, so a file states only
+//! what an experiment changes; `initial_state` and `initial_input` default to
+//! zeros of the right length. A matrix is a list of rows (`[[-1, 0], [0, -2]]`);
+//! a vector is a list (`[2]`); both may be a bare number when they have a
+//! single entry, as in listing B.8 (`A = -1`, `set_point = 2`).
+//!
+//! # Exact numbers
+//!
+//! The thesis's numbers are decimal (`0.05`, `0.001`) and the agent's
+//! matrices are derived from them exactly, so the file's numbers must not
+//! pass through `f64` first. The document is parsed with `toml`'s
+//! span-carrying tree ([`toml::de::DeTable`]), which keeps each integer and
+//! float as its source token; [`parse_rational`] reads that token exactly
+//! (`0.05` is 1/20). A number may also be written as a string, for values
+//! TOML cannot spell: `"1/3"`. `inf` and `nan` are refused.
+//!
+//! # Errors
+//!
+//! Every error is one line naming the file, the line and the key:
+//! `config.toml:7: key 'plant.A': …`. Unknown keys are errors that suggest
+//! the closest known key, including listing B.8's names (`dt`, `alpha_mu`,
+//! …). A value that came from a default or a command-line flag is named as
+//! such instead. Noise files (`file = "w.csv"`) are relative to the
+//! configuration file's folder.
+
+use std::path::{Path, PathBuf};
+
+use activeinf_runtime::agent::LearningRates;
+use activeinf_runtime::dynamic::{AgentConfig, RuntimeAgent};
+use activeinf_runtime::exact::folding::{AgentModel, NoiseModel};
+use activeinf_runtime::exact::stencil::Stencil;
+use activeinf_runtime::exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
+use activeinf_runtime::noise::{gaussian_kernel, KERNEL_CUTOFF};
+use activeinf_runtime::plant::LtiPlant;
+use activeinf_runtime::simulation::{RunSettings, Scenario};
+use num_traits::{Signed, ToPrimitive, Zero};
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
+use crate::error::{usage, Failure};
+use crate::parse::{MAX_ACCURACY, MAX_ORDER};
+
+/// Where a setting's value came from, for error messages.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Origin {
+    /// Table 5.1's value, shown as text (`[0.05]`).
+    Default(&'static str),
+    /// The configuration file, at this 1-based line.
+    File(usize),
+    /// A command-line flag (`--embedding-order`).
+    Flag(&'static str),
+}
+
+/// A value and where it came from.
+#[derive(Debug, Clone)]
+pub struct Setting<T> {
+    /// The value.
+    pub value: T,
+    /// Its origin.
+    pub origin: Origin,
+}
+
+impl<T> Setting<T> {
+    fn fallback(value: T, text: &'static str) -> Self {
+        Setting { value, origin: Origin::Default(text) }
+    }
+}
+
+/// Where a noise signal comes from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum NoiseSource {
+    /// Coloured noise generated from this seed (thesis eq. 3.1).
+    Seed(u64),
+    /// Samples read from a CSV file (`activeinf_runtime::disturbance`).
+    File(PathBuf),
+}
+
+/// One noise source: the parameters the agent's precision uses, and where
+/// the signal comes from. With a file, `sigma` and `smoothness` still set
+/// the agent's generalised precision.
+#[derive(Debug, Clone)]
+pub struct Noise {
+    /// σ per channel.
+    pub sigma: Setting<Vec<Rational>>,
+    /// Kernel width s.
+    pub smoothness: Setting<Rational>,
+    /// Seed or file.
+    pub source: Setting<NoiseSource>,
+}
+
+/// A whole `simulate` configuration, exact, before its checks.
+#[derive(Debug, Clone)]
+pub struct Config {
+    /// The file name as given, if the configuration came from a file.
+    pub file: Option<String>,
+    /// Listing B.8's `gp`.
+    pub scenario: Setting<u8>,
+    /// Plant `A`.
+    pub a: Setting<Matrix>,
+    /// Plant `B`.
+    pub b: Setting<Matrix>,
+    /// Plant `C`.
+    pub c: Setting<Matrix>,
+    /// Optional feedthrough `D`.
+    pub d: Option<Setting<Matrix>>,
+    /// Set point, one value per state.
+    pub set_point: Setting<Vec<Rational>>,
+    /// Initial state x₀; `None` is zeros.
+    pub initial_state: Option<Setting<Vec<Rational>>>,
+    /// Initial input u₀; `None` is zeros.
+    pub initial_input: Option<Setting<Vec<Rational>>>,
+    /// Process noise w.
+    pub process_noise: Noise,
+    /// Observation noise z.
+    pub observation_noise: Noise,
+    /// Finite-difference stencil.
+    pub stencil: Setting<Stencil>,
+    /// Accuracy order o.
+    pub accuracy: Setting<usize>,
+    /// Embedding order p.
+    pub embedding_order: Setting<usize>,
+    /// α_μ.
+    pub perception_rate: Setting<Rational>,
+    /// α_u.
+    pub action_rate: Setting<Rational>,
+    /// Sample time h in seconds.
+    pub sample_time: Setting<Rational>,
+    /// Duration T in seconds.
+    pub duration: Setting<Rational>,
+    /// RMSE is taken over t ≥ this, in seconds.
+    pub settling_time: Setting<Rational>,
+    /// A run stops when a state, belief or action exceeds this magnitude.
+    pub divergence_bound: Setting<Rational>,
+}
+
+/// Numbers are written by the defaults below as literals; they always parse.
+fn q(text: &str) -> Rational {
+    parse_rational(text).unwrap_or_else(|_| Rational::zero())
+}
+
+fn one_by_one(text: &str) -> Matrix {
+    Matrix::from_rows(vec![vec![q(text)]])
+}
+
+/// Memory the recorded trajectory and the noise may take. The machine
+/// classes this tool runs on have tens of GiB; beyond this a run is almost
+/// certainly a typo in `duration` or `sample_time`.
+pub const MEMORY_LIMIT_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
+
+impl Config {
+    /// Table 5.1 (figure 5.4), with the seeds of figure 5.3.
+    pub fn table_5_1() -> Config {
+        let noise = |seed: u64, seed_text: &'static str| Noise {
+            sigma: Setting::fallback(vec![q("0.05")], "[0.05]"),
+            smoothness: Setting::fallback(q("0.1"), "0.1"),
+            source: Setting::fallback(NoiseSource::Seed(seed), seed_text),
+        };
+        Config {
+            file: None,
+            scenario: Setting::fallback(0, "0"),
+            a: Setting::fallback(one_by_one("-1"), "[[-1]]"),
+            b: Setting::fallback(one_by_one("1"), "[[1]]"),
+            c: Setting::fallback(one_by_one("1"), "[[1]]"),
+            d: None,
+            set_point: Setting::fallback(vec![q("2")], "[2]"),
+            initial_state: None,
+            initial_input: None,
+            process_noise: noise(4, "seed 4"),
+            observation_noise: noise(6, "seed 6"),
+            stencil: Setting::fallback(Stencil::Backward, "\"backward\""),
+            accuracy: Setting::fallback(1, "1"),
+            embedding_order: Setting::fallback(3, "3"),
+            perception_rate: Setting::fallback(q("0.2"), "0.2"),
+            action_rate: Setting::fallback(q("0.1"), "0.1"),
+            sample_time: Setting::fallback(q("0.001"), "0.001"),
+            duration: Setting::fallback(q("5"), "5"),
+            settling_time: Setting::fallback(q("1"), "1"),
+            divergence_bound: Setting::fallback(q("1e6"), "1e6"),
+        }
+    }
+
+    /// Reads a configuration file's text; `name` is how errors name the
+    /// file and `dir` the folder relative noise file paths start from.
+    pub fn from_toml(text: &str, name: &str, dir: &Path) -> Result<Config, Failure> {
+        let reader = Reader::new(text, name, dir);
+        let mut config = Config::table_5_1();
+        config.file = Some(name.to_string());
+        reader.read(&mut config)?;
+        Ok(config)
+    }
+
+    /// `file:line: key 'key'` or `--flag` or the default's description: the
+    /// prefix of an error about the setting `key` from `origin`.
+    pub fn place(&self, key: &str, origin: &Origin) -> String {
+        match (origin, &self.file) {
+            (Origin::File(line), Some(file)) => format!("{file}:{line}: key '{key}'"),
+            (Origin::File(line), None) => format!("line {line}: key '{key}'"),
+            (Origin::Flag(flag), _) => flag.to_string(),
+            (Origin::Default(text), Some(file)) => format!("{file}: key '{key}' (not set; table 5.1's {text})"),
+            (Origin::Default(text), None) => format!("key '{key}' (table 5.1's {text})"),
+        }
+    }
+
+    fn error<T>(&self, key: &str, origin: &Origin, message: impl std::fmt::Display) -> Result<T, Failure> {
+        Err(usage(format!("{}: {message}", self.place(key, origin))))
+    }
+
+    /// Checks every setting and every relation between them, converts to
+    /// the runtime's types, and derives the agent. Nothing is run or
+    /// written; an error names the key.
+    pub fn check(&self) -> Result<Plan, Failure> {
+        let p = self.embedding_order.value;
+        if p > MAX_ORDER {
+            self.error(
+                "embedding_order",
+                &self.embedding_order.origin,
+                format_args!(
+                    "{p} exceeds the supported embedding order {MAX_ORDER} (entries of S⁻¹ grow like \
+                     (2p)!/(2s²)^p, and the macro's cap is the same)"
+                ),
+            )?;
+        }
+        let o = self.accuracy.value;
+        if o == 0 || o > MAX_ACCURACY {
+            self.error(
+                "accuracy",
+                &self.accuracy.origin,
+                format_args!(
+                    "{o}: the accuracy order must be 1 to {MAX_ACCURACY} (the error of a derivative is O(h^o))"
+                ),
+            )?;
+        }
+        let gp = self.scenario.value;
+        let stencil = self.stencil.value;
+        if gp != 1 && stencil != Stencil::Backward {
+            self.error(
+                "stencil",
+                &self.stencil.origin,
+                format_args!(
+                    "\"{stencil}\" needs future samples, which only scenario 1 has (scenario {gp} differentiates \
+                     as the samples arrive, with backward differences)"
+                ),
+            )?;
+        }
+        let scenario = Scenario::from_gp(gp, stencil).ok_or_else(|| {
+            usage(format!(
+                "{}: {gp} is not a scenario: 0 (on-line), 1 (generalised plant, extra noise samples), 2 (no \
+                 extra samples) or 3 (as 2, growing order)",
+                self.place("scenario", &self.scenario.origin)
+            ))
+        })?;
+
+        let (n, l, q) = self.check_shapes()?;
+        let h = self.positive("sample_time", &self.sample_time, "the sample time")?;
+        let duration = self.positive("duration", &self.duration, "the duration")?;
+        let settling = self.non_negative("settling_time", &self.settling_time, "the settling time")?;
+        let bound = self.positive("divergence_bound", &self.divergence_bound, "the divergence bound")?;
+        let perception = self.non_negative("learning_rate.perception", &self.perception_rate, "a learning rate")?;
+        let action = self.non_negative("learning_rate.action", &self.action_rate, "a learning rate")?;
+
+        // Listing B.9's `0:dt:T`, counted exactly: samples at 0, h, …, ≤ T.
+        let intervals = (&self.duration.value / &self.sample_time.value).floor().to_integer();
+        let steps = intervals.to_usize().and_then(|k| k.checked_add(1));
+        let too_long = || {
+            usage(format!(
+                "{}: {} s at a sample time of {} s is more samples than this tool can hold",
+                self.place("duration", &self.duration.origin),
+                format_rational(&self.duration.value),
+                format_rational(&self.sample_time.value)
+            ))
+        };
+        let steps = steps.ok_or_else(too_long)?;
+        let needed = scenario.noise_samples(steps, p, o);
+
+        let process = self.noise_plan("process_noise", &self.process_noise, h)?;
+        let observation = self.noise_plan("observation_noise", &self.observation_noise, h)?;
+
+        // What the run stores: the trajectory's rows, the noise (twice for
+        // the generalised copy) and the kernels' white noise.
+        let state_width = if gp == 0 { n } else { n * (p + 1) };
+        let row = state_width + (n + l + q) * (p + 1) + 3 * (n + q) * (p + 1) + 1;
+        let kernels = (process.taps + observation.taps) as f64;
+        let bytes = 8.0 * (needed as f64 * row as f64 + kernels);
+        if bytes > MEMORY_LIMIT_BYTES {
+            return Err(usage(format!(
+                "{}: {steps} samples ({} s at {} s) would need about {:.1} GiB; the limit is {:.0} GiB",
+                self.place("duration", &self.duration.origin),
+                format_rational(&self.duration.value),
+                format_rational(&self.sample_time.value),
+                bytes / 1024f64.powi(3),
+                MEMORY_LIMIT_BYTES / 1024f64.powi(3)
+            )));
+        }
+
+        let set_point = self.finite_vector("set_point", &self.set_point)?;
+        let initial_state = match &self.initial_state {
+            Some(s) => self.finite_vector("initial_state", s)?,
+            None => vec![0.0; n],
+        };
+        let initial_input = match &self.initial_input {
+            Some(s) => self.finite_vector("initial_input", s)?,
+            None => vec![0.0; l],
+        };
+        let rows = |key: &str, m: &Setting<Matrix>| -> Result<Vec<Vec<f64>>, Failure> {
+            let rows: Vec<Vec<f64>> = m.value.row_iter().map(|r| r.iter().map(to_f64).collect()).collect();
+            if rows.iter().flatten().any(|v| !v.is_finite()) {
+                return self.error(key, &m.origin, "an entry is too large for a 64-bit float");
+            }
+            Ok(rows)
+        };
+        let plant = LtiPlant::new(
+            rows("plant.A", &self.a)?,
+            rows("plant.B", &self.b)?,
+            rows("plant.C", &self.c)?,
+            self.d.as_ref().map(|d| rows("plant.D", d)).transpose()?,
+            initial_state.clone(),
+        )
+        .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
+
+        let noise_model =
+            |noise: &Noise| NoiseModel { sigma: noise.sigma.value.clone(), smoothness: noise.smoothness.value.clone() };
+        let agent_config = AgentConfig {
+            model: AgentModel {
+                a: self.a.value.clone(),
+                b: self.b.value.clone(),
+                c: self.c.value.clone(),
+                d: self.d.as_ref().map(|d| d.value.clone()),
+                order: p,
+                process: noise_model(&self.process_noise),
+                observation: noise_model(&self.observation_noise),
+            },
+            // Outside scenario 1 the stencil is backward (checked above); in
+            // scenario 1 the plant delivers ỹ and the agent's difference
+            // tables go unused, so the stencil given is kept for the record.
+            stencil,
+            accuracy: o,
+            sample_time: self.sample_time.value.clone(),
+            rates: LearningRates { perception, action },
+        };
+        let agent = RuntimeAgent::new(&agent_config, &set_point)
+            .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
+
+        Ok(Plan {
+            scenario,
+            dims: (n, q, l, p),
+            agent,
+            plant,
+            set_point,
+            initial_state,
+            initial_input,
+            settings: RunSettings {
+                scenario,
+                steps,
+                sample_time: self.sample_time.value.clone(),
+                accuracy: o,
+                divergence_bound: bound,
+            },
+            noise_samples: needed,
+            process,
+            observation,
+            settling_time: settling,
+            duration,
+            sample_time: h,
+        })
+    }
+
+    /// n, l and q from A, B and C, and every length that depends on them.
+    fn check_shapes(&self) -> Result<(usize, usize, usize), Failure> {
+        let (a, b, c) = (&self.a.value, &self.b.value, &self.c.value);
+        let n = a.rows();
+        if a.cols() != n {
+            self.error("plant.A", &self.a.origin, format_args!("A is {n}×{}, but it must be square (n×n)", a.cols()))?;
+        }
+        if b.rows() != n {
+            self.error(
+                "plant.B",
+                &self.b.origin,
+                format_args!("B has {}, expected {n} (one per state, as A has)", count(b.rows(), "row", "rows")),
+            )?;
+        }
+        if c.cols() != n {
+            self.error(
+                "plant.C",
+                &self.c.origin,
+                format_args!("C has {}, expected {n} (one per state, as A has)", count(c.cols(), "column", "columns")),
+            )?;
+        }
+        let (l, q) = (b.cols(), c.rows());
+        if let Some(d) = &self.d {
+            if d.value.rows() != q || d.value.cols() != l {
+                self.error(
+                    "plant.D",
+                    &d.origin,
+                    format_args!(
+                        "D is {}×{}, expected {q}×{l} (one row per output of C, one column per input of B)",
+                        d.value.rows(),
+                        d.value.cols()
+                    ),
+                )?;
+            }
+        }
+        let length = |key: &str, s: &Setting<Vec<Rational>>, expected: usize, per: &str| {
+            if s.value.len() != expected {
+                return self.error(
+                    key,
+                    &s.origin,
+                    format_args!(
+                        "has {}, expected {expected} (one per {per})",
+                        count(s.value.len(), "value", "values")
+                    ),
+                );
+            }
+            Ok(())
+        };
+        length("set_point", &self.set_point, n, "state of plant.A")?;
+        if let Some(s) = &self.initial_state {
+            length("initial_state", s, n, "state of plant.A")?;
+        }
+        if let Some(s) = &self.initial_input {
+            length("initial_input", s, l, "input, the columns of plant.B")?;
+        }
+        length("process_noise.sigma", &self.process_noise.sigma, n, "state of plant.A")?;
+        length("observation_noise.sigma", &self.observation_noise.sigma, q, "output, the rows of plant.C")?;
+        Ok((n, l, q))
+    }
+
+    fn positive(&self, key: &str, s: &Setting<Rational>, what: &str) -> Result<f64, Failure> {
+        if !s.value.is_positive() {
+            return self.error(
+                key,
+                &s.origin,
+                format_args!("{what} must be positive, got {}", format_rational(&s.value)),
+            );
+        }
+        self.finite(key, s)
+    }
+
+    fn non_negative(&self, key: &str, s: &Setting<Rational>, what: &str) -> Result<f64, Failure> {
+        if s.value.is_negative() {
+            return self.error(
+                key,
+                &s.origin,
+                format_args!("{what} must not be negative, got {}", format_rational(&s.value)),
+            );
+        }
+        self.finite(key, s)
+    }
+
+    fn finite(&self, key: &str, s: &Setting<Rational>) -> Result<f64, Failure> {
+        let v = to_f64(&s.value);
+        if !v.is_finite() {
+            return self.error(key, &s.origin, "the value is too large for a 64-bit float");
+        }
+        if v == 0.0 && !s.value.is_zero() {
+            return self.error(key, &s.origin, "the value is too small for a 64-bit float (it rounds to 0)");
+        }
+        Ok(v)
+    }
+
+    fn finite_vector(&self, key: &str, s: &Setting<Vec<Rational>>) -> Result<Vec<f64>, Failure> {
+        let values: Vec<f64> = s.value.iter().map(to_f64).collect();
+        if values.iter().any(|v| !v.is_finite()) {
+            return self.error(key, &s.origin, "a value is too large for a 64-bit float");
+        }
+        Ok(values)
+    }
+
+    fn noise_plan(&self, table: &str, noise: &Noise, h: f64) -> Result<NoisePlan, Failure> {
+        let sigma_key = format!("{table}.sigma");
+        let mut sigma = Vec::new();
+        for value in &noise.sigma.value {
+            if !value.is_positive() {
+                return self.error(
+                    &sigma_key,
+                    &noise.sigma.origin,
+                    format_args!("σ must be positive, got {}", format_rational(value)),
+                );
+            }
+            let v = to_f64(value);
+            if !v.is_finite() || v == 0.0 {
+                return self.error(&sigma_key, &noise.sigma.origin, "σ is out of the range of a 64-bit float");
+            }
+            sigma.push(v);
+        }
+        let smoothness_key = format!("{table}.smoothness");
+        let smoothness = self.positive(&smoothness_key, &noise.smoothness, "the smoothness (kernel width)")?;
+        let taps = match &noise.source.value {
+            NoiseSource::Seed(_) => {
+                // The kernel alone must fit: 2·6s/h + 1 taps.
+                let reach = KERNEL_CUTOFF * smoothness / h;
+                if 16.0 * reach > MEMORY_LIMIT_BYTES {
+                    return self.error(
+                        &smoothness_key,
+                        &noise.smoothness.origin,
+                        format_args!(
+                            "a smoothness of {smoothness} s at a sample time of {h} s needs a kernel of {:.3e} taps",
+                            2.0 * reach + 1.0
+                        ),
+                    );
+                }
+                gaussian_kernel(smoothness, h)
+                    .map_err(|e| usage(format!("{}: {e}", self.place(&smoothness_key, &noise.smoothness.origin))))?
+                    .len()
+            }
+            NoiseSource::File(_) => 0,
+        };
+        let source_key = match noise.source.value {
+            NoiseSource::Seed(_) => format!("{table}.seed"),
+            NoiseSource::File(_) => format!("{table}.file"),
+        };
+        Ok(NoisePlan {
+            sigma,
+            smoothness,
+            source: noise.source.value.clone(),
+            place: self.place(&source_key, &noise.source.origin),
+            taps,
+        })
+    }
+}
+
+/// A checked configuration in the runtime's types, ready to run.
+#[derive(Debug)]
+pub struct Plan {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// States n, outputs q, inputs l, embedding order p.
+    pub dims: (usize, usize, usize, usize),
+    /// The agent, derived exactly and rounded; its initial belief and
+    /// action are still zero.
+    pub agent: RuntimeAgent,
+    /// The plant at x₀.
+    pub plant: LtiPlant,
+    /// The set point (n values).
+    pub set_point: Vec<f64>,
+    /// x₀ (n values).
+    pub initial_state: Vec<f64>,
+    /// u₀ (l values).
+    pub initial_input: Vec<f64>,
+    /// Run settings.
+    pub settings: RunSettings,
+    /// Noise samples the scenario needs (more than the steps for `gp = 1`).
+    pub noise_samples: usize,
+    /// Process noise.
+    pub process: NoisePlan,
+    /// Observation noise.
+    pub observation: NoisePlan,
+    /// RMSE from this time on, in seconds.
+    pub settling_time: f64,
+    /// Duration T in seconds.
+    pub duration: f64,
+    /// Sample time h in seconds.
+    pub sample_time: f64,
+}
+
+/// A noise source in the runtime's types.
+#[derive(Debug, Clone)]
+pub struct NoisePlan {
+    /// σ per channel.
+    pub sigma: Vec<f64>,
+    /// Kernel width s.
+    pub smoothness: f64,
+    /// Seed or file.
+    pub source: NoiseSource,
+    /// How errors about the source name it (`config.toml:9: key
+    /// 'process_noise.file'` or `--process-noise`).
+    pub place: String,
+    /// Kernel taps, 0 for a file.
+    pub taps: usize,
+}
+
+/// The keys a table may hold.
+const TOP_KEYS: &[&str] = &[
+    "scenario",
+    "plant",
+    "set_point",
+    "initial_state",
+    "initial_input",
+    "process_noise",
+    "observation_noise",
+    "stencil",
+    "accuracy",
+    "embedding_order",
+    "learning_rate",
+    "sample_time",
+    "duration",
+    "settling_time",
+    "divergence_bound",
+];
+const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
+const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "seed", "file"];
+const RATE_KEYS: &[&str] = &["perception", "action"];
+
+/// Listing B.8's names and their keys here.
+const LISTING_NAMES: &[(&str, &str)] = &[
+    ("gp", "scenario"),
+    ("xref", "set_point"),
+    ("x0", "initial_state"),
+    ("u0", "initial_input"),
+    ("sigma_w", "process_noise.sigma"),
+    ("s_w", "process_noise.smoothness"),
+    ("seed_w", "process_noise.seed"),
+    ("sigma_z", "observation_noise.sigma"),
+    ("s_z", "observation_noise.smoothness"),
+    ("seed_z", "observation_noise.seed"),
+    ("diffmethod", "stencil"),
+    ("o", "accuracy"),
+    ("p", "embedding_order"),
+    ("alpha_mu", "learning_rate.perception"),
+    ("alpha_u", "learning_rate.action"),
+    ("dt", "sample_time"),
+    ("T", "duration"),
+];
+
+/// Every full key path, for suggestions across tables.
+fn all_paths() -> Vec<String> {
+    let mut paths = Vec::new();
+    for top in TOP_KEYS {
+        let nested: &[&str] = match *top {
+            "plant" => PLANT_KEYS,
+            "process_noise" | "observation_noise" => NOISE_KEYS,
+            "learning_rate" => RATE_KEYS,
+            _ => &[],
+        };
+        if nested.is_empty() {
+            paths.push(top.to_string());
+        }
+        for key in nested {
+            paths.push(format!("{top}.{key}"));
+        }
+    }
+    paths
+}
+
+/// The known key `word` most likely means in table `table` ("" at the top).
+fn suggest(table: &str, word: &str, known: &[&str]) -> Option<String> {
+    let full = |k: &str| if table.is_empty() { k.to_string() } else { format!("{table}.{k}") };
+    if let Some((_, key)) = LISTING_NAMES.iter().find(|(name, _)| *name == word) {
+        return Some(key.to_string());
+    }
+    if let Some(k) = closest(word, known.iter().copied()) {
+        return Some(full(k));
+    }
+    // A key of another table: `sigma` at the top means a noise's sigma.
+    let paths = all_paths();
+    let matches: Vec<&String> =
+        paths.iter().filter(|p| p.rsplit('.').next().is_some_and(|last| last.eq_ignore_ascii_case(word))).collect();
+    match matches.as_slice() {
+        [] => None,
+        [one] => Some(one.to_string()),
+        many => Some(many.iter().map(|s| s.as_str()).collect::<Vec<_>>().join("' or '")),
+    }
+}
+
+/// The known word closest to `word` (case-insensitive edit distance), if close.
+fn closest<'a>(word: &str, known: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    let lower = word.to_lowercase();
+    let best = known.map(|k| (edit_distance(&lower, &k.to_lowercase()), k)).min();
+    match best {
+        Some((distance, k)) if distance <= 1.max(k.len() / 3) => Some(k),
+        _ => None,
+    }
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut previous: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut current = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let substitute = previous[j] + usize::from(ca != *cb);
+            current.push(substitute.min(previous[j + 1] + 1).min(current[j] + 1));
+        }
+        previous = current;
+    }
+    previous[b.len()]
+}
+
+type Entry<'d, 'i> = (&'d Spanned<std::borrow::Cow<'i, str>>, &'d Spanned<DeValue<'i>>);
+
+/// Reads a parsed document into a [`Config`], one key at a time.
+struct Reader<'t> {
+    text: &'t str,
+    name: &'t str,
+    dir: &'t Path,
+    line_starts: Vec<usize>,
+}
+
+impl<'t> Reader<'t> {
+    fn new(text: &'t str, name: &'t str, dir: &'t Path) -> Self {
+        let line_starts = std::iter::once(0).chain(text.match_indices('\n').map(|(i, _)| i + 1)).collect();
+        Reader { text, name, dir, line_starts }
+    }
+
+    /// 1-based line of a byte offset.
+    fn line(&self, offset: usize) -> usize {
+        self.line_starts.partition_point(|&start| start <= offset)
+    }
+
+    fn fail<T>(&self, line: usize, key: &str, message: impl std::fmt::Display) -> Result<T, Failure> {
+        Err(usage(format!("{}:{line}: key '{key}': {message}", self.name)))
+    }
+
+    fn read(&self, config: &mut Config) -> Result<(), Failure> {
+        let document = DeTable::parse(self.text).map_err(|e| {
+            let line = e.span().map_or(1, |s| self.line(s.start));
+            let message: Vec<&str> = e.message().lines().map(str::trim).filter(|l| !l.is_empty()).collect();
+            usage(format!("{}:{line}: invalid TOML: {}", self.name, message.join("; ")))
+        })?;
+        for (key, value) in self.entries(document.get_ref()) {
+            let name = key.get_ref().as_ref();
+            let line = self.line(value.span().start);
+            let at = Origin::File(line);
+            match name {
+                "scenario" => {
+                    let gp = self.integer(name, value)?;
+                    let gp = u8::try_from(gp).ok().filter(|gp| *gp <= 3).map_or_else(
+                        || {
+                            self.fail(
+                                line,
+                                name,
+                                format_args!(
+                                    "{gp} is not a scenario: 0 (on-line), 1 (generalised plant, extra noise samples), \
+                                     2 (no extra samples) or 3 (as 2, growing order)"
+                                ),
+                            )
+                        },
+                        Ok,
+                    )?;
+                    config.scenario = Setting { value: gp, origin: at };
+                }
+                "plant" => {
+                    for (key, value) in self.table("plant", key, value, PLANT_KEYS)? {
+                        let sub = key.get_ref().as_ref();
+                        let path = format!("plant.{sub}");
+                        let matrix = Setting {
+                            value: self.matrix(&path, value)?,
+                            origin: Origin::File(self.line(value.span().start)),
+                        };
+                        match sub {
+                            "A" => config.a = matrix,
+                            "B" => config.b = matrix,
+                            "C" => config.c = matrix,
+                            _ => config.d = Some(matrix),
+                        }
+                    }
+                }
+                "set_point" => config.set_point = Setting { value: self.vector(name, value)?, origin: at },
+                "initial_state" => {
+                    config.initial_state = Some(Setting { value: self.vector(name, value)?, origin: at })
+                }
+                "initial_input" => {
+                    config.initial_input = Some(Setting { value: self.vector(name, value)?, origin: at })
+                }
+                "process_noise" => self.noise(name, key, value, &mut config.process_noise)?,
+                "observation_noise" => self.noise(name, key, value, &mut config.observation_noise)?,
+                "stencil" => {
+                    let Some(text) = value.get_ref().as_str() else {
+                        return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
+                    };
+                    let stencil = text.parse::<Stencil>().or_else(|_| {
+                        self.fail(
+                            line,
+                            name,
+                            format_args!("\"{text}\": expected \"backward\", \"central\" or \"forward\""),
+                        )
+                    })?;
+                    config.stencil = Setting { value: stencil, origin: at };
+                }
+                "accuracy" => config.accuracy = Setting { value: self.count(name, value)?, origin: at },
+                "embedding_order" => config.embedding_order = Setting { value: self.count(name, value)?, origin: at },
+                "learning_rate" => {
+                    for (key, value) in self.table("learning_rate", key, value, RATE_KEYS)? {
+                        let sub = key.get_ref().as_ref();
+                        let path = format!("learning_rate.{sub}");
+                        let rate = Setting {
+                            value: self.number(&path, value)?,
+                            origin: Origin::File(self.line(value.span().start)),
+                        };
+                        match sub {
+                            "perception" => config.perception_rate = rate,
+                            _ => config.action_rate = rate,
+                        }
+                    }
+                }
+                "sample_time" => config.sample_time = Setting { value: self.number(name, value)?, origin: at },
+                "duration" => config.duration = Setting { value: self.number(name, value)?, origin: at },
+                "settling_time" => config.settling_time = Setting { value: self.number(name, value)?, origin: at },
+                "divergence_bound" => {
+                    config.divergence_bound = Setting { value: self.number(name, value)?, origin: at }
+                }
+                _ => return Err(self.unknown("", key, TOP_KEYS)),
+            }
+        }
+        Ok(())
+    }
+
+    /// A table's entries in the order they appear in the file, so that the
+    /// first error reported is the first in the file.
+    fn entries<'d, 'i>(&self, table: &'d DeTable<'i>) -> Vec<Entry<'d, 'i>> {
+        let mut entries: Vec<Entry<'d, 'i>> = table.iter().collect();
+        entries.sort_by_key(|(key, _)| key.span().start);
+        entries
+    }
+
+    fn unknown(&self, table: &str, key: &Spanned<std::borrow::Cow<'_, str>>, known: &[&str]) -> Failure {
+        let word = key.get_ref().as_ref();
+        let path = if table.is_empty() { word.to_string() } else { format!("{table}.{word}") };
+        let hint = match suggest(table, word, known) {
+            Some(s) => format!(" (did you mean '{s}'?)"),
+            None => String::new(),
+        };
+        let place = if table.is_empty() { "at the top level".to_string() } else { format!("in [{table}]") };
+        usage(format!(
+            "{}:{}: key '{path}': unknown key{hint}; the keys {place} are {}",
+            self.name,
+            self.line(key.span().start),
+            known.join(", ")
+        ))
+    }
+
+    /// The entries of the table under `name`, each a known key.
+    fn table<'d, 'i>(
+        &self,
+        name: &str,
+        key: &Spanned<std::borrow::Cow<'i, str>>,
+        value: &'d Spanned<DeValue<'i>>,
+        known: &[&str],
+    ) -> Result<Vec<Entry<'d, 'i>>, Failure> {
+        let Some(table) = value.get_ref().as_table() else {
+            return self.fail(
+                self.line(key.span().start),
+                name,
+                format_args!("expected a table ([{name}] with keys {}), found {}", known.join(", "), kind(value)),
+            );
+        };
+        let entries = self.entries(table);
+        if let Some((key, _)) = entries.iter().find(|(k, _)| !known.contains(&k.get_ref().as_ref())) {
+            return Err(self.unknown(name, key, known));
+        }
+        Ok(entries)
+    }
+
+    fn noise(
+        &self,
+        name: &str,
+        key: &Spanned<std::borrow::Cow<'_, str>>,
+        value: &Spanned<DeValue<'_>>,
+        noise: &mut Noise,
+    ) -> Result<(), Failure> {
+        let entries = self.table(name, key, value, NOISE_KEYS)?;
+        let mut seed_line = None;
+        let mut file_line = None;
+        for (key, value) in entries {
+            let sub = key.get_ref().as_ref();
+            let path = format!("{name}.{sub}");
+            let line = self.line(value.span().start);
+            let at = Origin::File(line);
+            match sub {
+                "sigma" => noise.sigma = Setting { value: self.vector(&path, value)?, origin: at },
+                "smoothness" => noise.smoothness = Setting { value: self.number(&path, value)?, origin: at },
+                "seed" => {
+                    let seed = self.integer(&path, value)?;
+                    noise.source = Setting { value: NoiseSource::Seed(seed), origin: at };
+                    seed_line = Some(line);
+                }
+                _ => {
+                    let Some(text) = value.get_ref().as_str() else {
+                        return self.fail(
+                            line,
+                            &path,
+                            format_args!("expected a file name (a string), found {}", kind(value)),
+                        );
+                    };
+                    if text.is_empty() {
+                        return self.fail(line, &path, "the file name is empty");
+                    }
+                    noise.source = Setting { value: NoiseSource::File(self.dir.join(text)), origin: at };
+                    file_line = Some(line);
+                }
+            }
+        }
+        if let (Some(_), Some(line)) = (seed_line, file_line) {
+            return self.fail(
+                line,
+                &format!("{name}.file"),
+                format_args!("give either 'seed' (generated noise) or 'file' (recorded noise), not both"),
+            );
+        }
+        Ok(())
+    }
+
+    /// A non-negative integer.
+    fn integer(&self, key: &str, value: &Spanned<DeValue<'_>>) -> Result<u64, Failure> {
+        let line = self.line(value.span().start);
+        match value.get_ref() {
+            DeValue::Integer(i) => u64::from_str_radix(i.as_str(), i.radix())
+                .or_else(|_| self.fail(line, key, format_args!("{i} is not a non-negative 64-bit integer"))),
+            other => self.fail(line, key, format_args!("expected a non-negative integer, found {}", other.type_str())),
+        }
+    }
+
+    /// A non-negative integer that indexes memory (orders).
+    fn count(&self, key: &str, value: &Spanned<DeValue<'_>>) -> Result<usize, Failure> {
+        let v = self.integer(key, value)?;
+        usize::try_from(v).or_else(|_| self.fail(self.line(value.span().start), key, format_args!("{v} is too large")))
+    }
+
+    /// An exact number from an integer, a float token or a string.
+    fn number(&self, key: &str, value: &Spanned<DeValue<'_>>) -> Result<Rational, Failure> {
+        self.number_in(key, value, "")
+    }
+
+    /// [`Reader::number`], with `context` (such as `row 2, entry 1: `)
+    /// before the message of an error.
+    fn number_in(&self, key: &str, value: &Spanned<DeValue<'_>>, context: &str) -> Result<Rational, Failure> {
+        let line = self.line(value.span().start);
+        let fail = |message: String| self.fail(line, key, format_args!("{context}{message}"));
+        let text = match value.get_ref() {
+            DeValue::Integer(i) if i.radix() != 10 => {
+                return match i128::from_str_radix(i.as_str(), i.radix()) {
+                    Ok(v) => Ok(Rational::from_integer(v.into())),
+                    Err(_) => fail(format!("{i} is out of range")),
+                }
+            }
+            DeValue::Integer(i) => i.as_str(),
+            DeValue::Float(f) => f.as_str(),
+            DeValue::String(s) => s.as_ref(),
+            _ => return fail(format!("expected a number (e.g. 0.05 or \"1/3\"), found {}", kind(value))),
+        };
+        if text.contains("inf") || text.contains("nan") {
+            return fail(format!("{text} is not a finite number"));
+        }
+        parse_rational(text).or_else(|e| fail(e.to_string()))
+    }
+
+    /// A list of exact numbers, or one bare number.
+    fn vector(&self, key: &str, value: &Spanned<DeValue<'_>>) -> Result<Vec<Rational>, Failure> {
+        match value.get_ref().as_array() {
+            Some(items) => {
+                if items.is_empty() {
+                    return self.fail(self.line(value.span().start), key, "the list is empty");
+                }
+                items.iter().map(|item| self.number(key, item)).collect()
+            }
+            None => Ok(vec![self.number(key, value)?]),
+        }
+    }
+
+    /// Rows of exact numbers, or one bare number for a 1×1 matrix.
+    fn matrix(&self, key: &str, value: &Spanned<DeValue<'_>>) -> Result<Matrix, Failure> {
+        let line = self.line(value.span().start);
+        let Some(rows) = value.get_ref().as_array() else {
+            return Ok(Matrix::from_rows(vec![vec![self.number(key, value)?]]));
+        };
+        if rows.is_empty() {
+            return self.fail(line, key, "the matrix is empty: write its rows, e.g. [[-1]]");
+        }
+        let mut out = Vec::with_capacity(rows.len());
+        for (r, row) in rows.iter().enumerate() {
+            let row_line = self.line(row.span().start);
+            let Some(entries) = row.get_ref().as_array() else {
+                return self.fail(
+                    row_line,
+                    key,
+                    format_args!(
+                        "row {} is {}, not a list: a matrix is a list of rows, e.g. [[-1, 0], [0, -2]]",
+                        r + 1,
+                        kind(row)
+                    ),
+                );
+            };
+            if entries.is_empty() {
+                return self.fail(row_line, key, format_args!("row {} is empty", r + 1));
+            }
+            let values = entries
+                .iter()
+                .enumerate()
+                .map(|(c, v)| self.number_in(key, v, &format!("row {}, entry {}: ", r + 1, c + 1)))
+                .collect::<Result<Vec<Rational>, Failure>>()?;
+            if let Some(first) = out.first().map(Vec::len) {
+                if values.len() != first {
+                    return self.fail(
+                        row_line,
+                        key,
+                        format_args!(
+                            "row {} has {} but row 1 has {first}: rows must be equally long",
+                            r + 1,
+                            count(values.len(), "entry", "entries")
+                        ),
+                    );
+                }
+            }
+            out.push(values);
+        }
+        Ok(Matrix::from_rows(out))
+    }
+}
+
+/// `n` and the noun in the right number ("1 row", "2 rows").
+fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// "a string", "a table", … for messages.
+fn kind(value: &Spanned<DeValue<'_>>) -> String {
+    let t = value.get_ref().type_str();
+    let article = if t.starts_with(['a', 'e', 'i', 'o', 'u']) { "an" } else { "a" };
+    format!("{article} {t}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &str) -> Result<Config, String> {
+        Config::from_toml(text, "c.toml", Path::new(".")).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn numbers_are_exact() {
+        let c = read("sample_time = 0.001\nduration = \"1/3\"\n[process_noise]\nsigma = [5e-2]\n").unwrap();
+        assert_eq!(c.sample_time.value, Rational::new(1.into(), 1000.into()));
+        assert_eq!(c.duration.value, Rational::new(1.into(), 3.into()));
+        assert_eq!(c.process_noise.sigma.value, vec![Rational::new(1.into(), 20.into())]);
+        assert_eq!(c.sample_time.origin, Origin::File(1));
+    }
+
+    #[test]
+    fn unknown_keys_suggest() {
+        let e = read("[plant]\nA = [[-1]]\nb = [[1]]\n").unwrap_err();
+        assert!(e.contains("c.toml:3: key 'plant.b': unknown key (did you mean 'plant.B'?)"), "{e}");
+        let e = read("embeding_order = 3\n").unwrap_err();
+        assert!(e.contains("did you mean 'embedding_order'"), "{e}");
+        let e = read("dt = 0.01\n").unwrap_err();
+        assert!(e.contains("did you mean 'sample_time'"), "{e}");
+        let e = read("sigma = [1]\n").unwrap_err();
+        assert!(e.contains("'process_noise.sigma' or 'observation_noise.sigma'"), "{e}");
+        assert_eq!(suggest("", "zzzz", TOP_KEYS), None);
+    }
+
+    #[test]
+    fn errors_name_the_line_and_key() {
+        let e = read("\n\n[plant]\nA = [[-1, 2], [1]]\n").unwrap_err();
+        assert!(e.starts_with("error: c.toml:4: key 'plant.A': row 2 has 1 entry but row 1 has 2"), "{e}");
+        let e = read("sample_time = -0.001\n").unwrap();
+        let e = e.check().unwrap_err().to_string();
+        assert!(e.contains("c.toml:1: key 'sample_time': the sample time must be positive"), "{e}");
+        let e = read("x = [\n").unwrap_err();
+        assert!(e.starts_with("error: c.toml:"), "{e}");
+        assert!(!e.contains('\n'));
+    }
+
+    #[test]
+    fn defaults_check_and_shapes_are_named() {
+        let plan = Config::table_5_1().check().unwrap();
+        assert_eq!(plan.settings.steps, 5001);
+        let c = read("[plant]\nA = [[-1, 0], [0, -1]]\nB = [[1], [1]]\nC = [[1, 0]]\n").unwrap();
+        let e = c.check().unwrap_err().to_string();
+        assert!(e.contains("key 'set_point' (not set; table 5.1's [2]): has 1 value, expected 2"), "{e}");
+    }
+}

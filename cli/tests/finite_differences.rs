@@ -1,0 +1,132 @@
+//! `activeinf finite-differences`, run as a user runs it.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn run(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_activeinf")).args(args).output().expect("the binary runs")
+}
+
+/// A fresh, empty directory under the test target's scratch directory.
+fn scratch_dir(name: &str) -> PathBuf {
+    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&path);
+    path
+}
+
+fn file_names(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .expect("the output directory exists")
+        .map(|entry| entry.expect("a directory entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+fn check_cases(value: &Value) {
+    let cases = value["cases"].as_array().expect("`cases` is an array");
+    assert_eq!(cases.len(), 3);
+    // Tables 4.2, 4.3, 4.4 in that order.
+    let params: Vec<(f64, u64)> =
+        cases.iter().map(|c| (c["h"].as_f64().unwrap(), c["accuracy"].as_u64().unwrap())).collect();
+    assert_eq!(params, [(0.01, 1), (0.01, 2), (0.001, 1)]);
+    for case in cases {
+        for stencil in ["backward", "forward", "central"] {
+            let mse = case["mse"][stencil].as_array().unwrap_or_else(|| panic!("no {stencil} in {case}"));
+            assert_eq!(mse.len(), 6, "{stencil}: {mse:?}");
+            for x in mse {
+                let x = x.as_f64().expect("a number");
+                assert!(x.is_finite() && x > 0.0, "{stencil}: {x}");
+            }
+        }
+    }
+    // Independent of the code: the first backward difference has error
+    // −(h/2)·y'' + O(h²), and mean(y''²) over 0..10 s is about 0.5, so the MSE
+    // is near (h/2)²·0.5, which the thesis prints as 0.0124·10⁻³.
+    let first = cases[0]["mse"]["backward"][0].as_f64().unwrap();
+    assert!((first / 0.0124e-3 - 1.0).abs() < 0.05, "{first}");
+}
+
+#[test]
+fn json_has_three_cases_of_six_positive_numbers() {
+    let out = run(&["finite-differences", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let value: Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    check_cases(&value);
+}
+
+#[test]
+fn text_shows_our_values_next_to_the_thesis() {
+    let out = run(&["finite-differences"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for needle in ["Table 4.2", "Table 4.3", "Table 4.4", "backward ×1e-3", "central ×1e-8", "thesis", "8975.8"] {
+        assert!(text.contains(needle), "missing {needle:?} in\n{text}");
+    }
+    // d = 1 of table 4.2: ours and the thesis's both round to 0.0124.
+    let row = text.lines().find(|l| l.starts_with("1 ")).expect("a row for d = 1");
+    assert_eq!(row.matches("0.0124").count(), 2, "{row}");
+}
+
+#[test]
+fn out_writes_every_file_and_no_temporary_one() {
+    let dir = scratch_dir("fd-out").join("nested");
+    let out = run(&["finite-differences", "--json", "--out", dir.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let stems = [
+        "fig4_1_h1e-2_o1",
+        "fig4_2_h1e-2_o2",
+        "fig4_3a_sigma1e-3_s0.5_full",
+        "fig4_3b_sigma1e-3_s0.5_scaled",
+        "fig4_4a_sigma1e-3_s0.3",
+        "fig4_4b_sigma1e-3_s0.1",
+        "fig4_5a_sigma2e-3_s0.5",
+        "fig4_5b_sigma5e-3_s0.5",
+    ];
+    // PNG files need a font; without one the command warns and writes SVG only.
+    let png = !stderr.contains("warning:");
+    let mut expected = vec!["finite_differences.json".to_string()];
+    for stem in stems {
+        expected.push(format!("{stem}.svg"));
+        if png {
+            expected.push(format!("{stem}.png"));
+        }
+    }
+    expected.sort();
+    assert_eq!(file_names(&dir), expected);
+
+    let saved: Value = serde_json::from_slice(&std::fs::read(dir.join("finite_differences.json")).unwrap()).unwrap();
+    let printed: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(saved, printed);
+    check_cases(&saved);
+    for stem in stems {
+        let svg = std::fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"), "{stem}.svg is incomplete");
+        assert!(svg.contains("backward") && svg.contains("central"), "{stem}.svg has no legend");
+        if png {
+            let bytes = std::fs::read(dir.join(format!("{stem}.png"))).unwrap();
+            assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n") && bytes.len() > 10_000, "{stem}.png");
+            // The last chunk of a complete PNG file is IEND and its CRC.
+            assert_eq!(&bytes[bytes.len() - 8..bytes.len() - 4], b"IEND", "{stem}.png is truncated");
+        }
+    }
+}
+
+#[test]
+fn out_pointing_at_a_file_is_a_usage_error() {
+    let dir = scratch_dir("fd-file");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("not-a-dir");
+    std::fs::write(&file, "x").unwrap();
+    let out = run(&["finite-differences", "--out", file.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.lines().count(), 1, "not one line: {stderr}");
+    assert!(stderr.starts_with("error: ") && stderr.contains("not a directory"), "{stderr}");
+    assert!(out.stdout.is_empty());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    assert_eq!(file_names(&dir), ["not-a-dir"]);
+}

@@ -1,0 +1,16 @@
+fn main() {}
+
+activeinf::activeinf! {
+    Agent {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 4,
+        stencil: least_squares,
+        accuracy: 2,
+        degree: 3,
+        window: 4,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
