@@ -9,7 +9,7 @@ use std::hint::black_box;
 use activeinf::runtime::agent::{Agent, LearningRates};
 use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
 use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
-use activeinf::runtime::exact::stencil::Stencil;
+use activeinf::runtime::exact::stencil::{Embedding, Stencil};
 use activeinf::runtime::exact::{parse_rational, Matrix, Rational};
 use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
 use activeinf::runtime::plant::LtiPlant;
@@ -47,8 +47,7 @@ fn config() -> AgentConfig {
             process: noise.clone(),
             observation: noise,
         },
-        stencil: Stencil::Backward,
-        accuracy: 1,
+        embedding: Embedding::stencil(Stencil::Backward, 1),
         sample_time: q("0.001"),
         rates: LearningRates { perception: 0.2, action: 0.1 },
     }

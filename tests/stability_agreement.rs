@@ -5,7 +5,7 @@
 use activeinf::runtime::agent::LearningRates;
 use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
 use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
-use activeinf::runtime::exact::stencil::Stencil;
+use activeinf::runtime::exact::stencil::{Embedding, Stencil};
 use activeinf::runtime::exact::{parse_rational, to_f64, Matrix, Rational};
 use activeinf::runtime::noise::NoiseSignal;
 use activeinf::runtime::plant::LtiPlant;
@@ -29,8 +29,7 @@ fn config(p: usize, perception: &Rational, action: &Rational) -> AgentConfig {
             process: noise.clone(),
             observation: noise,
         },
-        stencil: Stencil::Backward,
-        accuracy: 1,
+        embedding: Embedding::stencil(Stencil::Backward, 1),
         sample_time: q("0.001"),
         rates: LearningRates { perception: to_f64(perception), action: to_f64(action) },
     }

@@ -49,7 +49,7 @@ use std::path::{Path, PathBuf};
 use activeinf_runtime::agent::LearningRates;
 use activeinf_runtime::dynamic::{AgentConfig, RuntimeAgent};
 use activeinf_runtime::exact::folding::{AgentModel, NoiseModel};
-use activeinf_runtime::exact::stencil::Stencil;
+use activeinf_runtime::exact::stencil::{Embedding, Stencil};
 use activeinf_runtime::exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
 use activeinf_runtime::noise::{gaussian_kernel, KERNEL_CUTOFF};
 use activeinf_runtime::plant::LtiPlant;
@@ -60,6 +60,7 @@ use toml::Spanned;
 
 use crate::error::{usage, Failure};
 use crate::parse::{MAX_ACCURACY, MAX_ORDER};
+use activeinf_codegen::validate::{MAX_STRIDE, MAX_WINDOW};
 
 /// Where a setting's value came from, for error messages.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -136,8 +137,16 @@ pub struct Config {
     pub observation_noise: Noise,
     /// Finite-difference stencil.
     pub stencil: Setting<Stencil>,
+    /// True for `stencil = "least_squares"` (then `stencil` stays backward).
+    pub least_squares: bool,
     /// Accuracy order o.
     pub accuracy: Setting<usize>,
+    /// Periods between stencil samples.
+    pub stride: Setting<usize>,
+    /// Least-squares window (samples).
+    pub window: Option<Setting<usize>>,
+    /// Least-squares degree; `None` is the embedding order.
+    pub degree: Option<Setting<usize>>,
     /// Embedding order p.
     pub embedding_order: Setting<usize>,
     /// α_μ.
@@ -189,7 +198,11 @@ impl Config {
             process_noise: noise(4, "seed 4"),
             observation_noise: noise(6, "seed 6"),
             stencil: Setting::fallback(Stencil::Backward, "\"backward\""),
+            least_squares: false,
             accuracy: Setting::fallback(1, "1"),
+            stride: Setting::fallback(1, "1"),
+            window: None,
+            degree: None,
             embedding_order: Setting::fallback(3, "3"),
             perception_rate: Setting::fallback(q("0.2"), "0.2"),
             action_rate: Setting::fallback(q("0.1"), "0.1"),
@@ -263,6 +276,7 @@ impl Config {
                 ),
             )?;
         }
+        let embedding = self.embedding(gp)?;
         let scenario = Scenario::from_gp(gp, stencil).ok_or_else(|| {
             usage(format!(
                 "{}: {gp} is not a scenario: 0 (on-line), 1 (generalised plant, extra noise samples), 2 (no \
@@ -353,8 +367,7 @@ impl Config {
             // Outside scenario 1 the stencil is backward (checked above); in
             // scenario 1 the plant delivers ỹ and the agent's difference
             // tables go unused, so the stencil given is kept for the record.
-            stencil,
-            accuracy: o,
+            embedding,
             sample_time: self.sample_time.value.clone(),
             rates: LearningRates { perception, action },
         };
@@ -383,6 +396,56 @@ impl Config {
             duration,
             sample_time: h,
         })
+    }
+
+    /// The output embedding: the stencil with its accuracy and stride, or
+    /// a least-squares fit (`stencil = "least_squares"`, `window`, `degree`).
+    fn embedding(&self, gp: u8) -> Result<Embedding, Failure> {
+        let p = self.embedding_order.value;
+        let stride = self.stride.value;
+        if stride == 0 || stride > MAX_STRIDE {
+            self.error("stride", &self.stride.origin, format_args!("{stride}: the stride must be 1 to {MAX_STRIDE}"))?;
+        }
+        if !self.least_squares {
+            for (key, given) in [("window", &self.window), ("degree", &self.degree)] {
+                if let Some(setting) = given {
+                    self.error(key, &setting.origin, format_args!("applies to stencil = \"least_squares\" only"))?;
+                }
+            }
+            if stride > 1 && gp != 0 {
+                self.error("stride", &self.stride.origin, format_args!("a stride applies to scenario 0 only"))?;
+            }
+            return Ok(Embedding::Stencil { stencil: self.stencil.value, accuracy: self.accuracy.value, stride });
+        }
+        if gp != 0 {
+            self.error("stencil", &self.stencil.origin, format_args!("\"least_squares\" applies to scenario 0 only"))?;
+        }
+        let Some(window) = &self.window else {
+            return Err(usage(format!(
+                "{}: stencil = \"least_squares\" needs `window`, the number of samples of the fit",
+                self.place("stencil", &self.stencil.origin)
+            )));
+        };
+        let degree = self.degree.as_ref().map_or(p, |d| d.value);
+        let degree_origin = self.degree.as_ref().map_or(&self.embedding_order.origin, |d| &d.origin);
+        if degree < p || degree > MAX_ORDER {
+            self.error(
+                "degree",
+                degree_origin,
+                format_args!("{degree}: the degree must be from the embedding order {p} to {MAX_ORDER}"),
+            )?;
+        }
+        if window.value <= degree || window.value > MAX_WINDOW {
+            self.error(
+                "window",
+                &window.origin,
+                format_args!(
+                    "{}: the window must hold more samples than the degree {degree}, at most {MAX_WINDOW}",
+                    window.value
+                ),
+            )?;
+        }
+        Ok(Embedding::LeastSquares { degree, window: window.value })
     }
 
     /// n, l and q from A, B and C, and every length that depends on them.
@@ -600,6 +663,9 @@ const TOP_KEYS: &[&str] = &[
     "observation_noise",
     "stencil",
     "accuracy",
+    "stride",
+    "window",
+    "degree",
     "embedding_order",
     "learning_rate",
     "sample_time",
@@ -778,15 +844,25 @@ impl<'t> Reader<'t> {
                     let Some(text) = value.get_ref().as_str() else {
                         return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
                     };
-                    let stencil = text.parse::<Stencil>().or_else(|_| {
-                        self.fail(
-                            line,
-                            name,
-                            format_args!("\"{text}\": expected \"backward\", \"central\" or \"forward\""),
-                        )
-                    })?;
-                    config.stencil = Setting { value: stencil, origin: at };
+                    if text == "least_squares" {
+                        config.least_squares = true;
+                        config.stencil = Setting { value: Stencil::Backward, origin: at };
+                    } else {
+                        let stencil = text.parse::<Stencil>().or_else(|_| {
+                            self.fail(
+                                line,
+                                name,
+                                format_args!(
+                                    "\"{text}\": expected \"backward\", \"central\", \"forward\" or \"least_squares\""
+                                ),
+                            )
+                        })?;
+                        config.stencil = Setting { value: stencil, origin: at };
+                    }
                 }
+                "stride" => config.stride = Setting { value: self.count(name, value)?, origin: at },
+                "window" => config.window = Some(Setting { value: self.count(name, value)?, origin: at }),
+                "degree" => config.degree = Some(Setting { value: self.count(name, value)?, origin: at }),
                 "accuracy" => config.accuracy = Setting { value: self.count(name, value)?, origin: at },
                 "embedding_order" => config.embedding_order = Setting { value: self.count(name, value)?, origin: at },
                 "learning_rate" => {

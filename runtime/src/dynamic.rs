@@ -16,7 +16,7 @@ use core::fmt;
 use crate::agent::{Agent, Dimensions, LearningRates};
 use crate::exact::folding::AgentModel;
 use crate::exact::orders::{derive_orders, ExactOrder};
-use crate::exact::stencil::{Embedding, Stencil};
+use crate::exact::stencil::Embedding;
 use crate::exact::{to_f64, Matrix, Rational};
 use crate::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
@@ -25,10 +25,8 @@ use crate::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMa
 pub struct AgentConfig {
     /// Plant model, embedding order and noise.
     pub model: AgentModel,
-    /// Finite-difference stencil.
-    pub stencil: Stencil,
-    /// Accuracy order o ≥ 1.
-    pub accuracy: usize,
+    /// How ỹ is estimated from the output samples.
+    pub embedding: Embedding,
     /// Sample time h > 0.
     pub sample_time: Rational,
     /// Learning rates.
@@ -145,8 +143,15 @@ impl RuntimeAgent {
         let model = &config.model;
         let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
         check_shapes(model)?;
-        if config.accuracy == 0 {
-            return Err(ConfigError("the accuracy order must be at least 1".into()));
+        match config.embedding {
+            Embedding::Stencil { accuracy: 0, .. } => {
+                return Err(ConfigError("the accuracy order must be at least 1".into()))
+            }
+            Embedding::Stencil { stride: 0, .. } => return Err(ConfigError("the stride must be at least 1".into())),
+            Embedding::LeastSquares { degree, window } if degree < p || window <= degree => {
+                return Err(ConfigError("a least-squares fit needs p ≤ degree < window".into()))
+            }
+            _ => {}
         }
         if set_point.len() != n {
             return Err(ConfigError(alloc::format!(
@@ -154,7 +159,7 @@ impl RuntimeAgent {
                 set_point.len()
             )));
         }
-        let exact = derive_orders(model, &Embedding::stencil(config.stencil, config.accuracy), &config.sample_time)
+        let exact = derive_orders(model, &config.embedding, &config.sample_time)
             .map_err(|_| ConfigError("A is singular (the forward model needs A⁻¹) or a σ is zero".into()))?;
         let orders: Vec<OwnedTables> = exact.iter().map(OwnedTables::from_exact).collect();
         let window_lens: Vec<usize> = orders.iter().map(|o| o.window_len).collect();

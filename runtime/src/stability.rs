@@ -27,7 +27,6 @@ use num_traits::{One, Zero};
 
 use crate::dynamic::AgentConfig;
 use crate::exact::orders::derive_orders;
-use crate::exact::stencil::Embedding;
 use crate::exact::{to_f64, Matrix, Rational};
 
 /// A block of the loop state.
@@ -95,19 +94,9 @@ impl std::error::Error for AnalysisError {}
 /// Builds the exact transition matrix for `config` with learning rates
 /// given exactly.
 pub fn transition(config: &AgentConfig, perception: &Rational, action: &Rational) -> Result<Transition, AnalysisError> {
-    transition_with(config, &Embedding::stencil(config.stencil, config.accuracy), perception, action)
-}
-
-/// [`transition`] for another output embedding than the config's plain stencil.
-pub fn transition_with(
-    config: &AgentConfig,
-    embedding: &Embedding,
-    perception: &Rational,
-    action: &Rational,
-) -> Result<Transition, AnalysisError> {
     let model = &config.model;
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
-    let orders = derive_orders(model, embedding, &config.sample_time)
+    let orders = derive_orders(model, &config.embedding, &config.sample_time)
         .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
     let full = orders.last().expect("orders 0..=p");
     let f = &full.folded;
@@ -256,7 +245,7 @@ mod tests {
     use crate::agent::LearningRates;
     use crate::exact::folding::{AgentModel, NoiseModel};
     use crate::exact::parse_rational;
-    use crate::exact::stencil::Stencil;
+    use crate::exact::stencil::{Embedding, Stencil};
 
     fn q(s: &str) -> Rational {
         parse_rational(s).unwrap()
@@ -275,8 +264,7 @@ mod tests {
                 process: noise.clone(),
                 observation: noise,
             },
-            stencil: Stencil::Backward,
-            accuracy: 1,
+            embedding: Embedding::stencil(Stencil::Backward, 1),
             sample_time: q("0.001"),
             rates: LearningRates { perception: 0.2, action: 0.1 },
         }
