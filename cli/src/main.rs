@@ -13,9 +13,9 @@ mod finite_differences;
 mod format;
 mod inspect;
 mod parse;
-mod plot;
 mod simulate;
 
+use activeinf_plot as plot;
 use std::io::{self, Write};
 use std::process::ExitCode;
 
