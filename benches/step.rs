@@ -178,6 +178,27 @@ impl Dense {
     }
 }
 
+impl Dense {
+    /// The same update written with nalgebra operators, the way it reads
+    /// in the thesis: every product allocates its result.
+    fn step_allocating(&mut self, sample: &[f64]) -> f64 {
+        let (n, q) = (self.n, self.q);
+        let window = self.window.as_mut_slice();
+        window.copy_within(q.., 0);
+        let len = window.len();
+        window[len - q..].copy_from_slice(sample);
+        let y = &self.e * &self.window;
+        let r = &self.k * &self.mu - &self.b - &self.h * &y;
+        let g = &self.gz * &y - &self.gzc * &self.mu;
+        let np = self.mu.len();
+        let mut shifted = DVector::zeros(np);
+        shifted.rows_mut(0, np - n).copy_from(&self.mu.rows(n, np - n));
+        self.mu += self.dt * shifted - self.dt_alpha_mu * r;
+        self.u -= self.dt_alpha_u * g;
+        self.u[0]
+    }
+}
+
 /// The folded update with stack matrices of compile-time size.
 struct Static<
     const N: usize,
@@ -258,7 +279,7 @@ fn outputs<const Q: usize>() -> Vec<[f64; Q]> {
     (0..LEN).map(|k| std::array::from_fn(|i| 1.0 + 0.3 * (phase(k) + i as f64).sin())).collect()
 }
 
-/// Runs all three on the same outputs and checks that they agree, then
+/// Runs all four on the same outputs and checks that they agree, then
 /// returns them warmed up (window full, full order active).
 macro_rules! prepared {
     ($t:ident, $set_point:expr, $ys:expr, $n:literal, $q:literal, $l:literal) => {{
@@ -274,33 +295,36 @@ macro_rules! prepared {
             { $l * ($t::EMBEDDING_ORDER + 1) },
             { $q * $t::WINDOW_LEN },
         >::new(&folded);
-        // Fill the window with the same samples: the dense versions run at
-        // full order from the first sample on, so agreement is checked once
-        // all windows hold the same samples and the generated agent runs at
-        // full order too; from then on the states are copied over.
+        // The dense versions run at full order from the first sample on, so
+        // the states are copied over once the windows are full (and the
+        // generated agent runs at full order); from then on all four must agree.
+        let mut allocating = Dense::new(&folded);
         for y in $ys.iter().take($t::WINDOW_LEN) {
             agent.step(*y);
             dense.step(y);
+            allocating.step_allocating(y);
             stat.step(y);
         }
         assert_eq!(agent.active_order(), $t::EMBEDDING_ORDER);
         dense.mu.copy_from_slice(agent.belief());
         dense.u.copy_from_slice(agent.generalised_action());
+        allocating.mu.copy_from_slice(agent.belief());
+        allocating.u.copy_from_slice(agent.generalised_action());
         stat.mu.copy_from_slice(agent.belief());
         stat.u.copy_from_slice(agent.generalised_action());
         for y in $ys.iter().cycle().skip($t::WINDOW_LEN).take(3 * LEN) {
             let a = agent.step(*y);
             let b = dense.step(y).to_vec();
+            let d = allocating.step_allocating(y);
             let c = stat.step(y);
+            let scale = |v: f64| v.abs().max(1e-3);
             for i in 0..$l {
-                let scale = a[i].abs().max(1e-3);
-                assert!(
-                    (a[i] - b[i]).abs() <= 1e-9 * scale && (a[i] - c[i]).abs() <= 1e-9 * scale,
-                    "implementations disagree: {a:?} {b:?} {c:?}"
-                );
+                let agree = (a[i] - b[i]).abs() <= 1e-9 * scale(a[i]) && (a[i] - c[i]).abs() <= 1e-9 * scale(a[i]);
+                assert!(agree, "implementations disagree: {a:?} {b:?} {c:?}");
             }
+            assert!((a[0] - d).abs() <= 1e-9 * scale(a[0]), "operator form disagrees: {a:?} {d}");
         }
-        (agent, dense, stat)
+        (agent, dense, allocating, stat)
     }};
 }
 
@@ -310,15 +334,15 @@ macro_rules! prepared {
 const BLOCK: usize = 20_000;
 const ROUNDS: usize = 40;
 
-fn interleaved(name: &str, mut runs: [(&str, &mut dyn FnMut()); 3]) -> [(f64, f64); 3] {
-    let mut times = [[0.0f64; ROUNDS]; 3];
+fn interleaved<const K: usize>(name: &str, mut runs: [(&str, &mut dyn FnMut()); K]) {
+    let mut times = [[0.0f64; ROUNDS]; K];
     for round in 0..ROUNDS {
-        for (i, (_, run)) in runs.iter_mut().enumerate() {
+        for ((_, run), series) in runs.iter_mut().zip(times.iter_mut()) {
             let start = std::time::Instant::now();
             for _ in 0..BLOCK {
                 run();
             }
-            times[i][round] = start.elapsed().as_secs_f64() * 1e9 / BLOCK as f64;
+            series[round] = start.elapsed().as_secs_f64() * 1e9 / BLOCK as f64;
         }
     }
     let stats = times.map(|mut t| {
@@ -333,15 +357,14 @@ fn interleaved(name: &str, mut runs: [(&str, &mut dyn FnMut()); 3]) -> [(f64, f6
             stats[i].0 / stats[0].0
         );
     }
-    stats
 }
 
 fn step(c: &mut Criterion) {
     {
         let ys = outputs::<1>();
-        let (mut agent, mut dense, mut stat) = prepared!(Thesis, [2.0], ys, 1, 1, 1);
+        let (mut agent, mut dense, mut allocating, mut stat) = prepared!(Thesis, [2.0], ys, 1, 1, 1);
         eprintln!("thesis (n=q=l=1, p=3, o=1): MULTIPLY_ADDS = {}", Thesis::MULTIPLY_ADDS);
-        let (mut i, mut j, mut m) = (0, 0, 0);
+        let (mut i, mut j, mut a, mut m) = (0, 0, 0, 0);
         interleaved(
             "thesis",
             [
@@ -352,6 +375,10 @@ fn step(c: &mut Criterion) {
                 ("nalgebra DMatrix", &mut || {
                     j = (j + 1) % LEN;
                     black_box(dense.step(black_box(&ys[j]))[0]);
+                }),
+                ("DMatrix operators", &mut || {
+                    a = (a + 1) % LEN;
+                    black_box(allocating.step_allocating(black_box(&ys[a])));
                 }),
                 ("nalgebra SMatrix", &mut || {
                     m = (m + 1) % LEN;
@@ -374,6 +401,12 @@ fn step(c: &mut Criterion) {
                 black_box(dense.step(black_box(&ys[k]))[0])
             })
         });
+        group.bench_function(BenchmarkId::from_parameter("nalgebra DMatrix operators (allocating)"), |b| {
+            b.iter(|| {
+                k = (k + 1) % LEN;
+                black_box(allocating.step_allocating(black_box(&ys[k])))
+            })
+        });
         group.bench_function(BenchmarkId::from_parameter("nalgebra SMatrix"), |b| {
             b.iter(|| {
                 k = (k + 1) % LEN;
@@ -381,13 +414,13 @@ fn step(c: &mut Criterion) {
             })
         });
         group.finish();
-        assert!(agent.belief().iter().chain(dense.mu.iter()).chain(stat.mu.iter()).all(|v| v.is_finite()));
+        assert!(agent.belief().iter().chain(dense.mu.iter()).chain(allocating.mu.iter()).chain(stat.mu.iter()).all(|v| v.is_finite()));
     }
     {
         let ys = outputs::<2>();
-        let (mut agent, mut dense, mut stat) = prepared!(Mimo, [0.5, -0.5, 1.0, 0.0], ys, 4, 2, 2);
+        let (mut agent, mut dense, mut allocating, mut stat) = prepared!(Mimo, [0.5, -0.5, 1.0, 0.0], ys, 4, 2, 2);
         eprintln!("MIMO (n=4, q=2, l=2, p=5, o=2): MULTIPLY_ADDS = {}", Mimo::MULTIPLY_ADDS);
-        let (mut i, mut j, mut m) = (0, 0, 0);
+        let (mut i, mut j, mut a, mut m) = (0, 0, 0, 0);
         interleaved(
             "mimo",
             [
@@ -398,6 +431,10 @@ fn step(c: &mut Criterion) {
                 ("nalgebra DMatrix", &mut || {
                     j = (j + 1) % LEN;
                     black_box(dense.step(black_box(&ys[j]))[0]);
+                }),
+                ("DMatrix operators", &mut || {
+                    a = (a + 1) % LEN;
+                    black_box(allocating.step_allocating(black_box(&ys[a])));
                 }),
                 ("nalgebra SMatrix", &mut || {
                     m = (m + 1) % LEN;
@@ -420,6 +457,12 @@ fn step(c: &mut Criterion) {
                 black_box(dense.step(black_box(&ys[k]))[0])
             })
         });
+        group.bench_function(BenchmarkId::from_parameter("nalgebra DMatrix operators (allocating)"), |b| {
+            b.iter(|| {
+                k = (k + 1) % LEN;
+                black_box(allocating.step_allocating(black_box(&ys[k])))
+            })
+        });
         group.bench_function(BenchmarkId::from_parameter("nalgebra SMatrix"), |b| {
             b.iter(|| {
                 k = (k + 1) % LEN;
@@ -427,7 +470,7 @@ fn step(c: &mut Criterion) {
             })
         });
         group.finish();
-        assert!(agent.belief().iter().chain(dense.mu.iter()).chain(stat.mu.iter()).all(|v| v.is_finite()));
+        assert!(agent.belief().iter().chain(dense.mu.iter()).chain(allocating.mu.iter()).chain(stat.mu.iter()).all(|v| v.is_finite()));
     }
 }
 

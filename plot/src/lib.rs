@@ -1,24 +1,66 @@
-//! Figures for the command line: a grid of panels, each a line plot (linear
-//! or logarithmic y axis) or a heat map, under a title and an optional shared
+//! Figures for activeinf: a grid of panels, each a line plot (linear or
+//! logarithmic y axis) or a heat map, under a title and an optional shared
 //! legend, written as SVG or PNG with plotters.
 //!
-//! ```ignore
-//! let truth = Series::new("y", LineStyle::solid(BLACK), points);
-//! let figure = Figure::new("Title", 2, vec![Panel::lines("y(t)", vec![truth]).x_label("t [s]")]);
-//! std::fs::write("fig.svg", figure.to_svg()?)?;
-//! figure.write_png(Path::new("fig.png"), find_font()?)?;
+//! A [`Figure`] holds [`Panel`]s; a line panel holds [`Series`], each a list
+//! of points in data coordinates drawn with a [`LineStyle`].
+//!
 //! ```
+//! use activeinf_plot::{find_font, Dash, Figure, LineStyle, Panel, Series, BLACK_RGB, PALETTE};
+//!
+//! let t: Vec<f64> = (0..=500).map(|k| k as f64 / 100.0).collect();
+//! let x = Series::new("x", LineStyle::solid(PALETTE[0]), t.iter().map(|&t| (t, 2.0 - 2.0 * (-t).exp())).collect());
+//! let set_point = Series::new("set point", LineStyle::dashed(BLACK_RGB, Dash::Dashed), vec![(0.0, 2.0), (5.0, 2.0)]);
+//! let figure = Figure::new(
+//!     "Step response",
+//!     1,
+//!     vec![Panel::lines("Velocity", vec![set_point, x]).x_label("time [s]").y_label("x [m/s]").with_legend()],
+//! );
+//! let svg = figure.to_svg()?;
+//! assert!(svg.contains("Step response"));
+//!
+//! // PNG text needs a TrueType font; without one, SVG still works.
+//! if let Ok(font) = find_font() {
+//!     let path = std::env::temp_dir().join("activeinf-plot-step.png");
+//!     figure.write_png(&path, font)?;
+//! }
+//! # Ok::<(), activeinf_plot::PlotError>(())
+//! ```
+//!
+//! # Drawing
 //!
 //! Lines are clipped to their panel and dashed here, in pixel space, so that
 //! every backend draws the same dashes and a fixed y range (a close-up) or a
 //! logarithmic axis (values ≤ 0 leave gaps) never draws outside the panel.
 //! A non-finite y value also leaves a gap: use it for samples with no value.
 //!
-//! Text: PNG files rasterise it with plotters' pure-Rust `ab_glyph` renderer
+//! Strokes wider than one pixel are drawn in PNGs one segment at a time,
+//! with round joins from three pixels on, rather than as one mitred polygon:
+//! plotters' polygon of a wide path turns every sharp reversal of a jagged
+//! curve (a free-energy trace, a high-order derivative of noise) into a long
+//! spike, far out of the panel. SVG polylines get round joins too.
+//!
+//! Tick labels within 10⁻⁹ of a tick step of zero read `0`, not the
+//! rounding residue of the tick arithmetic (`-2.78e-17`).
+//!
+//! # Text
+//!
+//! PNG files rasterise text with plotters' pure-Rust `ab_glyph` renderer
 //! from a TrueType file found at run time ([`find_font`]), so nothing links
 //! against fontconfig or freetype. SVG files name the generic `sans-serif`
 //! family and leave the glyphs to the viewer; their layout uses estimated
 //! text widths, so an SVG needs no font file and is the same on every machine.
+//!
+//! That renderer places glyphs by their advances only, without the font's
+//! mark positioning, so a combining mark (the tilde of `w̃` = `w` + U+0303,
+//! the `x̃` and `μ̃` of generalised coordinates) would land after its base
+//! letter. PNG text therefore draws each combining mark separately, centred
+//! over the ink of the letter before it, at the height the font gives the
+//! mark (made for lower-case letters: over a capital it may touch the
+//! letter). Precomposed letters (`ỹ`, `ũ`) are single glyphs and need none
+//! of this. There is no font fallback: a character the font lacks is drawn
+//! as the font's missing-glyph box.
+#![warn(missing_docs)]
 
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -154,9 +196,6 @@ pub enum Content {
     /// Curves.
     Lines(Vec<Series>),
     /// A heat map with a colour bar.
-    // Part of the plotting API for the other commands' figures; the
-    // finite-difference figures are all line plots.
-    #[allow(dead_code)]
     HeatMap(HeatMap),
 }
 
@@ -188,7 +227,6 @@ impl Panel {
     }
 
     /// A heat map.
-    #[allow(dead_code)] // see `Content::HeatMap`
     pub fn heat_map(title: impl Into<String>, map: HeatMap) -> Self {
         Panel::with(title.into(), Content::HeatMap(map))
     }
@@ -311,14 +349,17 @@ impl Figure {
             self.render(&root)?;
             root.present().map_err(plot_error)?;
         }
-        Ok(svg)
+        // plotters' SVG polylines take the viewer's default mitred joins,
+        // which overshoot a sharp reversal by up to twice the stroke width
+        // (out of the panel at its edge); curves are the only polylines.
+        Ok(svg.replace("<polyline ", "<polyline stroke-linejoin=\"round\" "))
     }
 
     /// Writes the figure as a PNG file; `font` is the proof that a font has
     /// been registered for the text.
     pub fn write_png(&self, path: &Path, font: &Font) -> Result<(), PlotError> {
         let _ = font;
-        let root = BitMapBackend::new(path, self.size()).into_drawing_area();
+        let root = Raster(BitMapBackend::new(path, self.size())).into_drawing_area();
         self.render(&root)?;
         root.present().map_err(plot_error)
     }
@@ -496,8 +537,231 @@ impl<B: DrawingBackend> DrawingBackend for EstimatedText<B> {
     ) -> Result<(u32, u32), DrawingErrorKind<B::ErrorType>> {
         // plotters draws a font of size s with an em of s / 1.24 pixels.
         let em = style.size() / 1.24;
-        let width = text.chars().count() as f64 * ADVANCE_EM * em;
+        // A combining mark sits on the letter before it and takes no room.
+        let width = text.chars().filter(|&c| !is_combining(c)).count() as f64 * ADVANCE_EM * em;
         Ok((width.ceil() as u32, em.ceil() as u32))
+    }
+
+    fn blit_bitmap(
+        &mut self,
+        pos: BackendCoord,
+        size: (u32, u32),
+        src: &[u8],
+    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        self.0.blit_bitmap(pos, size, src)
+    }
+}
+
+/// Whether `c` is a combining mark, drawn over the character before it
+/// (the blocks of combining diacritical marks, their extensions and
+/// supplement, those for symbols, and the half marks).
+fn is_combining(c: char) -> bool {
+    matches!(c, '\u{0300}'..='\u{036F}'
+        | '\u{1AB0}'..='\u{1AFF}'
+        | '\u{1DC0}'..='\u{1DFF}'
+        | '\u{20D0}'..='\u{20FF}'
+        | '\u{FE20}'..='\u{FE2F}')
+}
+
+/// The text's base characters (marks removed) and, for each combining mark,
+/// the byte offset in that string of the character it sits on and the mark.
+/// A mark at the very start has nothing to sit on and is dropped.
+fn split_marks(text: &str) -> (String, Vec<(usize, char)>) {
+    let mut bases = String::with_capacity(text.len());
+    let mut marks = Vec::new();
+    let mut last_base = None;
+    for c in text.chars() {
+        if is_combining(c) {
+            if let Some(offset) = last_base {
+                marks.push((offset, c));
+            }
+        } else {
+            last_base = Some(bases.len());
+            bases.push(c);
+        }
+    }
+    (bases, marks)
+}
+
+/// Leftmost and rightmost ink column of a drawn glyph, relative to where it
+/// was drawn; `None` for a blank one.
+fn ink_columns(pixels: &[(i32, i32, BackendColor)]) -> Option<(i32, i32)> {
+    // The renderer reports every pixel of the glyph's box, covered or not.
+    let ink = || pixels.iter().filter(|p| p.2.alpha > 0.0).map(|p| p.0);
+    Some((ink().min()?, ink().max()?))
+}
+
+/// The PNG backend: plotters' bitmap with wide paths drawn segment by
+/// segment and combining marks placed over their letters (see the crate
+/// documentation for both).
+struct Raster<B>(B);
+
+/// Renders `text` unrotated with its first character at the origin and
+/// collects the pixels instead of drawing them.
+fn glyph_pixels<T: BackendTextStyle, E>(
+    style: &T,
+    text: &str,
+) -> Result<Vec<(i32, i32, BackendColor)>, DrawingErrorKind<E>>
+where
+    E: std::error::Error + Send + Sync,
+{
+    let mut pixels = Vec::new();
+    style
+        .draw(text, (0, 0), |x, y, colour| {
+            pixels.push((x, y, colour));
+            Ok::<(), E>(())
+        })
+        .map_err(|e| DrawingErrorKind::FontError(Box::new(e)))?
+        .map_err(DrawingErrorKind::DrawingError)?;
+    Ok(pixels)
+}
+
+impl<B: DrawingBackend> DrawingBackend for Raster<B> {
+    type ErrorType = B::ErrorType;
+
+    fn get_size(&self) -> (u32, u32) {
+        self.0.get_size()
+    }
+
+    fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        self.0.ensure_prepared()
+    }
+
+    fn present(&mut self) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        self.0.present()
+    }
+
+    fn draw_pixel(&mut self, point: BackendCoord, color: BackendColor) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        self.0.draw_pixel(point, color)
+    }
+
+    fn draw_line<S: BackendStyle>(
+        &mut self,
+        from: BackendCoord,
+        to: BackendCoord,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        self.0.draw_line(from, to, style)
+    }
+
+    fn draw_rect<S: BackendStyle>(
+        &mut self,
+        upper_left: BackendCoord,
+        bottom_right: BackendCoord,
+        style: &S,
+        fill: bool,
+    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        self.0.draw_rect(upper_left, bottom_right, style, fill)
+    }
+
+    /// A wide path as one rectangle per segment: plotters' polygon of the
+    /// whole path mitres every joint, and at a sharp reversal the mitre
+    /// point runs off far beyond the curve. From three pixels on, a disc at
+    /// each inner vertex rounds the joint; at two the notch a segment
+    /// leaves on the outside of a bend is under a pixel.
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        path: I,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        let width = style.stroke_width();
+        if width < 2 {
+            return self.0.draw_path(path, style);
+        }
+        let points: Vec<BackendCoord> = path.into_iter().collect();
+        for pair in points.windows(2) {
+            if pair[0] != pair[1] {
+                self.0.draw_path(pair.iter().copied(), style)?;
+            }
+        }
+        if width >= 3 && points.len() > 2 {
+            for &vertex in &points[1..points.len() - 1] {
+                self.0.draw_circle(vertex, width / 2, &style.color(), true)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn draw_circle<S: BackendStyle>(
+        &mut self,
+        center: BackendCoord,
+        radius: u32,
+        style: &S,
+        fill: bool,
+    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        self.0.draw_circle(center, radius, style, fill)
+    }
+
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        vert: I,
+        style: &S,
+    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        self.0.fill_polygon(vert, style)
+    }
+
+    /// Text as plotters draws it, except that each combining mark is drawn
+    /// on its own, its ink centred over the ink of its letter (plotters
+    /// would put it after the letter, where its zero advance leaves it).
+    fn draw_text<T: BackendTextStyle>(
+        &mut self,
+        text: &str,
+        style: &T,
+        pos: BackendCoord,
+    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
+        if !text.chars().any(is_combining) {
+            return self.0.draw_text(text, style, pos);
+        }
+        if style.color().alpha == 0.0 {
+            return Ok(());
+        }
+        let layout = |s: &str| style.layout_box(s).map_err(|e| DrawingErrorKind::FontError(Box::new(e)));
+        let (bases, marks) = split_marks(text);
+        let mut pixels = glyph_pixels::<T, B::ErrorType>(style, &bases)?;
+        for (offset, mark) in marks {
+            let base_end = offset + bases[offset..].chars().next().map_or(0, char::len_utf8);
+            let ((prefix_start, _), (prefix_end, _)) = layout(&bases[..offset])?;
+            let before = prefix_end - prefix_start;
+            let Some((lo, hi)) = ink_columns(&glyph_pixels::<T, B::ErrorType>(style, &bases[offset..base_end])?)
+            else {
+                continue;
+            };
+            let mark_pixels = glyph_pixels::<T, B::ErrorType>(style, &mark.to_string())?;
+            let Some((mark_lo, mark_hi)) = ink_columns(&mark_pixels) else { continue };
+            let shift = before + (lo + hi - mark_lo - mark_hi) / 2;
+            pixels.extend(mark_pixels.into_iter().map(|(x, y, c)| (x + shift, y, c)));
+        }
+        // Anchoring and rotation as in plotters' own `draw_text`.
+        let ((min_x, min_y), (max_x, max_y)) = layout(&bases)?;
+        let (width, height) = (max_x - min_x, max_y - min_y);
+        let dx = match style.anchor().h_pos {
+            HPos::Left => 0,
+            HPos::Right => -width,
+            HPos::Center => -width / 2,
+        };
+        let dy = match style.anchor().v_pos {
+            VPos::Top => 0,
+            VPos::Center => -height / 2,
+            VPos::Bottom => -height,
+        };
+        let transform = style.transform();
+        let (w, h) = self.get_size();
+        for (x, y, colour) in pixels {
+            let (x, y) = transform.transform(x + dx - min_x, y + dy - min_y);
+            let (x, y) = (pos.0 + x, pos.1 + y);
+            if x >= 0 && x < w as i32 && y >= 0 && y < h as i32 {
+                self.0.draw_pixel((x, y), colour)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn estimate_text_size<T: BackendTextStyle>(
+        &self,
+        text: &str,
+        style: &T,
+    ) -> Result<(u32, u32), DrawingErrorKind<B::ErrorType>> {
+        self.0.estimate_text_size(text, style)
     }
 
     fn blit_bitmap(
@@ -525,6 +789,19 @@ pub fn tick_label(v: f64) -> String {
     }
     let text = format!("{v:.4}");
     text.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// Fraction of a tick step below which a tick value is rounding residue of
+/// the tick arithmetic (`0.1 · k − 0.3`) rather than a value.
+const ZERO_SNAP: f64 = 1e-9;
+
+/// `v`, or exactly 0 where it is within [`ZERO_SNAP`] of `step` of zero.
+fn snap_to_zero(v: f64, step: f64) -> f64 {
+    if v.abs() <= ZERO_SNAP * step {
+        0.0
+    } else {
+        v
+    }
 }
 
 /// Linear or logarithmic position of `v` in `lo..hi` as a fraction, or `None`
@@ -611,12 +888,12 @@ fn draw_panel<DB: DrawingBackend>(cell: &DrawingArea<DB, Shift>, panel: &Panel) 
     let area = match panel.y_scale {
         Scale::Linear => {
             let mut chart = builder.build_cartesian_2d(x.0..x.1, y.0..y.1).map_err(plot_error)?;
-            draw_mesh(&mut chart, panel)?;
+            draw_mesh(&mut chart, panel, (x, y))?;
             chart.plotting_area().strip_coord_spec()
         }
         Scale::Log => {
             let mut chart = builder.build_cartesian_2d(x.0..x.1, (y.0..y.1).log_scale()).map_err(plot_error)?;
-            draw_mesh(&mut chart, panel)?;
+            draw_mesh(&mut chart, panel, (x, y))?;
             chart.plotting_area().strip_coord_spec()
         }
     };
@@ -646,19 +923,29 @@ fn draw_panel<DB: DrawingBackend>(cell: &DrawingArea<DB, Shift>, panel: &Panel) 
 fn draw_mesh<DB: DrawingBackend, Y>(
     chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, Y>>,
     panel: &Panel,
+    ranges: ((f64, f64), (f64, f64)),
 ) -> Result<(), PlotError>
 where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
 {
-    let format = |v: &f64| tick_label(*v);
+    // plotters asks for at most this many ticks, so its step is at least
+    // the span over the count.
+    const X_TICKS: usize = 8;
+    const Y_TICKS: usize = 6;
+    let (x, y) = ranges;
+    let x_step = (x.1 - x.0).abs() / X_TICKS as f64;
+    // A log axis has no zero to snap to, and its small ticks are real.
+    let y_step = if panel.y_scale == Scale::Linear { (y.1 - y.0).abs() / Y_TICKS as f64 } else { 0.0 };
+    let x_format = |v: &f64| tick_label(snap_to_zero(*v, x_step));
+    let y_format = |v: &f64| tick_label(snap_to_zero(*v, y_step));
     chart
         .configure_mesh()
         .x_desc(panel.x_label.as_str())
         .y_desc(panel.y_label.as_str())
-        .x_label_formatter(&format)
-        .y_label_formatter(&format)
-        .x_labels(8)
-        .y_labels(6)
+        .x_label_formatter(&x_format)
+        .y_label_formatter(&y_format)
+        .x_labels(X_TICKS)
+        .y_labels(Y_TICKS)
         .max_light_lines(4)
         .label_style(text_style(LABEL_FONT))
         .axis_desc_style(text_style(LABEL_FONT))
