@@ -23,7 +23,7 @@ use std::string::String;
 use std::vec::Vec;
 
 use nalgebra::{Complex, DMatrix, DVector};
-use num_traits::{One, Zero};
+use num_traits::{One, Signed, Zero};
 
 use crate::dynamic::AgentConfig;
 use crate::exact::orders::derive_orders;
@@ -239,6 +239,63 @@ fn block_weights(m: &DMatrix<f64>, lambda: Complex<f64>, keep: &[usize], blocks:
         .collect()
 }
 
+/// The characteristic polynomial `det(sI − M)` of a square matrix, exactly,
+/// by the Faddeev–LeVerrier recursion: coefficients `c_0 … c_n` (`c_n = 1`).
+pub fn characteristic_polynomial(m: &Matrix) -> Vec<Rational> {
+    let n = m.rows();
+    let mut c = std::vec![Rational::zero(); n + 1];
+    c[n] = Rational::one();
+    let mut adjugate_term = Matrix::zeros(n, n);
+    for k in 1..=n {
+        adjugate_term = m.mul(&adjugate_term).add(&Matrix::identity(n).scale(&c[n - k + 1]));
+        let product = m.mul(&adjugate_term);
+        let trace = (0..n).fold(Rational::zero(), |acc, i| acc + &product[(i, i)]);
+        c[n - k] = -trace / Rational::from_integer((k as i64).into());
+    }
+    c
+}
+
+/// Roots with positive real part of the polynomial `Σ c_i s^i`, counted
+/// exactly by the Routh–Hurwitz criterion (sign changes in the first
+/// column of the Routh array); `None` when a first-column entry is zero
+/// (roots on or symmetric about the imaginary axis: undecided here).
+pub fn right_half_plane_roots(c: &[Rational]) -> Option<usize> {
+    let n = c.len().checked_sub(1)?;
+    let descending: Vec<Rational> = c.iter().rev().cloned().collect();
+    let width = n / 2 + 2;
+    let row = |start: usize| -> Vec<Rational> {
+        let mut r: Vec<Rational> = descending.iter().skip(start).step_by(2).cloned().collect();
+        r.resize(width, Rational::zero());
+        r
+    };
+    let mut rows = std::vec![row(0), row(1)];
+    for i in 2..=n {
+        let (a, b) = (&rows[i - 2], &rows[i - 1]);
+        if b[0].is_zero() {
+            return None;
+        }
+        let mut next: Vec<Rational> = (0..width - 1).map(|j| (&b[0] * &a[j + 1] - &a[0] * &b[j + 1]) / &b[0]).collect();
+        next.push(Rational::zero());
+        rows.push(next);
+    }
+    let first: Vec<&Rational> = rows.iter().take(n + 1).map(|r| &r[0]).collect();
+    if first.iter().any(|x| x.is_zero()) {
+        return None;
+    }
+    Some(first.windows(2).filter(|w| w[0].is_positive() != w[1].is_positive()).count())
+}
+
+/// The perception update of eq. 5.4 alone, `μ̃' = (D̃ − α_μ K) μ̃ + …`, as a
+/// continuous-time filter: the exact number of its unstable modes (roots of
+/// `det(sI − (D̃ − α_μ K))` with positive real part), or `None` if
+/// undecided. When this is not zero no output embedding, stride or action
+/// rate can make the loop converge: the belief's own dynamics diverge.
+pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) -> Result<Option<usize>, AnalysisError> {
+    let folded = config.model.fold().map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
+    let flow = folded.shift.sub(&folded.belief_gain.scale(perception));
+    Ok(right_half_plane_roots(&characteristic_polynomial(&flow)))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -277,6 +334,44 @@ mod tests {
         assert_eq!(s3.marginal_unread, 3);
         let s4 = analyse(&transition(&table_5_1(4), &q("0.2"), &q("0.1")).unwrap()).unwrap();
         assert!(!s4.stable, "p = 4 diverges in the thesis: ρ = {}", s4.spectral_radius);
+    }
+
+    /// Routh–Hurwitz against polynomials with known roots.
+    #[test]
+    fn routh_hurwitz_counts_right_half_plane_roots() {
+        let poly = |roots: &[i64]| {
+            // Π (s − r) with integer roots, coefficients ascending.
+            let mut c = std::vec![Rational::one()];
+            for &r in roots {
+                let mut next = std::vec![Rational::zero(); c.len() + 1];
+                for (i, ci) in c.iter().enumerate() {
+                    next[i + 1] += ci;
+                    next[i] -= ci * Rational::from_integer(r.into());
+                }
+                c = next;
+            }
+            c
+        };
+        assert_eq!(right_half_plane_roots(&poly(&[-1, -2, -3])), Some(0));
+        assert_eq!(right_half_plane_roots(&poly(&[-1, 2, -3])), Some(1));
+        assert_eq!(right_half_plane_roots(&poly(&[4, 2, -3, -5])), Some(2));
+        // s² + 1: roots on the imaginary axis, undecided.
+        assert_eq!(right_half_plane_roots(&[q("1"), q("0"), q("1")]), None);
+        // Characteristic polynomial of [[0, 1], [−2, −3]] is s² + 3s + 2.
+        let m = Matrix::from_rows(std::vec![std::vec![q("0"), q("1")], std::vec![q("-2"), q("-3")]]);
+        assert_eq!(characteristic_polynomial(&m), std::vec![q("2"), q("3"), q("1")]);
+    }
+
+    /// The generalised filter of eq. 5.4 for table 5.1 is stable up to p = 6
+    /// and has exactly two unstable modes from p = 7 on.
+    #[test]
+    fn perception_alone_is_unstable_from_order_seven() {
+        for p in 0..=6 {
+            assert_eq!(perception_unstable_modes(&table_5_1(p), &q("0.2")).unwrap(), Some(0), "p = {p}");
+        }
+        for p in [7, 8] {
+            assert_eq!(perception_unstable_modes(&table_5_1(p), &q("0.2")).unwrap(), Some(2), "p = {p}");
+        }
     }
 
     /// With learning rates zero the agent is inert: the plant's own pole
