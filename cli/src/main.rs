@@ -1,9 +1,11 @@
 //! `activeinf`: inspect the exact matrices of Active Inference in
-//! generalised coordinates and the code the `activeinf!` macro generates.
+//! generalised coordinates and the code the `activeinf!` macro generates,
+//! and run the thesis's experiments.
 //!
 //! Exit status: 0 on success, 1 when a command ran but failed (e.g. an
 //! expansion error), 2 for unusable input (bad options, numbers, matrices,
-//! unreadable or unparsable files). Every error is one line on stderr.
+//! unreadable or unparsable files), 3 when `simulate`'s run diverged. Every
+//! error is one line on stderr.
 #![warn(missing_docs)]
 
 mod config;
@@ -14,6 +16,8 @@ mod format;
 mod inspect;
 mod parse;
 mod simulate;
+mod stability;
+mod stability_map;
 
 use activeinf_plot as plot;
 use std::io::{self, Write};
@@ -48,6 +52,11 @@ enum Command {
     /// Run a closed-loop simulation of thesis §5.4–5.5 (listing B.8/B.9); without CONFIG.toml, table 5.1.
     /// Exit status 3 when the run diverges.
     Simulate(simulate::SimulateArgs),
+    /// Closed-loop stability of the on-line loop (scenario 0) once the window has filled: spectral radius of the
+    /// exact transition matrix and its unstable modes; without CONFIG.toml, table 5.1.
+    Stability(stability::StabilityArgs),
+    /// The spectral radius of the on-line loop over a grid of two parameters: CSV and heat map with --out.
+    StabilityMap(stability_map::StabilityMapArgs),
 }
 
 fn main() -> ExitCode {
@@ -64,6 +73,8 @@ fn main() -> ExitCode {
         Command::Expand(args) => expand::run(args, &mut out, &mut io::stderr()),
         Command::FiniteDifferences(args) => finite_differences::run(args, &mut out, &mut io::stderr()),
         Command::Simulate(args) => return simulate::command(args, &mut out, &mut io::stderr()),
+        Command::Stability(args) => stability::run(args, &mut out),
+        Command::StabilityMap(args) => stability_map::run(args, &mut out, &mut io::stderr()),
     };
     let result = result.and_then(|()| out.flush().map_err(Failure::from));
     match result {
