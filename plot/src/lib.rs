@@ -290,7 +290,8 @@ pub struct Figure {
     pub columns: usize,
     /// Size of one panel in pixels.
     pub panel_size: (u32, u32),
-    /// A legend shared by all panels, in one row under the title; empty for none.
+    /// A legend shared by all panels, under the title, in as many rows as
+    /// its entries need; empty for none.
     pub legend: Vec<(String, LineStyle)>,
     /// The panels, row by row.
     pub panels: Vec<Panel>,
@@ -313,7 +314,10 @@ fn plot_error(e: impl std::fmt::Display) -> PlotError {
 }
 
 const TITLE_HEIGHT: u32 = 44;
+/// Height of one row of the shared legend.
 const LEGEND_HEIGHT: u32 = 30;
+/// Space between two entries of a legend row.
+const LEGEND_GAP: i32 = 28;
 const FAMILY: &str = "sans-serif";
 const TITLE_FONT: f64 = 24.0;
 const PANEL_TITLE_FONT: f64 = 19.0;
@@ -325,10 +329,41 @@ impl Figure {
         Figure { title: title.into(), columns: columns.max(1), panel_size: (640, 300), legend: Vec::new(), panels }
     }
 
-    /// Adds a shared legend under the title.
+    /// Adds a shared legend under the title, broken into rows where it is
+    /// wider than the figure.
     pub fn with_legend(mut self, entries: Vec<(String, LineStyle)>) -> Self {
         self.legend = entries;
         self
+    }
+
+    /// The shared legend broken into rows that fit the figure's width, as
+    /// ranges of entries. The breaks use estimated text widths, the same
+    /// for SVG and PNG, so that the figure's size needs no font.
+    fn legend_rows(&self) -> Vec<std::ops::Range<usize>> {
+        let available = f64::from(self.size_without_legend().0) - 8.0;
+        let em = LABEL_FONT / 1.24;
+        let width = |label: &str| {
+            f64::from(SAMPLE_LENGTH + 6) + label.chars().filter(|&c| !is_combining(c)).count() as f64 * ADVANCE_EM * em
+        };
+        let mut rows = Vec::new();
+        let (mut start, mut used) = (0, 0.0);
+        for (i, (label, _)) in self.legend.iter().enumerate() {
+            let extra = width(label) + if i > start { f64::from(LEGEND_GAP) } else { 0.0 };
+            if i > start && used + extra > available {
+                rows.push(start..i);
+                (start, used) = (i, width(label));
+            } else {
+                used += extra;
+            }
+        }
+        if start < self.legend.len() {
+            rows.push(start..self.legend.len());
+        }
+        rows
+    }
+
+    fn size_without_legend(&self) -> (u32, u32) {
+        (self.panel_size.0 * self.columns as u32, TITLE_HEIGHT + self.panel_size.1 * self.rows() as u32)
     }
 
     fn rows(&self) -> usize {
@@ -337,8 +372,9 @@ impl Figure {
 
     /// Size of the whole figure in pixels.
     pub fn size(&self) -> (u32, u32) {
-        let legend = if self.legend.is_empty() { 0 } else { LEGEND_HEIGHT };
-        (self.panel_size.0 * self.columns as u32, TITLE_HEIGHT + legend + self.panel_size.1 * self.rows() as u32)
+        let legend = LEGEND_HEIGHT * self.legend_rows().len() as u32;
+        let (width, height) = self.size_without_legend();
+        (width, height + legend)
     }
 
     /// The figure as an SVG document. Needs no font file.
@@ -378,8 +414,13 @@ impl Figure {
         let grid = if self.legend.is_empty() {
             rest
         } else {
-            let (legend, grid) = rest.split_vertically(LEGEND_HEIGHT);
-            draw_legend_row(&legend, &self.legend)?;
+            let rows = self.legend_rows();
+            let (mut legend, grid) = rest.split_vertically(LEGEND_HEIGHT * rows.len() as u32);
+            for row in rows {
+                let (this, below) = legend.split_vertically(LEGEND_HEIGHT);
+                draw_legend_row(&this, &self.legend[row])?;
+                legend = below;
+            }
             grid
         };
         let cells = grid.split_evenly((self.rows(), self.columns));
@@ -722,10 +763,8 @@ impl<B: DrawingBackend> DrawingBackend for Raster<B> {
             let base_end = offset + bases[offset..].chars().next().map_or(0, char::len_utf8);
             let ((prefix_start, _), (prefix_end, _)) = layout(&bases[..offset])?;
             let before = prefix_end - prefix_start;
-            let Some((lo, hi)) = ink_columns(&glyph_pixels::<T, B::ErrorType>(style, &bases[offset..base_end])?)
-            else {
-                continue;
-            };
+            let letter = glyph_pixels::<T, B::ErrorType>(style, &bases[offset..base_end])?;
+            let Some((lo, hi)) = ink_columns(&letter) else { continue };
             let mark_pixels = glyph_pixels::<T, B::ErrorType>(style, &mark.to_string())?;
             let Some((mark_lo, mark_hi)) = ink_columns(&mark_pixels) else { continue };
             let shift = before + (lo + hi - mark_lo - mark_hi) / 2;
@@ -1108,21 +1147,22 @@ fn text_width<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str, siz
     area.estimate_text_size(text, &text_style(size)).map(|(w, _)| w as i32).unwrap_or(0)
 }
 
-/// The shared legend: one centred row of samples and labels.
+/// One centred row of the shared legend: samples and labels.
 fn draw_legend_row<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     entries: &[(String, LineStyle)],
 ) -> Result<(), PlotError> {
     let (w, h) = area.dim_in_pixel();
     let widths: Vec<i32> = entries.iter().map(|(label, _)| text_width(area, label, LABEL_FONT)).collect();
-    let total: i32 = widths.iter().map(|w| SAMPLE_LENGTH + 6 + w).sum::<i32>() + 28 * (entries.len() as i32 - 1);
+    let total: i32 =
+        widths.iter().map(|w| SAMPLE_LENGTH + 6 + w).sum::<i32>() + LEGEND_GAP * (entries.len() as i32 - 1);
     let mut x = ((w as i32 - total) / 2).max(4);
     let y = h as i32 / 2;
     let style = text_style(LABEL_FONT).pos(Pos::new(HPos::Left, VPos::Center));
     for ((label, line), width) in entries.iter().zip(widths) {
         draw_sample(area, (x, y), SAMPLE_LENGTH, *line)?;
         area.draw_text(label, &style, (x + SAMPLE_LENGTH + 6, y)).map_err(plot_error)?;
-        x += SAMPLE_LENGTH + 6 + width + 28;
+        x += SAMPLE_LENGTH + 6 + width + LEGEND_GAP;
     }
     Ok(())
 }
@@ -1151,6 +1191,35 @@ fn draw_legend_box<DB: DrawingBackend>(
         area.draw_text(label, &style, (x0 + 12 + SAMPLE_LENGTH, y)).map_err(plot_error)?;
     }
     Ok(())
+}
+
+/// `points` (in order of x) thinned to at most about `max` points by keeping
+/// the smallest and the largest y of each run of consecutive points, so
+/// that a curve drawn from it has the same envelope: peaks (the start-up
+/// peaks of a generalised output) and the band of a noisy trace survive,
+/// which plain decimation would lose. A run holding a non-finite y keeps it
+/// too, so gaps stay gaps. Curves of at most `max` points come back whole.
+pub fn thin(points: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
+    if points.len() <= max.max(2) {
+        return points.to_vec();
+    }
+    let run = points.len().div_ceil(max.max(2) / 2);
+    let mut thinned = Vec::with_capacity(max + 2);
+    for chunk in points.chunks(run) {
+        if let Some(gap) = chunk.iter().find(|p| !p.1.is_finite()) {
+            thinned.push(*gap);
+            continue;
+        }
+        let by_value = |a: &&(f64, f64), b: &&(f64, f64)| a.1.total_cmp(&b.1);
+        let (Some(lo), Some(hi)) = (chunk.iter().min_by(by_value), chunk.iter().max_by(by_value)) else { continue };
+        // In order of x, so the line runs through both.
+        if lo.0 <= hi.0 {
+            thinned.extend([*lo, *hi]);
+        } else {
+            thinned.extend([*hi, *lo]);
+        }
+    }
+    thinned
 }
 
 /// Viridis, sampled at nine points; values between are interpolated.
@@ -1248,6 +1317,69 @@ mod tests {
     }
 
     #[test]
+    fn zero_ticks_lose_their_rounding_residue() {
+        assert_eq!(tick_label(snap_to_zero(-2.7755575615628914e-17, 0.05)), "0");
+        assert_eq!(tick_label(snap_to_zero(0.1 * 3.0 - 0.3, 0.1)), "0");
+        // Real values, however small, stay.
+        assert_eq!(snap_to_zero(1e-12, 1e-12), 1e-12);
+        assert_eq!(snap_to_zero(-0.05, 0.05), -0.05);
+        // A log axis passes no step and keeps its decades.
+        assert_eq!(snap_to_zero(1e-13, 0.0), 1e-13);
+    }
+
+    #[test]
+    fn combining_marks_are_split_from_their_letters() {
+        let (bases, marks) = split_marks("w\u{303}, x\u{303}\u{304}, ỹ");
+        assert_eq!(bases, "w, x, ỹ");
+        assert_eq!(marks, vec![(0, '\u{303}'), (3, '\u{303}'), (3, '\u{304}')]);
+        // Nothing to sit on: dropped.
+        assert_eq!(split_marks("\u{303}a"), ("a".to_string(), vec![]));
+        assert!(is_combining('\u{20D7}') && !is_combining('μ') && !is_combining('ũ'));
+    }
+
+    /// Rows holding any non-white pixel after drawing `path` at `width`.
+    fn inked_rows(path: &[(i32, i32)], width: u32) -> (u32, u32) {
+        let (w, h) = (120u32, 200u32);
+        let mut buffer = vec![255u8; (w * h * 3) as usize];
+        {
+            let mut backend = Raster(BitMapBackend::with_buffer(&mut buffer, (w, h)));
+            let style = Color::stroke_width(&RGBColor(0, 114, 178), width);
+            backend.draw_path(path.iter().copied(), &style).unwrap();
+            backend.present().unwrap();
+        }
+        let inked = |row: u32| buffer[(row * w * 3) as usize..((row + 1) * w * 3) as usize].iter().any(|&b| b != 255);
+        let rows: Vec<u32> = (0..h).filter(|&r| inked(r)).collect();
+        (rows[0], *rows.last().unwrap())
+    }
+
+    #[test]
+    fn wide_jagged_strokes_stay_near_the_curve() {
+        // A curve reversing at every sample between rows 90 and 110, three
+        // samples a pixel column (as a 5 s trace at 1 ms over a few hundred
+        // pixels): a mitred polygon of it sends spikes far above and below.
+        let zigzag: Vec<(i32, i32)> =
+            (0..300).map(|k| (10 + k / 3, if k % 2 == 0 { 90 + k % 7 } else { 110 - k % 5 })).collect();
+        for width in [2, 3, 5] {
+            let (top, bottom) = inked_rows(&zigzag, width);
+            let reach = width.div_ceil(2) + 1;
+            assert!(top + reach >= 90 && bottom <= 110 + reach, "width {width}: rows {top}..={bottom}");
+        }
+    }
+
+    #[test]
+    fn thinning_keeps_peaks_and_gaps() {
+        let points: Vec<(f64, f64)> = (0..100_000).map(|k| (k as f64, if k == 12_345 { 1e6 } else { 0.0 })).collect();
+        let thinned = thin(&points, 1000);
+        assert!(thinned.len() <= 1002);
+        assert!(thinned.contains(&(12_345.0, 1e6)));
+        assert!(thinned.windows(2).all(|w| w[0].0 <= w[1].0));
+        let mut gappy = points.clone();
+        gappy[500].1 = f64::NAN;
+        assert!(thin(&gappy, 1000).iter().any(|p| p.1.is_nan()));
+        assert_eq!(thin(&points[..10], 1000), points[..10].to_vec());
+    }
+
+    #[test]
     fn segments_are_clipped_to_the_frame() {
         let f = frame();
         // From inside to far above the top: ends on the top edge.
@@ -1318,6 +1450,22 @@ mod tests {
         for text in ["Test figure", "lines", "log", "heat", "shared", "t [s]", "<polyline", "<rect"] {
             assert!(svg.contains(text), "missing {text}");
         }
+    }
+
+    #[test]
+    fn wide_shared_legends_wrap() {
+        let entry = |i: usize| (format!("a rather long legend entry number {i}"), LineStyle::solid(PALETTE[0]));
+        let panel = || Panel::lines("p", vec![]);
+        let one = Figure::new("t", 1, vec![panel()]).with_legend(vec![entry(0)]);
+        assert_eq!(one.legend_rows(), vec![0..1]);
+        let many = Figure::new("t", 1, vec![panel()]).with_legend((0..6).map(entry).collect());
+        let rows = many.legend_rows();
+        assert!(rows.len() > 1, "{rows:?}");
+        assert_eq!(rows.first().map(|r| r.start), Some(0));
+        assert_eq!(rows.last().map(|r| r.end), Some(6));
+        assert!(rows.windows(2).all(|w| w[0].end == w[1].start));
+        assert_eq!(many.size().1, TITLE_HEIGHT + LEGEND_HEIGHT * rows.len() as u32 + 300);
+        assert!(Figure::new("t", 1, vec![panel()]).legend_rows().is_empty());
     }
 
     #[test]
