@@ -27,10 +27,17 @@ fn model(n: usize, p: usize, o: usize) -> String {
         format!("{:.1}", v as f64 / 10.0)
     };
     let matrix = |rows: usize, cols: usize, f: &dyn Fn(usize, usize) -> String| {
-        let rows: Vec<String> = (0..rows).map(|i| format!("[{}]", (0..cols).map(|j| f(i, j)).collect::<Vec<_>>().join(", "))).collect();
+        let rows: Vec<String> =
+            (0..rows).map(|i| format!("[{}]", (0..cols).map(|j| f(i, j)).collect::<Vec<_>>().join(", "))).collect();
         format!("[{}]", rows.join(", "))
     };
-    let a = matrix(n, n, &|i, j| if i == j { format!("{:.1}", -1.5 - 0.5 * i as f64) } else { format!("{:.2}", entry(i, j, 0).parse::<f64>().unwrap() / 2.0) });
+    let a = matrix(n, n, &|i, j| {
+        if i == j {
+            format!("{:.1}", -1.5 - 0.5 * i as f64)
+        } else {
+            format!("{:.2}", entry(i, j, 0).parse::<f64>().unwrap() / 2.0)
+        }
+    });
     let b = matrix(n, n, &|i, j| if i == j { "1".into() } else { entry(i, j, 1) });
     let c = matrix(n, n, &|i, j| if i == j { "1".into() } else { entry(i, j, 2) });
     let sigma = |v: f64| format!("[{}]", vec![format!("{v}"); n].join(", "));
@@ -79,7 +86,8 @@ fn report_phases() {
         // Best of three for the quick ones, to keep one-off effects out.
         let first = phases(tokens(n, p, o));
         let repeat = if first.0.iter().sum::<Duration>() < Duration::from_secs(1) { 2 } else { 0 };
-        let runs: Vec<([Duration; 5], usize)> = std::iter::once(first).chain((0..repeat).map(|_| phases(tokens(n, p, o)))).collect();
+        let runs: Vec<([Duration; 5], usize)> =
+            std::iter::once(first).chain((0..repeat).map(|_| phases(tokens(n, p, o)))).collect();
         let best = runs.iter().min_by_key(|(t, _)| t.iter().sum::<Duration>()).unwrap();
         let ms: Vec<String> = best.0.iter().map(|d| format!("{:9.3}", d.as_secs_f64() * 1e3)).collect();
         let total: Duration = best.0.iter().sum();
@@ -87,14 +95,59 @@ fn report_phases() {
     }
 }
 
+/// Inside `derive` for the largest model: every warm-up order is folded from
+/// scratch, so the time per order (and the forward model at the full order
+/// alone) shows how the total builds up. Also: how much of the emitted code
+/// is the exact rationals spelled out as string literals.
+fn report_largest() {
+    let (n, p) = (6, 12);
+    let model = validate::validate(parse::parse(tokens(n, p, 1)).unwrap()).unwrap();
+    let agent = &model.agent;
+    let mut line = String::new();
+    let mut sum = Duration::ZERO;
+    for k in 0..=p {
+        let start = Instant::now();
+        black_box(agent.with_order(k).fold().unwrap());
+        let t = start.elapsed();
+        sum += t;
+        write!(line, " {k}:{:.0}", t.as_secs_f64() * 1e3).unwrap();
+    }
+    eprintln!("n=q=l={n} p={p}: fold per order (ms){line}; sum {:.0} ms", sum.as_secs_f64() * 1e3);
+    let start = Instant::now();
+    black_box(activeinf_runtime::exact::forward::forward_model(&agent.a, &agent.b, &agent.c, None, p).unwrap());
+    eprintln!("n=q=l={n} p={p}: forward model G̃ alone {:.0} ms", start.elapsed().as_secs_f64() * 1e3);
+    let code = try_expand(tokens(n, p, 1)).unwrap();
+    let (mut strings, mut total) = (0usize, 0usize);
+    fn walk(stream: TokenStream, strings: &mut usize, total: &mut usize) {
+        for tree in stream {
+            match tree {
+                proc_macro2::TokenTree::Group(g) => walk(g.stream(), strings, total),
+                proc_macro2::TokenTree::Literal(l) => {
+                    let text = l.to_string();
+                    *total += text.len();
+                    if text.starts_with('"') {
+                        *strings += text.len();
+                    }
+                }
+                other => *total += other.to_string().len(),
+            }
+        }
+    }
+    walk(code, &mut strings, &mut total);
+    eprintln!("n=q=l={n} p={p}: emitted tokens {total} characters, of which string literals (the _EXACT rationals) {strings}");
+}
+
 fn expansion(c: &mut Criterion) {
     report_phases();
+    report_largest();
     for n in [1, 6] {
         let mut group = c.benchmark_group(format!("expand/n=q=l={n}"));
         for p in ORDERS {
             let input = tokens(n, p, 1);
             try_expand(input.clone()).expect("the benchmark models are valid");
-            group.bench_with_input(BenchmarkId::new("p", p), &input, |b, input| b.iter(|| try_expand(black_box(input.clone())).unwrap()));
+            group.bench_with_input(BenchmarkId::new("p", p), &input, |b, input| {
+                b.iter(|| try_expand(black_box(input.clone())).unwrap())
+            });
         }
         group.finish();
     }

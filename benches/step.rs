@@ -414,7 +414,13 @@ fn step(c: &mut Criterion) {
             })
         });
         group.finish();
-        assert!(agent.belief().iter().chain(dense.mu.iter()).chain(allocating.mu.iter()).chain(stat.mu.iter()).all(|v| v.is_finite()));
+        assert!(agent
+            .belief()
+            .iter()
+            .chain(dense.mu.iter())
+            .chain(allocating.mu.iter())
+            .chain(stat.mu.iter())
+            .all(|v| v.is_finite()));
     }
     {
         let ys = outputs::<2>();
@@ -470,7 +476,13 @@ fn step(c: &mut Criterion) {
             })
         });
         group.finish();
-        assert!(agent.belief().iter().chain(dense.mu.iter()).chain(allocating.mu.iter()).chain(stat.mu.iter()).all(|v| v.is_finite()));
+        assert!(agent
+            .belief()
+            .iter()
+            .chain(dense.mu.iter())
+            .chain(allocating.mu.iter())
+            .chain(stat.mu.iter())
+            .all(|v| v.is_finite()));
     }
 }
 

@@ -223,6 +223,15 @@ impl Config {
         Ok(config)
     }
 
+    /// The configuration file at `path`, or table 5.1 without one: what every
+    /// command that takes an optional `CONFIG.toml` starts from.
+    pub fn load(path: Option<&Path>) -> Result<Config, Failure> {
+        let Some(path) = path else { return Ok(Config::table_5_1()) };
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| usage(format!("{name}: cannot read the file: {e}")))?;
+        Config::from_toml(&text, &name, path.parent().unwrap_or(Path::new("")))
+    }
+
     /// `file:line: key 'key'` or `--flag` or the default's description: the
     /// prefix of an error about the setting `key` from `origin`.
     pub fn place(&self, key: &str, origin: &Origin) -> String {
@@ -243,55 +252,17 @@ impl Config {
     /// the runtime's types, and derives the agent. Nothing is run or
     /// written; an error names the key.
     pub fn check(&self) -> Result<Plan, Failure> {
+        let (embedding, scenario) = self.check_embedding()?;
         let p = self.embedding_order.value;
-        if p > MAX_ORDER {
-            self.error(
-                "embedding_order",
-                &self.embedding_order.origin,
-                format_args!(
-                    "{p} exceeds the supported embedding order {MAX_ORDER} (entries of S⁻¹ grow like \
-                     (2p)!/(2s²)^p, and the macro's cap is the same)"
-                ),
-            )?;
-        }
         let o = self.accuracy.value;
-        if o == 0 || o > MAX_ACCURACY {
-            self.error(
-                "accuracy",
-                &self.accuracy.origin,
-                format_args!(
-                    "{o}: the accuracy order must be 1 to {MAX_ACCURACY} (the error of a derivative is O(h^o))"
-                ),
-            )?;
-        }
         let gp = self.scenario.value;
-        let stencil = self.stencil.value;
-        if gp != 1 && stencil != Stencil::Backward {
-            self.error(
-                "stencil",
-                &self.stencil.origin,
-                format_args!(
-                    "\"{stencil}\" needs future samples, which only scenario 1 has (scenario {gp} differentiates \
-                     as the samples arrive, with backward differences)"
-                ),
-            )?;
-        }
-        let embedding = self.embedding(gp)?;
-        let scenario = Scenario::from_gp(gp, stencil).ok_or_else(|| {
-            usage(format!(
-                "{}: {gp} is not a scenario: 0 (on-line), 1 (generalised plant, extra noise samples), 2 (no \
-                 extra samples) or 3 (as 2, growing order)",
-                self.place("scenario", &self.scenario.origin)
-            ))
-        })?;
 
         let (n, l, q) = self.check_shapes()?;
         let h = self.positive("sample_time", &self.sample_time, "the sample time")?;
         let duration = self.positive("duration", &self.duration, "the duration")?;
         let settling = self.non_negative("settling_time", &self.settling_time, "the settling time")?;
         let bound = self.positive("divergence_bound", &self.divergence_bound, "the divergence bound")?;
-        let perception = self.non_negative("learning_rate.perception", &self.perception_rate, "a learning rate")?;
-        let action = self.non_negative("learning_rate.action", &self.action_rate, "a learning rate")?;
+        let (perception, action) = self.check_rates()?;
 
         // Listing B.9's `0:dt:T`, counted exactly: samples at 0, h, …, ≤ T.
         let intervals = (&self.duration.value / &self.sample_time.value).floor().to_integer();
@@ -352,25 +323,7 @@ impl Config {
         )
         .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
 
-        let noise_model =
-            |noise: &Noise| NoiseModel { sigma: noise.sigma.value.clone(), smoothness: noise.smoothness.value.clone() };
-        let agent_config = AgentConfig {
-            model: AgentModel {
-                a: self.a.value.clone(),
-                b: self.b.value.clone(),
-                c: self.c.value.clone(),
-                d: self.d.as_ref().map(|d| d.value.clone()),
-                order: p,
-                process: noise_model(&self.process_noise),
-                observation: noise_model(&self.observation_noise),
-            },
-            // Outside scenario 1 the stencil is backward (checked above); in
-            // scenario 1 the plant delivers ỹ and the agent's difference
-            // tables go unused, so the stencil given is kept for the record.
-            embedding,
-            sample_time: self.sample_time.value.clone(),
-            rates: LearningRates { perception, action },
-        };
+        let agent_config = self.exact_agent(embedding, LearningRates { perception, action });
         let agent = RuntimeAgent::new(&agent_config, &set_point)
             .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
 
@@ -396,6 +349,109 @@ impl Config {
             duration,
             sample_time: h,
         })
+    }
+
+    /// The learning rates as floats, after checking that they are not
+    /// negative and fit a 64-bit float.
+    fn check_rates(&self) -> Result<(f64, f64), Failure> {
+        let perception = self.non_negative("learning_rate.perception", &self.perception_rate, "a learning rate")?;
+        let action = self.non_negative("learning_rate.action", &self.action_rate, "a learning rate")?;
+        Ok((perception, action))
+    }
+
+    /// The exact agent this configuration describes, with the checks the
+    /// agent itself needs (orders, embedding, scenario, shapes, sample time,
+    /// learning rates, σ and smoothness) and none of the run's (duration,
+    /// noise sources, memory), so that an analysis of the agent alone does
+    /// not fail on settings it never uses. Nothing is derived yet: the exact
+    /// derivation happens where the agent or its transition matrix is built.
+    ///
+    /// The learning rates in [`AgentConfig::rates`] are rounded; the exact
+    /// ones are [`Config::exact_rates`].
+    pub fn agent_config(&self) -> Result<AgentConfig, Failure> {
+        let (embedding, _) = self.check_embedding()?;
+        self.check_shapes()?;
+        self.positive("sample_time", &self.sample_time, "the sample time")?;
+        let (perception, action) = self.check_rates()?;
+        self.noise_parameters("process_noise", &self.process_noise)?;
+        self.noise_parameters("observation_noise", &self.observation_noise)?;
+        Ok(self.exact_agent(embedding, LearningRates { perception, action }))
+    }
+
+    /// The learning rates α_μ and α_u exactly as given.
+    pub fn exact_rates(&self) -> (&Rational, &Rational) {
+        (&self.perception_rate.value, &self.action_rate.value)
+    }
+
+    /// The agent's exact description from checked settings.
+    fn exact_agent(&self, embedding: Embedding, rates: LearningRates) -> AgentConfig {
+        let noise_model =
+            |noise: &Noise| NoiseModel { sigma: noise.sigma.value.clone(), smoothness: noise.smoothness.value.clone() };
+        AgentConfig {
+            model: AgentModel {
+                a: self.a.value.clone(),
+                b: self.b.value.clone(),
+                c: self.c.value.clone(),
+                d: self.d.as_ref().map(|d| d.value.clone()),
+                order: self.embedding_order.value,
+                process: noise_model(&self.process_noise),
+                observation: noise_model(&self.observation_noise),
+            },
+            // Outside scenario 1 the stencil is backward (checked in
+            // `check_embedding`); in scenario 1 the plant delivers ỹ and the
+            // agent's difference tables go unused, so the stencil given is
+            // kept for the record.
+            embedding,
+            sample_time: self.sample_time.value.clone(),
+            rates,
+        }
+    }
+
+    /// Embedding order, accuracy, stencil, embedding and scenario, checked
+    /// together because each limits the others.
+    fn check_embedding(&self) -> Result<(Embedding, Scenario), Failure> {
+        let p = self.embedding_order.value;
+        if p > MAX_ORDER {
+            self.error(
+                "embedding_order",
+                &self.embedding_order.origin,
+                format_args!(
+                    "{p} exceeds the supported embedding order {MAX_ORDER} (entries of S⁻¹ grow like \
+                     (2p)!/(2s²)^p, and the macro's cap is the same)"
+                ),
+            )?;
+        }
+        let o = self.accuracy.value;
+        if o == 0 || o > MAX_ACCURACY {
+            self.error(
+                "accuracy",
+                &self.accuracy.origin,
+                format_args!(
+                    "{o}: the accuracy order must be 1 to {MAX_ACCURACY} (the error of a derivative is O(h^o))"
+                ),
+            )?;
+        }
+        let gp = self.scenario.value;
+        let stencil = self.stencil.value;
+        if gp != 1 && stencil != Stencil::Backward {
+            self.error(
+                "stencil",
+                &self.stencil.origin,
+                format_args!(
+                    "\"{stencil}\" needs future samples, which only scenario 1 has (scenario {gp} differentiates \
+                     as the samples arrive, with backward differences)"
+                ),
+            )?;
+        }
+        let embedding = self.embedding(gp)?;
+        let scenario = Scenario::from_gp(gp, stencil).ok_or_else(|| {
+            usage(format!(
+                "{}: {gp} is not a scenario: 0 (on-line), 1 (generalised plant, extra noise samples), 2 (no \
+                 extra samples) or 3 (as 2, growing order)",
+                self.place("scenario", &self.scenario.origin)
+            ))
+        })?;
+        Ok((embedding, scenario))
     }
 
     /// The output embedding: the stencil with its accuracy and stride, or
@@ -549,7 +605,9 @@ impl Config {
         Ok(values)
     }
 
-    fn noise_plan(&self, table: &str, noise: &Noise, h: f64) -> Result<NoisePlan, Failure> {
+    /// σ per channel and the smoothness of the noise in `table`, checked
+    /// positive and finite: what the agent's precision needs of a noise.
+    fn noise_parameters(&self, table: &str, noise: &Noise) -> Result<(Vec<f64>, f64), Failure> {
         let sigma_key = format!("{table}.sigma");
         let mut sigma = Vec::new();
         for value in &noise.sigma.value {
@@ -568,6 +626,12 @@ impl Config {
         }
         let smoothness_key = format!("{table}.smoothness");
         let smoothness = self.positive(&smoothness_key, &noise.smoothness, "the smoothness (kernel width)")?;
+        Ok((sigma, smoothness))
+    }
+
+    fn noise_plan(&self, table: &str, noise: &Noise, h: f64) -> Result<NoisePlan, Failure> {
+        let (sigma, smoothness) = self.noise_parameters(table, noise)?;
+        let smoothness_key = format!("{table}.smoothness");
         let taps = match &noise.source.value {
             NoiseSource::Seed(_) => {
                 // The kernel alone must fit: 2·6s/h + 1 taps.
@@ -738,8 +802,9 @@ fn suggest(table: &str, word: &str, known: &[&str]) -> Option<String> {
     }
 }
 
-/// The known word closest to `word` (case-insensitive edit distance), if close.
-fn closest<'a>(word: &str, known: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+/// The known word closest to `word` (case-insensitive edit distance), if
+/// close; also for the names of other commands' options.
+pub(crate) fn closest<'a>(word: &str, known: impl Iterator<Item = &'a str>) -> Option<&'a str> {
     let lower = word.to_lowercase();
     let best = known.map(|k| (edit_distance(&lower, &k.to_lowercase()), k)).min();
     match best {

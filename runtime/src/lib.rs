@@ -29,6 +29,8 @@ pub mod noise;
 pub mod plant;
 
 #[cfg(all(feature = "std", feature = "exact"))]
+pub mod baselines;
+#[cfg(all(feature = "std", feature = "exact"))]
 pub mod dynamic;
 #[cfg(all(feature = "std", feature = "exact"))]
 pub mod simulation;
