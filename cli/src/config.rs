@@ -1213,6 +1213,19 @@ mod tests {
     }
 
     #[test]
+    fn the_agent_alone_needs_only_its_own_settings() {
+        let c = read("duration = -1\n[learning_rate]\nperception = \"1/3\"\n").unwrap();
+        assert!(c.check().is_err());
+        let agent = c.agent_config().unwrap();
+        assert_eq!(agent.model.order, 3);
+        assert_eq!(c.exact_rates().0, &Rational::new(1.into(), 3.into()));
+        let e = read("[process_noise]\nsigma = [0]\n").unwrap().agent_config().unwrap_err().to_string();
+        assert!(e.contains("c.toml:2: key 'process_noise.sigma': σ must be positive"), "{e}");
+        let e = read("embedding_order = 13\n").unwrap().agent_config().unwrap_err().to_string();
+        assert!(e.contains("key 'embedding_order'"), "{e}");
+    }
+
+    #[test]
     fn defaults_check_and_shapes_are_named() {
         let plan = Config::table_5_1().check().unwrap();
         assert_eq!(plan.settings.steps, 5001);

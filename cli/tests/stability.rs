@@ -1,0 +1,234 @@
+//! `activeinf stability` and `activeinf stability-map`, run as a user would:
+//! the thesis's verdicts for p = 3 and p = 4, the map's files, the map's
+//! agreement with single analyses, and one case per kind of bad input.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn activeinf(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_activeinf")).args(args).output().expect("the binary runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(o: &Output) -> Value {
+    assert!(o.status.success(), "status {:?}: {}", o.status, stderr(o));
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
+}
+
+/// A fresh, empty folder for one test, removed again on drop.
+struct Scratch(PathBuf);
+
+impl Scratch {
+    fn new(name: &str) -> Scratch {
+        let dir = std::env::temp_dir().join(format!("activeinf-stability-{name}-{}", std::process::id()));
+        let _ = fs::remove_dir_all(&dir);
+        fs::create_dir_all(&dir).unwrap();
+        Scratch(dir)
+    }
+
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = fs::remove_dir_all(&self.0);
+    }
+}
+
+fn configs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/configs")
+}
+
+/// Asserts exit status 2 and exactly one line on stderr containing `expected`.
+fn refused(args: &[&str], expected: &str) {
+    let o = activeinf(args);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{args:?}: one line expected: {err}");
+    assert!(err.starts_with("error: "), "{args:?}: {err}");
+    assert!(err.contains(expected), "{args:?}: expected '{expected}' in: {err}");
+    assert!(o.stdout.is_empty(), "{args:?}: nothing on stdout: {}", stdout(&o));
+}
+
+#[test]
+fn table_5_1_is_stable() {
+    let v = json(&activeinf(&["stability", "--json"]));
+    let rho = v["spectral_radius"].as_f64().unwrap();
+    assert!(rho < 1.0 && rho > 0.99, "ρ = {rho}");
+    assert_eq!(v["stable"], true);
+    assert_eq!(v["modes"].as_array().unwrap().len(), 0);
+    assert_eq!(v["marginal_unread"], 3);
+    assert_eq!(v["dimension"], 12);
+    assert_eq!(v["configuration"]["perception_rate"], "1/5");
+    // The configuration file with the same values gives the same matrix.
+    let file = configs().join("table5_1.toml");
+    let w = json(&activeinf(&["stability", "--json", file.to_str().unwrap()]));
+    assert_eq!(w["spectral_radius"], v["spectral_radius"]);
+}
+
+#[test]
+fn order_four_is_unstable_and_its_modes_are_reported() {
+    let v = json(&activeinf(&["stability", "--json", "--embedding-order", "4"]));
+    assert_eq!(v["stable"], false);
+    let rho = v["spectral_radius"].as_f64().unwrap();
+    assert!(rho > 1.0, "ρ = {rho}");
+    let modes = v["modes"].as_array().unwrap();
+    assert!(!modes.is_empty());
+    assert_eq!(modes[0]["magnitude"].as_f64().unwrap(), rho);
+    for mode in modes {
+        let (re, im) = (mode["re"].as_f64().unwrap(), mode["im"].as_f64().unwrap());
+        let magnitude = mode["magnitude"].as_f64().unwrap();
+        assert!(magnitude >= 1.0);
+        assert!((re.hypot(im) - magnitude).abs() < 1e-9 * magnitude);
+        let weights = &mode["weights"];
+        let total: f64 = ["x", "window", "mu", "u"].iter().map(|k| weights[k].as_f64().unwrap()).sum();
+        assert!((total - 1.0).abs() < 1e-9, "{weights}");
+    }
+    assert_eq!(v["marginal_unread"], 4);
+
+    let o = activeinf(&["stability", "--embedding-order", "4"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("UNSTABLE"), "{text}");
+    assert!(text.contains("lives mostly in"), "{text}");
+    assert!(text.contains("The 4 exact eigenvalues 1 of ũ's orders 1 to 4"), "{text}");
+}
+
+#[test]
+fn human_output_names_the_verdict_and_the_excluded_eigenvalues() {
+    let o = activeinf(&["stability"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("spectral radius: ρ = 0.99998"), "{text}");
+    assert!(text.contains("stable: every mode decays"), "{text}");
+    assert!(
+        text.contains(
+            "The 3 exact eigenvalues 1 of ũ's orders 1 to 3, which never reach the plant, are expected and excluded"
+        ),
+        "{text}"
+    );
+}
+
+#[test]
+fn flags_change_the_embedding() {
+    let stride = json(&activeinf(&["stability", "--json", "--stride", "2"]));
+    assert_eq!(stride["configuration"]["embedding"], "backward differences, accuracy o = 1, stride 2");
+    // A stride keeps the window's length in samples: (W − 1)·stride past outputs.
+    assert_eq!(stride["blocks"]["window"], 6);
+    let fit = json(&activeinf(&["stability", "--json", "--least-squares-window", "8"]));
+    assert_eq!(fit["configuration"]["embedding"], "least-squares fit of degree 3 over 8 samples");
+    assert_eq!(fit["blocks"]["window"], 7);
+    let exact = json(&activeinf(&["stability", "--json", "--perception-rate", "1/3", "--action-rate", "0.05"]));
+    assert_eq!(exact["configuration"]["perception_rate"], "1/3");
+    assert_eq!(exact["configuration"]["action_rate"], "1/20");
+}
+
+#[test]
+fn bad_input_is_one_line_and_status_2() {
+    let gp1 = configs().join("table5_3_gp1.toml");
+    let gp1 = gp1.to_str().unwrap();
+    refused(&["stability", gp1], "scenario 0");
+    refused(&["stability-map", gp1], "scenario 0");
+    refused(&["stability", "--perception-rate", "abc"], "--perception-rate");
+    refused(&["stability", "--embedding-order", "13"], "--embedding-order");
+    refused(&["stability", "--stride", "2", "--least-squares-window", "8"], "cannot be used with");
+    refused(&["stability", "no/such/file.toml"], "cannot read the file");
+    refused(&["stability-map", "--x", "perception-rate"], "expected PARAM=START:STOP:COUNT[:log]");
+    refused(&["stability-map", "--x", "perception-rate=1:2"], "got 2 fields");
+    refused(&["stability-map", "--x", "perception-rate=1:2:3:cubic"], "'log' or 'lin'");
+    refused(&["stability-map", "--x", "perceptoin-rate=1:2:3"], "did you mean 'perception-rate'");
+    refused(&["stability-map", "--y", "temperature=1:2:3"], "unknown parameter 'temperature'");
+    refused(&["stability-map", "--x", "action-rate=0.1:1:0"], "COUNT 0");
+    refused(&["stability-map", "--x", "sigma=0:1:5:log"], "a log grid needs START and STOP above 0");
+    refused(&["stability-map", "--x", "sigma=-1:1:5:log"], "a log grid needs START and STOP above 0");
+    refused(&["stability-map", "--x", "perception-rate=-1:1:3"], "must not be negative");
+    refused(&["stability-map", "--x", "embedding-order=1.5:3:2"], "whole numbers");
+    refused(&["stability-map", "--x", "sigma=0.01:1:3", "--y", "process-sigma=0.1:1:2"], "both axes");
+    refused(&["stability-map", "--x", "embedding-order=1:3:3", "--embedding-order", "3"], "conflicts with");
+}
+
+/// The fields of a CSV data line.
+fn fields(line: &str) -> Vec<&str> {
+    line.split(',').collect()
+}
+
+#[test]
+fn a_small_map_writes_its_files_and_agrees_with_single_runs() {
+    let dir = Scratch::new("map");
+    let out = dir.path("out");
+    let o = activeinf(&[
+        "stability-map",
+        "--x",
+        "perception-rate=0.02:20:4:log",
+        "--y",
+        "action-rate=0.01:10:4:log",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("configurations per second"), "{}", stderr(&o));
+    let csv = fs::read_to_string(out.join("stability_map.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "x,y,spectral_radius,stable");
+    assert_eq!(lines.len(), 17, "{csv}");
+    let svg = fs::read_to_string(out.join("stability_map.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("<rect"), "not an SVG with cells");
+    // PNG only when a font is found; it is on the machines the tests run on,
+    // and a warning says so otherwise.
+    if !stderr(&o).contains("writing the figure as SVG only") {
+        let png = fs::read(out.join("stability_map.png")).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    }
+    // No temporary file is left behind.
+    let names: Vec<String> =
+        fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
+
+    // Table 5.1's rates are a grid point: (0.2, 0.1) is stable, (20, 10) is not.
+    let row = |x: &str, y: &str| -> Vec<String> {
+        let line = lines[1..].iter().find(|l| l.starts_with(&format!("{x},{y},"))).unwrap_or_else(|| panic!("{x},{y}"));
+        fields(line).into_iter().map(str::to_string).collect()
+    };
+    for (x, y, stable) in [("0.2", "0.1", "true"), ("20", "10", "false")] {
+        let r = row(x, y);
+        assert_eq!(r[3], stable, "{r:?}");
+        let single = json(&activeinf(&["stability", "--json", "--perception-rate", x, "--action-rate", y]));
+        let map_rho: f64 = r[2].parse().unwrap();
+        let single_rho = single["spectral_radius"].as_f64().unwrap();
+        assert!((map_rho - single_rho).abs() <= 1e-12 * single_rho, "({x}, {y}): map {map_rho}, single {single_rho}");
+        assert_eq!(single["stable"].as_bool().unwrap().to_string(), stable);
+    }
+}
+
+#[test]
+fn map_points_off_the_thesis_values_are_exact_decimals() {
+    // 0.0632456 and 0.0316228 are grid values of six significant digits; a
+    // single run given those decimals analyses the same exact matrix.
+    let o = activeinf(&[
+        "stability-map",
+        "--json",
+        "--x",
+        "perception-rate=0.02:0.2:3:log",
+        "--y",
+        "embedding-order=2:3:2",
+    ]);
+    let v = json(&o);
+    assert_eq!(v["x"]["values"][1], "0.0632456");
+    assert_eq!(v["y"]["values"][1], "3");
+    assert_eq!(v["points"], 6);
+    let map_rho = v["spectral_radius"][1][1].as_f64().unwrap();
+    let single = json(&activeinf(&["stability", "--json", "--perception-rate", "0.0632456", "--embedding-order", "3"]));
+    assert_eq!(single["spectral_radius"].as_f64().unwrap(), map_rho);
+}
