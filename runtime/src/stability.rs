@@ -26,7 +26,7 @@ use nalgebra::{Complex, DMatrix, DVector};
 use num_traits::{One, Signed, Zero};
 
 use crate::dynamic::AgentConfig;
-use crate::exact::orders::derive_orders;
+use crate::exact::orders::derive_order;
 use crate::exact::{to_f64, Matrix, Rational};
 
 /// A block of the loop state.
@@ -96,9 +96,8 @@ impl std::error::Error for AnalysisError {}
 pub fn transition(config: &AgentConfig, perception: &Rational, action: &Rational) -> Result<Transition, AnalysisError> {
     let model = &config.model;
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
-    let orders = derive_orders(model, &config.embedding, &config.sample_time)
+    let full = derive_order(model, &config.embedding, &config.sample_time, p)
         .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
-    let full = orders.last().expect("orders 0..=p");
     let f = &full.folded;
     let h = &config.sample_time;
     let w = full.stencil.window_len();

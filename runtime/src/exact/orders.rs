@@ -63,13 +63,18 @@ pub fn derive_orders(
     embedding: &Embedding,
     h: &Rational,
 ) -> Result<Vec<ExactOrder>, SingularMatrix> {
-    let q = model.outputs();
-    (0..=model.order)
-        .map(|k| {
-            let folded = model.with_order(k).fold()?;
-            let stencil = embedding.matrix(k, model.order);
-            let difference = stencil.for_channels(h, q);
-            Ok(ExactOrder { order: k, stencil, difference, folded })
-        })
-        .collect()
+    (0..=model.order).map(|k| derive_order(model, embedding, h, k)).collect()
+}
+
+/// The one order `k ≤ model.order` of [`derive_orders`].
+pub fn derive_order(
+    model: &AgentModel,
+    embedding: &Embedding,
+    h: &Rational,
+    k: usize,
+) -> Result<ExactOrder, SingularMatrix> {
+    let folded = model.with_order(k).fold()?;
+    let stencil = embedding.matrix(k, model.order);
+    let difference = stencil.for_channels(h, model.outputs());
+    Ok(ExactOrder { order: k, stencil, difference, folded })
 }
