@@ -15,6 +15,8 @@ use proc_macro2::TokenStream;
 
 /// Embedding orders of the growth series.
 const ORDERS: [usize; 5] = [0, 3, 6, 9, 12];
+/// The largest models the caps admit: n = q = l with n(p + 1) ≤ 28.
+const CAP_BOUNDARY: [(usize, usize); 6] = [(1, 12), (2, 12), (3, 8), (4, 6), (5, 4), (6, 3)];
 
 /// An invocation body with `n` states, outputs and inputs and embedding
 /// order `p`. A has a diagonal of −1.5 … −4 and off-diagonal entries of at
@@ -79,9 +81,9 @@ fn phases(input: TokenStream) -> ([Duration; 5], usize) {
 fn report_phases() {
     eprintln!("phase times of one expansion (ms): parse, validate, derive, verify, emit | total | emitted characters");
     let mut models: Vec<(usize, usize, usize)> = ORDERS.iter().map(|&p| (1, p, 1)).collect();
-    models.extend(ORDERS.iter().map(|&p| (6, p, 1)));
+    models.extend(CAP_BOUNDARY.iter().map(|&(n, p)| (n, p, 1)));
     // The largest accuracy order only lengthens the window (E has p + o columns).
-    models.push((6, 12, 8));
+    models.push((4, 6, 8));
     for (n, p, o) in models {
         // Best of three for the quick ones, to keep one-off effects out.
         let first = phases(tokens(n, p, o));
@@ -100,7 +102,7 @@ fn report_phases() {
 /// alone) shows how the total builds up. Also: how much of the emitted code
 /// is the exact rationals spelled out as string literals.
 fn report_largest() {
-    let (n, p) = (6, 12);
+    let (n, p) = (2, 12);
     let model = validate::validate(parse::parse(tokens(n, p, 1)).unwrap()).unwrap();
     let agent = &model.agent;
     let mut line = String::new();
@@ -134,23 +136,32 @@ fn report_largest() {
         }
     }
     walk(code, &mut strings, &mut total);
-    eprintln!("n=q=l={n} p={p}: emitted tokens {total} characters, of which string literals (the _EXACT rationals) {strings}");
+    eprintln!(
+        "n=q=l={n} p={p}: emitted tokens {total} characters, of which string literals (the _EXACT rationals) {strings}"
+    );
 }
 
 fn expansion(c: &mut Criterion) {
     report_phases();
     report_largest();
-    for n in [1, 6] {
-        let mut group = c.benchmark_group(format!("expand/n=q=l={n}"));
-        for p in ORDERS {
-            let input = tokens(n, p, 1);
-            try_expand(input.clone()).expect("the benchmark models are valid");
-            group.bench_with_input(BenchmarkId::new("p", p), &input, |b, input| {
-                b.iter(|| try_expand(black_box(input.clone())).unwrap())
-            });
-        }
-        group.finish();
+    let mut group = c.benchmark_group("expand/n=q=l=1");
+    for p in ORDERS {
+        let input = tokens(1, p, 1);
+        try_expand(input.clone()).expect("the benchmark models are valid");
+        group.bench_with_input(BenchmarkId::new("p", p), &input, |b, input| {
+            b.iter(|| try_expand(black_box(input.clone())).unwrap())
+        });
     }
+    group.finish();
+    let mut group = c.benchmark_group("expand/cap boundary n(p+1) ≤ 28");
+    for (n, p) in CAP_BOUNDARY {
+        let input = tokens(n, p, 1);
+        try_expand(input.clone()).expect("the benchmark models are valid");
+        group.bench_with_input(BenchmarkId::new(format!("n=q=l={n}"), p), &input, |b, input| {
+            b.iter(|| try_expand(black_box(input.clone())).unwrap())
+        });
+    }
+    group.finish();
 }
 
 criterion_group! {

@@ -34,6 +34,14 @@ use num_traits::{Signed, ToPrimitive, Zero};
 // MIMO entries were drawn once with a fixed seed (steps of 0.1, A strictly
 // diagonally dominant with a negative diagonal, so stable and well
 // conditioned) and pasted.
+//
+// The p ≥ 4 models use a small observation smoothness (s_z = 0.02) and small
+// action rates. The weights of the high derivatives in Π_z grow like
+// (2 s_z²)^d, and the action loop closes through ỹ^(d), whose
+// finite-difference gains are 1/h^d. With s_z ≥ 0.05 and α_u ≥ 0.01 the
+// closed loop of these models has a transition matrix with spectral radius
+// between 1.7 and 400 (growing like √α_u), and the trajectories would
+// overflow before they could be compared.
 // ---------------------------------------------------------------------------
 
 activeinf! {

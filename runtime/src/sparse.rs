@@ -158,12 +158,14 @@ impl OrderTables<'_> {
 
 /// The embedding order an on-line agent runs at after `filled` samples: the
 /// highest order `k` whose window (`window_lens[k]` samples) is full.
+#[inline]
 pub fn active_order(window_lens: &[usize], filled: usize) -> usize {
     window_lens.iter().rposition(|&len| len <= filled).unwrap_or(0)
 }
 
 /// Shifts a window of `q`-channel samples (oldest first) by one sample and
 /// writes `sample` as the newest.
+#[inline(always)]
 pub fn push_sample(window: &mut [f64], sample: &[f64]) {
     let q = sample.len();
     window.copy_within(q.., 0);

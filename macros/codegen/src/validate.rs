@@ -20,6 +20,12 @@ pub const MAX_ORDER: usize = 12;
 pub const MAX_ACCURACY: usize = 8;
 /// Largest stride between stencil samples.
 pub const MAX_STRIDE: usize = 64;
+/// Largest generalised dimension n(p+1), q(p+1) or l(p+1). The unrolled
+/// full-order update has about (n(p+1))² + 2·n(p+1)·q(p+1) multiply-adds and
+/// the exact derivation of all warm-up orders grows like (n(p+1))³; beyond
+/// 28 the straight-line code is no faster than vectorised matrix kernels and
+/// belongs in the run-time agent.
+pub const MAX_GENERALISED: usize = 28;
 /// Largest least-squares window: every generalised output reads every
 /// window sample, so the unrolled code grows like q(p+1)·window.
 pub const MAX_WINDOW: usize = 512;
@@ -157,6 +163,25 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
     let action_rate = rate("action", &mut errors);
 
     check_shapes(a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), &mut errors);
+    if let (Some(p), Some(order_value)) = (order, top.get("embedding_order")) {
+        let sizes = [("states", &a, true), ("outputs", &c, true), ("inputs", &b, false)];
+        for (what, matrix, rows) in sizes {
+            let Some((m, _)) = matrix else { continue };
+            let count = if rows { m.rows() } else { m.cols() };
+            // Beyond MAX_DIMENSION the size alone is reported already.
+            if count <= MAX_DIMENSION && count * (p + 1) > MAX_GENERALISED {
+                errors.push(
+                    order_value,
+                    format!(
+                        "embedding order {p} with {count} {what} gives {} generalised {what}, more than the supported \
+                         {MAX_GENERALISED}: the unrolled update grows like (n(p+1))² and its exact derivation like \
+                         (n(p+1))³; lower the order or use the run-time agent",
+                        count * (p + 1)
+                    ),
+                );
+            }
+        }
+    }
     if let Some((a, span)) = &a {
         if a.rows() == a.cols() && a.inverse().is_err() {
             errors.push(
