@@ -106,6 +106,9 @@ pub struct Noise {
     pub sigma: Setting<Vec<Rational>>,
     /// Kernel width s.
     pub smoothness: Setting<Rational>,
+    /// The kernel width the agent's precision assumes, when it is not the
+    /// noise's own (precision as a tuning parameter, thesis §5.6).
+    pub agent_smoothness: Option<Setting<Rational>>,
     /// Seed or file.
     pub source: Setting<NoiseSource>,
 }
@@ -183,6 +186,7 @@ impl Config {
         let noise = |seed: u64, seed_text: &'static str| Noise {
             sigma: Setting::fallback(vec![q("0.05")], "[0.05]"),
             smoothness: Setting::fallback(q("0.1"), "0.1"),
+            agent_smoothness: None,
             source: Setting::fallback(NoiseSource::Seed(seed), seed_text),
         };
         Config {
@@ -385,8 +389,10 @@ impl Config {
 
     /// The agent's exact description from checked settings.
     fn exact_agent(&self, embedding: Embedding, rates: LearningRates) -> AgentConfig {
-        let noise_model =
-            |noise: &Noise| NoiseModel { sigma: noise.sigma.value.clone(), smoothness: noise.smoothness.value.clone() };
+        let noise_model = |noise: &Noise| NoiseModel {
+            sigma: noise.sigma.value.clone(),
+            smoothness: noise.agent_smoothness.as_ref().unwrap_or(&noise.smoothness).value.clone(),
+        };
         AgentConfig {
             model: AgentModel {
                 a: self.a.value.clone(),
@@ -626,6 +632,9 @@ impl Config {
         }
         let smoothness_key = format!("{table}.smoothness");
         let smoothness = self.positive(&smoothness_key, &noise.smoothness, "the smoothness (kernel width)")?;
+        if let Some(assumed) = &noise.agent_smoothness {
+            self.positive(&format!("{table}.agent_smoothness"), assumed, "the smoothness the agent assumes")?;
+        }
         Ok((sigma, smoothness))
     }
 
@@ -738,7 +747,7 @@ const TOP_KEYS: &[&str] = &[
     "divergence_bound",
 ];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
-const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "seed", "file"];
+const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "agent_smoothness", "seed", "file"];
 const RATE_KEYS: &[&str] = &["perception", "action"];
 
 /// Listing B.8's names and their keys here.
@@ -1020,6 +1029,9 @@ impl<'t> Reader<'t> {
             match sub {
                 "sigma" => noise.sigma = Setting { value: self.vector(&path, value)?, origin: at },
                 "smoothness" => noise.smoothness = Setting { value: self.number(&path, value)?, origin: at },
+                "agent_smoothness" => {
+                    noise.agent_smoothness = Some(Setting { value: self.number(&path, value)?, origin: at })
+                }
                 "seed" => {
                     let seed = self.integer(&path, value)?;
                     noise.source = Setting { value: NoiseSource::Seed(seed), origin: at };
