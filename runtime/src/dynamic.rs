@@ -134,6 +134,8 @@ pub struct RuntimeAgent {
     action: Vec<f64>,
     reference: Vec<f64>,
     scratch: Vec<f64>,
+    /// Free-energy scratch: `free_energy(&self)` must not allocate per call.
+    energy_scratch: core::cell::RefCell<Vec<f64>>,
 }
 
 impl RuntimeAgent {
@@ -181,6 +183,7 @@ impl RuntimeAgent {
             action: vec![0.0; l * (p + 1)],
             reference,
             scratch: vec![0.0; 2 * np + (l * (p + 1)).max(q * (p + 1))],
+            energy_scratch: core::cell::RefCell::new(vec![0.0; (n + q) * (p + 1)]),
         })
     }
 
