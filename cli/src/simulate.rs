@@ -617,27 +617,12 @@ fn write_human(
 /// a figure's width in pixels, so nothing visible is lost.
 const MAX_POINTS: usize = 4000;
 
-/// The points `(t_k, v_k)`, thinned to at most about [`MAX_POINTS`] by
-/// keeping the smallest and the largest value of each run of samples, so
-/// that peaks (such as the start-up peaks of §5.4) survive.
+/// The points `(t_k, v_k)`, thinned to at most about [`MAX_POINTS`] with
+/// [`plot::thin`], which keeps each run's smallest and largest value so that
+/// peaks (such as the start-up peaks of §5.4) survive.
 fn curve(times: &[f64], values: impl Iterator<Item = f64>) -> Vec<(f64, f64)> {
     let points: Vec<(f64, f64)> = times.iter().copied().zip(values).collect();
-    if points.len() <= MAX_POINTS {
-        return points;
-    }
-    let bucket = points.len().div_ceil(MAX_POINTS / 2);
-    let mut thinned = Vec::with_capacity(MAX_POINTS + 2);
-    for chunk in points.chunks(bucket) {
-        let by_value = |a: &&(f64, f64), b: &&(f64, f64)| a.1.total_cmp(&b.1);
-        let (Some(lo), Some(hi)) = (chunk.iter().min_by(by_value), chunk.iter().max_by(by_value)) else { continue };
-        // In time order, so the line goes through both.
-        if lo.0 <= hi.0 {
-            thinned.extend([*lo, *hi]);
-        } else {
-            thinned.extend([*hi, *lo]);
-        }
-    }
-    thinned
+    crate::plot::thin(&points, MAX_POINTS)
 }
 
 /// `name` for one channel, `name[i]` for several.
@@ -655,27 +640,6 @@ fn style(colour: usize, channel: usize) -> LineStyle {
     LineStyle::dashed(PALETTE[colour % PALETTE.len()], DASHES[channel % DASHES.len()])
 }
 
-/// `style` with a one-pixel stroke for a curve that zig-zags (the high
-/// orders of the noise and of ỹ, the free energy of a generalised plant):
-/// plotters strokes wider paths with mitred joins, which turn every sharp
-/// reversal into a long spike out of the panel. Smooth curves keep the
-/// default width, in which colours are easier to tell apart.
-fn stroke_for(style: LineStyle, points: &[(f64, f64)]) -> LineStyle {
-    let reversals = points
-        .windows(3)
-        .filter(|w| {
-            let (a, b) = (w[1].1 - w[0].1, w[2].1 - w[1].1);
-            a * b < 0.0
-        })
-        .count();
-    // Smooth signals turn at their extrema only: a few dozen in a run.
-    if reversals * 50 > points.len() {
-        LineStyle { width: 1, ..style }
-    } else {
-        style
-    }
-}
-
 /// One curve per channel of columns `offset..offset + channels` of `series`.
 fn channels(
     times: &[f64],
@@ -688,7 +652,7 @@ fn channels(
     (0..channels)
         .map(|i| {
             let points = curve(times, series.column(offset + i));
-            PlotSeries::new(channel_label(name, i, channels), stroke_for(style(colour, i), &points), points)
+            PlotSeries::new(channel_label(name, i, channels), style(colour, i), points)
         })
         .collect()
 }
@@ -727,7 +691,7 @@ fn write_plots(staging: &mut Staging, plan: &Plan, t: &Trajectory, err: &mut dyn
         vec![
             Panel::lines("State x, belief μ and output y", tracking).y_label("x, μ, y").x_range(0.0, end),
             Panel::lines("Input", channels(&times, &t.action, 0, l, "u", 3)).y_label("u").x_range(0.0, end),
-            Panel::lines("Free energy", vec![PlotSeries::new("F", stroke_for(style(4, 0), &free_energy), free_energy)])
+            Panel::lines("Free energy", vec![PlotSeries::new("F", style(4, 0), free_energy)])
                 .y_label("F")
                 .x_label(time)
                 .x_range(0.0, end)

@@ -282,7 +282,7 @@ impl Agent for RuntimeAgent {
 
     fn free_energy(&self) -> f64 {
         let d = self.dimensions;
-        let mut scratch = vec![0.0; (d.states + d.outputs) * (d.order + 1)];
+        let mut scratch = self.energy_scratch.borrow_mut();
         self.orders[self.order].view().free_energy(
             &self.belief,
             &self.output,
