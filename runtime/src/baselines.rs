@@ -37,9 +37,13 @@
 //! [`dare`] solves the discrete algebraic Riccati equation by the doubling
 //! algorithm: its k-th iterate is the 2^k-th iterate of the plain fixed-point
 //! Riccati recursion, so it has the same fixed point but needs about
-//! log₂ of the iterations. That matters here: at h = 1 ms the closed-loop
-//! poles lie within 10⁻³ of the unit circle and the plain recursion needs
-//! 10⁴–10⁶ steps to converge.
+//! log₂ of the iterations. That matters here: at h = 1 ms the slow poles
+//! lie within 10⁻³ of the unit circle (the plant's own is 1 − h = 0.999),
+//! and the plain recursion contracts by the square of the slowest closed-loop
+//! pole per step, so it needs 10³–10⁶ steps to converge.
+//!
+//! `examples/baselines.rs` tunes both controllers and compares them with the
+//! Active Inference agent; `BASELINES.md` has the results.
 
 use core::fmt;
 use std::vec;
@@ -190,7 +194,9 @@ impl Dense {
         for col in 0..n {
             let pivot = (col..n).max_by(|&i, &j| a.at(i, col).abs().total_cmp(&a.at(j, col).abs())).unwrap_or(col);
             let p = a.at(pivot, col);
-            if !(p.abs() > scale * 1e-300) || !p.is_finite() {
+            // A pivot below rounding level of the largest entry means the
+            // matrix is singular to working precision.
+            if !p.is_finite() || p.abs() <= scale * f64::EPSILON * n as f64 {
                 return Err(RiccatiError::Singular);
             }
             for j in 0..n {
@@ -256,7 +262,10 @@ fn check(len: usize, rows: usize, cols: usize, what: &'static str) -> Result<(),
 /// [`RiccatiError::Shape`] for slices of the wrong length,
 /// [`RiccatiError::Singular`] if `R` or an intermediate `W` is singular,
 /// [`RiccatiError::NotConverged`] if 64 doublings (2⁶⁴ plain iterations)
-/// do not settle or the result is not finite.
+/// do not settle or the result is not finite. `(F, G)` must be
+/// stabilisable and `(F, Q)` detectable: otherwise the iteration may also
+/// settle on a solution that is not the stabilising one (e.g. `P = 0` for
+/// `Q = 0` and an unstable `F`), which is not detected.
 pub fn dare(f: &[f64], g: &[f64], q: &[f64], r: &[f64], n: usize, m: usize) -> Result<Vec<f64>, RiccatiError> {
     check(f.len(), n, n, "F must be n × n")?;
     check(g.len(), n, m, "G must be n × m")?;
@@ -677,6 +686,8 @@ pub struct RunMetrics {
     /// Total variation `Σ |u_k − u_{k−1}|` of the applied action, a measure
     /// of chattering (summed over the window, not per second).
     pub variation: Windowed,
+    /// Largest `|u|`: what an actuator would have to deliver.
+    pub peak: Windowed,
 }
 
 fn rms(values: impl Iterator<Item = f64>) -> f64 {
@@ -708,7 +719,8 @@ pub fn run_metrics(
     let estimate = estimate.map(|e| windowed(&|from| rms(e[from..x.len()].iter().zip(&x[from..]).map(|(m, v)| m - v))));
     let effort = windowed(&|from| rms(u[from..].iter().copied()));
     let variation = windowed(&|from| u[from.min(u.len())..].windows(2).map(|w| (w[1] - w[0]).abs()).sum());
-    RunMetrics { tracking, estimate, effort, variation }
+    let peak = windowed(&|from| u[from.min(u.len())..].iter().fold(0.0, |m: f64, v| m.max(v.abs())));
+    RunMetrics { tracking, estimate, effort, variation, peak }
 }
 
 #[cfg(test)]
@@ -848,11 +860,82 @@ mod tests {
         assert!((u_end - 2.0).abs() < 1e-9, "u(30 s) = {u_end}");
     }
 
+    /// One noise-free sample period of the on-line loop (as
+    /// `simulation::run` steps it) on the joint state `[x, controller…]`.
+    fn period(x: f64, agent: &mut dyn Agent) -> f64 {
+        let u = agent.generalised_action()[0];
+        agent.observe(&[MODEL.c * x]);
+        let next = MODEL.state_gain() * x + MODEL.input_gain() * u;
+        agent.update();
+        next
+    }
+
+    fn pid_period(gains: PidGains, state: &[f64]) -> Vec<f64> {
+        let mut c = Pid::new(gains, 2.0, H);
+        (c.integral, c.filtered, c.action[0], c.started) = (state[1], state[2], state[3], true);
+        let x = period(state[0], &mut c);
+        vec![x, c.integral, c.filtered, c.action[0]]
+    }
+
+    fn lqg_period(weights: LqrWeights, state: &[f64]) -> Vec<f64> {
+        let mut c = Lqg::new(MODEL, weights, WhiteNoiseModel::from_sigma(0.05, 0.05), 2.0).unwrap();
+        (c.prediction, c.integral, c.action[0]) = (state[1], state[2], state[3]);
+        let x = period(state[0], &mut c);
+        vec![x, c.prediction, c.integral, c.action[0]]
+    }
+
+    /// The linear part M of an affine map on R⁴: column i is `f(e_i) − f(0)`.
+    fn linear_part(f: impl Fn(&[f64]) -> Vec<f64>) -> Dense {
+        let origin = f(&[0.0; 4]);
+        let mut m = Dense { rows: 4, cols: 4, data: vec![0.0; 16] };
+        for i in 0..4 {
+            let mut e = [0.0; 4];
+            e[i] = 1.0;
+            for (r, (a, b)) in f(&e).iter().zip(&origin).enumerate() {
+                m.data[r * 4 + i] = a - b;
+            }
+        }
+        m
+    }
+
+    /// Whether the spectral radius of `m` is below 1, decided by repeated
+    /// squaring: `ρ(M)^N ≤ ‖M^N‖`, so `‖M^N‖ < 1/2` for some `N = 2^k`
+    /// proves it; growth past 10¹⁰⁰ or 2⁶⁰ periods without decay refutes it
+    /// (for the purposes of these tests).
+    fn contracts(m: &Dense) -> bool {
+        let mut power = m.clone();
+        for _ in 0..60 {
+            let norm = power.norm();
+            if norm < 0.5 {
+                return true;
+            }
+            if !norm.is_finite() || norm > 1e100 {
+                return false;
+            }
+            power = power.mul(&power);
+        }
+        false
+    }
+
     #[test]
     fn every_closed_loop_is_stable_without_noise() {
-        // A stable loop's deviation from the equilibrium (x, u) = (r, u_ss)
-        // decays geometrically: it must shrink by orders of magnitude from
-        // one window to a later one, not merely stay bounded.
+        // The settings of these tests, and the tuned ones of BASELINES.md.
+        let tuned_pid =
+            PidGains { proportional: 4.0, integral: 4.0, derivative: 0.05333333333333334, filter_time: 0.001 };
+        let tuned_lqg = LqrWeights { state: 3333.3333333333335, integral: 3.7037037037037037, input: 1.0 };
+        let limited_lqg = LqrWeights { state: 14.0625, integral: 0.0016, input: 1.0 };
+        for gains in [pid().gains(), tuned_pid] {
+            assert!(contracts(&linear_part(|s| pid_period(gains, s))), "{gains:?}");
+        }
+        for weights in [LqrWeights { state: 10.0, integral: 100.0, input: 1.0 }, tuned_lqg, limited_lqg] {
+            assert!(contracts(&linear_part(|s| lqg_period(weights, s))), "{weights:?}");
+        }
+        // The test can fail: positive feedback is refuted.
+        let wrong = PidGains { proportional: -5.0, ..tuned_pid };
+        assert!(!contracts(&linear_part(|s| pid_period(wrong, s))));
+        // And the simulated loops settle as the spectra say: the deviation
+        // from (x, u) = (r, u_ss) shrinks by orders of magnitude, not merely
+        // stays bounded.
         let agents: [(&str, Box<dyn Agent>); 2] = [("PID", Box::new(pid())), ("LQG", Box::new(lqg()))];
         for (name, mut agent) in agents {
             let t = noise_free(agent.as_mut(), 40.0);
@@ -884,5 +967,8 @@ mod tests {
         let u: Vec<f64> = t.action.column(0).collect();
         let tv: f64 = u.windows(2).map(|w| (w[1] - w[0]).abs()).sum();
         assert!((m.variation.full - tv).abs() < 1e-12);
+        let peak = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert_eq!(m.peak.full, peak);
+        assert!(m.peak.settled <= peak);
     }
 }

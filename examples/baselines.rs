@@ -1,0 +1,745 @@
+//! Classical baselines against the Active Inference agent on the damped
+//! point mass of thesis §5.3–5.4: `A = −1, B = 1, C = 1`, h = 1 ms, coloured
+//! process and observation noise with σ = 0.05 and s = 0.1, set point
+//! 2 m/s, runs of 5 s from x₀ = 0, the on-line scenario (`gp = 0`).
+//!
+//! ```text
+//! cargo run --release --example baselines            # the tables of BASELINES.md, from the recorded settings
+//! cargo run --release --example baselines -- --tune  # repeat every search first, then the tables with what it found
+//! ```
+//!
+//! Every controller runs through `simulation::run` with the same plant and
+//! the same noise realisations, so the only difference between rows is the
+//! controller. The settings of every tuned row were chosen on the tuning
+//! seeds ([`TUNING_SEEDS`]) and are scored on the disjoint table seeds
+//! ([`TABLE_SEEDS`]); `--tune` repeats the searches and reports whether
+//! they still find the recorded settings.
+
+use std::collections::HashMap;
+use std::fmt::Write as _;
+
+use activeinf::runtime::agent::{Agent, LearningRates};
+use activeinf::runtime::baselines::{
+    run_metrics, EulerModel, Lqg, LqrWeights, Pid, PidGains, RunMetrics, WhiteNoiseModel, Windowed,
+};
+use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
+use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
+use activeinf::runtime::exact::stencil::{Embedding, Stencil};
+use activeinf::runtime::exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
+use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
+use activeinf::runtime::plant::LtiPlant;
+use activeinf::runtime::simulation::{run, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
+use activeinf::runtime::stability::{analyse, transition};
+use num_traits::Zero;
+
+/// Sample time h as text, so that the agent and the analysis read it exactly.
+const SAMPLE_TIME: &str = "0.001";
+/// h in seconds.
+const H: f64 = 0.001;
+/// 5 s at h = 1 ms, listing B.9's `0:dt:T`.
+const STEPS: usize = 5001;
+/// The velocity set point (m/s).
+const SET_POINT: f64 = 2.0;
+/// σ of both noises.
+const SIGMA: f64 = 0.05;
+/// Kernel width s of both noises (s).
+const SMOOTHNESS: f64 = 0.1;
+/// The settled metrics start here (s), as the thesis's RMSE does.
+const SETTLING: f64 = 1.0;
+/// (process, observation) noise seeds of the table: 20 pairs.
+const TABLE_SEEDS: [(u64, u64); 20] = seed_pairs(1000, 2000);
+/// (process, observation) noise seeds every search tunes on: 10 pairs,
+/// disjoint from the table's.
+const TUNING_SEEDS: [(u64, u64); 10] = seed_pairs(3000, 4000);
+
+const fn seed_pairs<const N: usize>(process: u64, observation: u64) -> [(u64, u64); N] {
+    let mut out = [(0, 0); N];
+    let mut i = 0;
+    while i < N {
+        out[i] = (process + i as u64, observation + i as u64);
+        i += 1;
+    }
+    out
+}
+
+/// The plant model every controller is designed on: the simulated plant.
+const MODEL: EulerModel = EulerModel { a: -1.0, b: 1.0, c: 1.0, h: H };
+
+/// Peak |u| (N) the constrained LQG row may use on any tuning seed: about
+/// what the tuned PID uses (7.9), so that row answers whether LQG's lead
+/// comes from its start-up kick.
+const PEAK_LIMIT: f64 = 8.0;
+
+/// Names of the reference rows.
+const PID_ROW: &str = "PID";
+const LQG_ROW: &str = "LQG (white-noise Kalman)";
+const LQG_LIMITED_ROW: &str = "LQG (white-noise Kalman, peak abs(u) ≤ 8 on the tuning seeds)";
+
+/// Every tuned setting of the table.
+#[derive(Debug, Clone, PartialEq)]
+struct Tuned {
+    pid: PidGains,
+    /// LQR weights with the white-noise Kalman filter.
+    lqg: LqrWeights,
+    /// LQR weights and the factor on the Kalman process variance, both tuned.
+    lqg_kalman: (LqrWeights, f64),
+    /// LQR weights with the white-noise Kalman filter, peak |u| ≤ [`PEAK_LIMIT`].
+    lqg_limited: LqrWeights,
+    /// Best Active Inference options per p = 0..=8.
+    ai: Vec<Option<AiOptions>>,
+}
+
+/// What `--tune` found, recorded so that the tables take seconds, not minutes.
+fn recorded() -> Tuned {
+    let stencil = |stride| Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride };
+    let least_squares = |degree, window| Embedding::LeastSquares { degree, window };
+    let ai = [
+        (stencil(1), "19683/327680", "2657205/65536"),
+        (stencil(50), "1/4", "1/5"),
+        (stencil(50), "16/27", "9/40"),
+        (least_squares(3, 100), "8/25", "1/8"),
+        (least_squares(4, 400), "2/135", "9/400"),
+        (least_squares(5, 400), "2/125", "1/45"),
+        (least_squares(6, 400), "1/10", "1/50"),
+        (least_squares(7, 400), "2/125", "1/200"),
+        (stencil(50), "3/2560", "9/6400"),
+    ];
+    Tuned {
+        pid: PidGains { proportional: 4.0, integral: 4.0, derivative: 0.05333333333333334, filter_time: 0.001 },
+        lqg: LqrWeights { state: 3333.3333333333335, integral: 3.7037037037037037, input: 1.0 },
+        lqg_kalman: (LqrWeights { state: 2080.9835898999136, integral: 1.2831089485726612, input: 1.0 }, 1.125),
+        lqg_limited: LqrWeights { state: 14.0625, integral: 0.0016, input: 1.0 },
+        ai: ai
+            .iter()
+            .enumerate()
+            .map(|(order, (embedding, perception, action))| {
+                Some(AiOptions { order, embedding: *embedding, perception: q(perception), action: q(action) })
+            })
+            .collect(),
+    }
+}
+
+fn q(text: &str) -> Rational {
+    parse_rational(text).expect("a valid rational")
+}
+
+/// The options of an Active Inference agent of table 5.1's model.
+#[derive(Debug, Clone, PartialEq)]
+struct AiOptions {
+    order: usize,
+    embedding: Embedding,
+    perception: Rational,
+    action: Rational,
+}
+
+impl AiOptions {
+    /// Table 5.1: backward differences, o = 1, consecutive samples, α_μ = 0.2, α_u = 0.1.
+    fn table_5_1(order: usize) -> Self {
+        AiOptions { order, embedding: Embedding::stencil(Stencil::Backward, 1), perception: q("0.2"), action: q("0.1") }
+    }
+
+    fn config(&self) -> AgentConfig {
+        let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
+        let noise = NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
+        AgentConfig {
+            model: AgentModel {
+                a: one("-1"),
+                b: one("1"),
+                c: one("1"),
+                d: None,
+                order: self.order,
+                process: noise.clone(),
+                observation: noise,
+            },
+            embedding: self.embedding,
+            sample_time: q(SAMPLE_TIME),
+            rates: LearningRates { perception: to_f64(&self.perception), action: to_f64(&self.action) },
+        }
+    }
+
+    /// The spectral radius of the noise-free loop once the window is full.
+    fn spectral_radius(&self) -> f64 {
+        let t = transition(&self.config(), &self.perception, &self.action).expect("a valid configuration");
+        analyse(&t).map(|s| s.spectral_radius).unwrap_or(f64::INFINITY)
+    }
+
+    fn agent(&self) -> RuntimeAgent {
+        RuntimeAgent::new(&self.config(), &[SET_POINT]).expect("a valid configuration")
+    }
+
+    fn describe(&self) -> String {
+        let embedding = match self.embedding {
+            Embedding::Stencil { stencil, accuracy, stride } => {
+                format!("{} o={accuracy} stride {stride}", stencil.name())
+            }
+            Embedding::LeastSquares { degree, window } => format!("least squares degree {degree} window {window}"),
+        };
+        let embedding = if self.order == 0 { "none (p = 0)".to_string() } else { embedding };
+        let rate = |r: &Rational| format!("{} ≈ {:.5}", format_rational(r), to_f64(r));
+        format!("{embedding}, α_μ = {}, α_u = {}", rate(&self.perception), rate(&self.action))
+    }
+}
+
+/// A controller of the comparison.
+#[derive(Debug, Clone)]
+enum Controller {
+    Pid(PidGains),
+    Lqg(LqrWeights, WhiteNoiseModel),
+    Ai(AiOptions),
+}
+
+/// The noise realisations of the table and of the tuning, generated once.
+struct Noise {
+    table: Vec<(NoiseSignal, NoiseSignal)>,
+    tuning: Vec<(NoiseSignal, NoiseSignal)>,
+}
+
+fn coloured(seed: u64) -> NoiseSignal {
+    ColouredNoise { sigma: vec![SIGMA], smoothness: SMOOTHNESS, seed }.generate(H, STEPS).expect("valid noise")
+}
+
+impl Noise {
+    fn new() -> Self {
+        let pairs = |seeds: &[(u64, u64)]| seeds.iter().map(|&(w, z)| (coloured(w), coloured(z))).collect();
+        Noise { table: pairs(&TABLE_SEEDS), tuning: pairs(&TUNING_SEEDS) }
+    }
+}
+
+fn simulate(agent: &mut dyn Agent, w: &NoiseSignal, z: &NoiseSignal) -> Trajectory {
+    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).expect("a plant");
+    let settings = RunSettings {
+        scenario: Scenario::Online,
+        steps: STEPS,
+        sample_time: q(SAMPLE_TIME),
+        accuracy: 1,
+        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+    };
+    run(agent, &plant, w, z, &settings).expect("matching dimensions")
+}
+
+/// The scores of one run, with the Kalman prediction x̂⁻ as a second
+/// estimate for LQG.
+#[derive(Debug, Clone, Copy)]
+struct Scored {
+    metrics: RunMetrics,
+    prediction: Option<RunMetrics>,
+}
+
+/// A prepared controller: built (and, for the Active Inference agent,
+/// derived exactly) once, cloned per run.
+enum Prepared {
+    Pid(Pid),
+    Lqg(Lqg),
+    Ai(RuntimeAgent),
+}
+
+impl Controller {
+    fn prepare(&self) -> Prepared {
+        match self {
+            Controller::Pid(g) => Prepared::Pid(Pid::new(*g, SET_POINT, H)),
+            Controller::Lqg(w, n) => Prepared::Lqg(Lqg::new(MODEL, *w, *n, SET_POINT).expect("a stabilisable design")),
+            Controller::Ai(o) => Prepared::Ai(o.agent()),
+        }
+    }
+}
+
+/// A run's scores, or the time (s) at which it diverged.
+type Outcome = Result<Scored, f64>;
+
+fn diverged(t: &Trajectory) -> Result<(), f64> {
+    t.divergence.as_ref().map_or(Ok(()), |d| Err(d.time))
+}
+
+impl Prepared {
+    fn score(&self, w: &NoiseSignal, z: &NoiseSignal) -> Outcome {
+        match self {
+            Prepared::Pid(p) => {
+                let t = simulate(&mut p.clone(), w, z);
+                diverged(&t)?;
+                Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING, None), prediction: None })
+            }
+            Prepared::Lqg(l) => {
+                let mut agent = l.clone();
+                let t = simulate(&mut agent, w, z);
+                diverged(&t)?;
+                let filtered: Vec<f64> = t.belief.column(0).collect();
+                let u: Vec<f64> = t.action.column(0).collect();
+                // x̂⁻_k = (1 + ha) x̂_{k−1} + hb u_{k−1}, the agent's own prediction step.
+                let mut predicted = vec![0.0; filtered.len()];
+                for k in 1..predicted.len() {
+                    predicted[k] = MODEL.state_gain() * filtered[k - 1] + MODEL.input_gain() * u[k - 1];
+                }
+                debug_assert!((predicted[predicted.len() - 1] - agent.prediction()).abs() < 1e-12);
+                Ok(Scored {
+                    metrics: run_metrics(&t, SET_POINT, SETTLING, Some(&filtered)),
+                    prediction: Some(run_metrics(&t, SET_POINT, SETTLING, Some(&predicted))),
+                })
+            }
+            Prepared::Ai(a) => {
+                let t = simulate(&mut a.clone(), w, z);
+                diverged(&t)?;
+                let belief: Vec<f64> = t.belief.column(0).collect();
+                Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING, Some(&belief)), prediction: None })
+            }
+        }
+    }
+}
+
+/// Mean settled RMSE of x over the tuning seeds; infinite if any run
+/// diverges or, with a `peak_limit`, if any run's |u| exceeds it.
+fn tuning_cost(controller: &Controller, noise: &Noise, peak_limit: Option<f64>) -> f64 {
+    let prepared = controller.prepare();
+    let mut sum = 0.0;
+    for (w, z) in &noise.tuning {
+        match prepared.score(w, z) {
+            Ok(s) if s.metrics.peak.full <= peak_limit.unwrap_or(f64::INFINITY) => sum += s.metrics.tracking.settled,
+            _ => return f64::INFINITY,
+        }
+    }
+    sum / noise.tuning.len() as f64
+}
+
+/// The factors of the coordinate search, coarse to fine.
+fn factors() -> Vec<Rational> {
+    ["2", "3/2", "5/4", "9/8"].iter().map(|f| q(f)).collect()
+}
+
+/// Coordinate search in log space: each non-zero parameter in turn is
+/// multiplied and divided by the current factor, and a move that lowers
+/// the cost and stays within the parameter's bounds is kept at once. When
+/// a sweep over all parameters improves nothing, the next finer factor is
+/// used; the search ends after the finest. Parameters that are zero stay
+/// zero.
+fn refine(
+    start: (Vec<Rational>, f64),
+    bounds: &[(Rational, Rational)],
+    mut cost: impl FnMut(&[Rational]) -> f64,
+) -> (Vec<Rational>, f64) {
+    let mut memo: HashMap<Vec<Rational>, f64> = HashMap::new();
+    let (mut best, mut best_cost) = start;
+    memo.insert(best.clone(), best_cost);
+    for factor in factors() {
+        loop {
+            let mut improved = false;
+            for i in 0..best.len() {
+                if best[i].is_zero() {
+                    continue;
+                }
+                for up in [true, false] {
+                    let mut candidate = best.clone();
+                    candidate[i] = if up { &candidate[i] * &factor } else { &candidate[i] / &factor };
+                    if candidate[i] < bounds[i].0 || candidate[i] > bounds[i].1 {
+                        continue;
+                    }
+                    let c = *memo.entry(candidate.clone()).or_insert_with(|| cost(&candidate));
+                    if c < best_cost {
+                        best = candidate;
+                        best_cost = c;
+                        improved = true;
+                        break;
+                    }
+                }
+            }
+            if !improved {
+                break;
+            }
+        }
+    }
+    (best, best_cost)
+}
+
+fn decimals(values: &[&str]) -> Vec<Rational> {
+    values.iter().map(|v| q(v)).collect()
+}
+
+fn bounds(pairs: &[(&str, &str)]) -> Vec<(Rational, Rational)> {
+    pairs.iter().map(|(lo, hi)| (q(lo), q(hi))).collect()
+}
+
+/// PID: a grid over (Kp, Ki, Kd, T_f), then [`refine`] from its best point
+/// with T_f kept between one sample and 1 s.
+fn tune_pid(noise: &Noise, log: &mut String) -> PidGains {
+    let gains = |p: &[Rational]| PidGains {
+        proportional: to_f64(&p[0]),
+        integral: to_f64(&p[1]),
+        derivative: to_f64(&p[2]),
+        filter_time: to_f64(&p[3]),
+    };
+    let cost = |p: &[Rational]| tuning_cost(&Controller::Pid(gains(p)), noise, None);
+    let mut best = (Vec::new(), f64::INFINITY);
+    let mut evaluated = 0;
+    for kp in decimals(&["0", "0.5", "1", "2", "4", "8", "16", "32"]) {
+        for ki in decimals(&["0.5", "1", "2", "4", "8", "16", "32", "64"]) {
+            for kd in decimals(&["0", "0.01", "0.03", "0.1"]) {
+                for tf in decimals(&["0.005", "0.02", "0.1"]) {
+                    if kd.is_zero() && tf != q("0.02") {
+                        continue; // T_f does nothing without a derivative term
+                    }
+                    let p = vec![kp.clone(), ki.clone(), kd.clone(), tf];
+                    let c = cost(&p);
+                    evaluated += 1;
+                    if c < best.1 {
+                        best = (p, c);
+                    }
+                }
+            }
+        }
+    }
+    let _ = writeln!(log, "PID grid: {evaluated} points, best {:?} cost {:.5}", gains(&best.0), best.1);
+    let limits = bounds(&[("0", "1000"), ("0", "1000"), ("0", "10"), ("0.001", "1")]);
+    let (p, c) = refine(best, &limits, cost);
+    let _ = writeln!(log, "PID refined: {:?} cost {:.5}", gains(&p), c);
+    gains(&p)
+}
+
+/// LQG: a grid over the LQR weights (input weight 1), then [`refine`]; with
+/// `tune_kalman` also over the factor on the Kalman process variance; with
+/// a `peak_limit`, only designs whose |u| stays within it on every tuning
+/// seed count.
+fn tune_lqg(noise: &Noise, tune_kalman: bool, peak_limit: Option<f64>, log: &mut String) -> (LqrWeights, f64) {
+    let white = WhiteNoiseModel::from_sigma(SIGMA, SIGMA);
+    let design = |p: &[Rational]| {
+        let weights = LqrWeights { state: to_f64(&p[0]), integral: to_f64(&p[1]), input: 1.0 };
+        let factor = p.get(2).map_or(1.0, to_f64);
+        (weights, factor)
+    };
+    let controller = |p: &[Rational]| {
+        let (weights, factor) = design(p);
+        Controller::Lqg(weights, WhiteNoiseModel { process_variance: white.process_variance * factor, ..white })
+    };
+    let cost = |p: &[Rational]| tuning_cost(&controller(p), noise, peak_limit);
+    let decades = |from: i32, to: i32| (from..=to).map(|e| q(&format!("1e{e}"))).collect::<Vec<_>>();
+    let kalman_factors = if tune_kalman { decades(-4, 8) } else { vec![q("1")] };
+    let mut best = (Vec::new(), f64::INFINITY);
+    let mut evaluated = 0;
+    for qx in decades(-2, 6) {
+        for qi in decades(-2, 8) {
+            for f in &kalman_factors {
+                let mut p = vec![qx.clone(), qi.clone()];
+                if tune_kalman {
+                    p.push(f.clone());
+                }
+                let c = cost(&p);
+                evaluated += 1;
+                if c < best.1 {
+                    best = (p, c);
+                }
+            }
+        }
+    }
+    let name = match (tune_kalman, peak_limit) {
+        (true, _) => "LQG (Kalman Q tuned)".to_string(),
+        (false, Some(limit)) => format!("LQG (peak abs(u) ≤ {limit})"),
+        (false, None) => "LQG".to_string(),
+    };
+    let _ = writeln!(log, "{name} grid: {evaluated} points, best {:?} cost {:.5}", design(&best.0), best.1);
+    let limits = bounds(&[("1e-4", "1e10"), ("1e-4", "1e10"), ("1e-6", "1e10")]);
+    let (p, c) = refine(best, &limits, cost);
+    let _ = writeln!(log, "{name} refined: {:?} cost {:.5}", design(&p), c);
+    design(&p)
+}
+
+/// The embeddings searched at order p.
+fn embeddings(p: usize) -> Vec<Embedding> {
+    if p == 0 {
+        // Order 0 differentiates nothing: every embedding is the same agent.
+        return vec![Embedding::stencil(Stencil::Backward, 1)];
+    }
+    let mut out: Vec<Embedding> = [1, 5, 20, 50]
+        .iter()
+        .map(|&stride| Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride })
+        .collect();
+    out.extend([50, 100, 200, 400].iter().map(|&window| Embedding::LeastSquares { degree: p, window }));
+    out
+}
+
+/// Spectral radius below which a configuration counts as nearly stable
+/// when none is asymptotically stable: a mode with `|λ| = 1 + 10⁻⁵` grows
+/// by at most `e^{0.05}` (5 %) over a 5 s run of 5000 samples.
+const NEARLY_STABLE: f64 = 1.0 + 1e-5;
+
+/// The Active Inference agent at order p: a grid over embeddings and
+/// learning rates, pruned by the exact stability analysis, the survivors
+/// simulated on the tuning seeds; then [`refine`] on the two rates with
+/// the best embedding. The pruning keeps ρ < 1; only if no grid point has
+/// ρ < 1 does it keep ρ < [`NEARLY_STABLE`] instead. `None` if nothing
+/// passes.
+fn tune_ai(p: usize, noise: &Noise, log: &mut String) -> Option<AiOptions> {
+    let perception = decimals(&["0.02", "0.2", "1"]);
+    let action = decimals(&["0.001", "0.002", "0.005", "0.01", "0.02", "0.05", "0.1", "0.2", "0.5", "1", "2"]);
+    let mut grid = Vec::new();
+    for embedding in embeddings(p) {
+        for a_mu in &perception {
+            for a_u in &action {
+                let o = AiOptions { order: p, embedding, perception: a_mu.clone(), action: a_u.clone() };
+                let rho = o.spectral_radius();
+                grid.push((o, rho));
+            }
+        }
+    }
+    let strict = grid.iter().filter(|(_, rho)| *rho < 1.0).count();
+    let (limit, kind) = if strict > 0 { (1.0, "ρ < 1") } else { (NEARLY_STABLE, "ρ < 1 + 1e-5 (none has ρ < 1)") };
+    let least = grid.iter().map(|(_, rho)| *rho).fold(f64::INFINITY, f64::min);
+    let mut best: Option<(AiOptions, f64)> = None;
+    let (mut kept, mut survived) = (0, 0);
+    for (o, rho) in &grid {
+        if *rho >= limit {
+            continue;
+        }
+        kept += 1;
+        let c = tuning_cost(&Controller::Ai(o.clone()), noise, None);
+        if c.is_finite() {
+            survived += 1;
+        }
+        if c < best.as_ref().map_or(f64::INFINITY, |b| b.1) {
+            best = Some((o.clone(), c));
+        }
+    }
+    let _ = writeln!(
+        log,
+        "AI p = {p}: {} grid points, smallest ρ = {least:.7}, {kept} with {kind}, {survived} of them without divergence on the tuning seeds",
+        grid.len()
+    );
+    let (start, start_cost) = best?;
+    let _ = writeln!(log, "AI p = {p} grid best: {} cost {:.5}", start.describe(), start_cost);
+    let with_rates = |r: &[Rational]| AiOptions { perception: r[0].clone(), action: r[1].clone(), ..start.clone() };
+    let cost = |r: &[Rational]| {
+        let o = with_rates(r);
+        if o.spectral_radius() < limit {
+            tuning_cost(&Controller::Ai(o), noise, None)
+        } else {
+            f64::INFINITY
+        }
+    };
+    let limits = bounds(&[("1e-6", "1e6"), ("1e-6", "1e6")]);
+    let (rates, c) = refine((vec![start.perception.clone(), start.action.clone()], start_cost), &limits, cost);
+    let best = with_rates(&rates);
+    let _ = writeln!(log, "AI p = {p} refined: {} cost {:.5} (ρ = {:.7})", best.describe(), c, best.spectral_radius());
+    Some(best)
+}
+
+/// Mean and sample standard deviation.
+fn mean_std(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = if values.len() > 1 { values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) } else { 0.0 };
+    (mean, var.sqrt())
+}
+
+fn cell(values: &[f64], digits: usize) -> String {
+    let (m, s) = mean_std(values);
+    format!("{m:.digits$} ± {s:.digits$}")
+}
+
+/// A row of the table: its name, settings and per-seed outcomes (empty if
+/// there was nothing to run).
+struct Row {
+    name: String,
+    settings: String,
+    outcomes: Vec<Outcome>,
+}
+
+impl Row {
+    fn scored(&self) -> Vec<&Scored> {
+        self.outcomes.iter().filter_map(|o| o.as_ref().ok()).collect()
+    }
+
+    /// Settled RMSE of x per seed, `None` where the run diverged.
+    fn settled_tracking(&self) -> Vec<Option<f64>> {
+        self.outcomes.iter().map(|o| o.as_ref().ok().map(|s| s.metrics.tracking.settled)).collect()
+    }
+
+    /// The table's note on divergence, if any run diverged.
+    fn divergence_note(&self) -> Option<String> {
+        let times: Vec<f64> = self.outcomes.iter().filter_map(|o| o.as_ref().err().copied()).collect();
+        if times.is_empty() {
+            return None;
+        }
+        let (first, last) = times.iter().fold((f64::INFINITY, 0.0f64), |(a, b), &t| (a.min(t), b.max(t)));
+        Some(format!("diverged ({} of {} seeds, at t = {first:.3}–{last:.3} s)", times.len(), self.outcomes.len()))
+    }
+}
+
+fn evaluate(name: &str, settings: String, controller: &Controller, noise: &Noise) -> Row {
+    let prepared = controller.prepare();
+    let outcomes = noise.table.iter().map(|(w, z)| prepared.score(w, z)).collect();
+    Row { name: name.to_string(), settings, outcomes }
+}
+
+fn print_tables(rows: &[Row]) {
+    for (title, settled) in [("t ≥ 1 s", true), ("whole run, 0–5 s", false)] {
+        println!("\n### {title} (mean ± std over {} seeds)\n", TABLE_SEEDS.len());
+        println!("| controller | RMSE x − r | RMSE estimate − x | RMS u | total variation of u | peak abs(u) |");
+        println!("|---|---|---|---|---|---|");
+        for row in rows {
+            let ok = row.scored();
+            if row.outcomes.is_empty() {
+                println!("| {} | no stable configuration found | | | | |", row.name);
+                continue;
+            }
+            let note = row.divergence_note();
+            if ok.is_empty() {
+                println!("| {} | {} | | | | |", row.name, note.expect("all diverged"));
+                continue;
+            }
+            let pick = |w: &Windowed| if settled { w.settled } else { w.full };
+            let column = |f: &dyn Fn(&Scored) -> f64| ok.iter().map(|s| f(s)).collect::<Vec<f64>>();
+            let tracking = cell(&column(&|s| pick(&s.metrics.tracking)), 4);
+            let estimate = match ok[0].metrics.estimate {
+                None => "— (no estimate)".to_string(),
+                Some(_) => cell(&column(&|s| pick(&s.metrics.estimate.expect("an estimate"))), 4),
+            };
+            let effort = cell(&column(&|s| pick(&s.metrics.effort)), 3);
+            let variation = cell(&column(&|s| pick(&s.metrics.variation)), 2);
+            let peak = cell(&column(&|s| pick(&s.metrics.peak)), 2);
+            let note = note.map_or(String::new(), |n| format!(" ({n}; the rest:)"));
+            println!("| {}{note} | {tracking} | {estimate} | {effort} | {variation} | {peak} |", row.name);
+        }
+    }
+
+    println!("\n### Paired on the same seeds: settled RMSE x of the row minus that of the reference\n");
+    println!("Each cell: mean ± std of the per-seed difference, and on how many seeds the row is better.\n");
+    println!("| controller | − PID | − LQG (white-noise Kalman) | − LQG (peak ≤ {PEAK_LIMIT}) |");
+    println!("|---|---|---|---|");
+    let reference = |name: &str| rows.iter().find(|r| r.name == name).expect("a reference row").settled_tracking();
+    let references = [reference(PID_ROW), reference(LQG_ROW), reference(LQG_LIMITED_ROW)];
+    for row in rows {
+        let mine = row.settled_tracking();
+        if mine.is_empty() || mine.iter().any(Option::is_none) {
+            continue;
+        }
+        let paired = |other: &[Option<f64>]| {
+            let d: Vec<f64> = mine.iter().zip(other).map(|(a, b)| a.expect("scored") - b.expect("scored")).collect();
+            let better = d.iter().filter(|v| **v < 0.0).count();
+            format!("{} ({better} of {} better)", cell(&d, 4), d.len())
+        };
+        let cells: Vec<String> = references.iter().map(|r| paired(r)).collect();
+        println!("| {} | {} |", row.name, cells.join(" | "));
+    }
+
+    println!("\n### Kalman estimate: filtered x̂_k (uses y_k) vs predicted x̂⁻_k (uses y up to k − 1, as μ does)\n");
+    println!("| controller | RMSE x̂ − x, t ≥ 1 s | RMSE x̂⁻ − x, t ≥ 1 s | RMSE x̂ − x, 0–5 s | RMSE x̂⁻ − x, 0–5 s |");
+    println!("|---|---|---|---|---|");
+    for row in rows {
+        let ok = row.scored();
+        if ok.is_empty() || ok[0].prediction.is_none() {
+            continue;
+        }
+        let column = |f: &dyn Fn(&Scored) -> f64| cell(&ok.iter().map(|s| f(s)).collect::<Vec<f64>>(), 4);
+        let est = |s: &RunMetrics| s.estimate.expect("an estimate");
+        println!(
+            "| {} | {} | {} | {} | {} |",
+            row.name,
+            column(&|s| est(&s.metrics).settled),
+            column(&|s| est(&s.prediction.expect("LQG")).settled),
+            column(&|s| est(&s.metrics).full),
+            column(&|s| est(&s.prediction.expect("LQG")).full),
+        );
+    }
+
+    println!("\n### Settings\n");
+    for row in rows {
+        println!("- {}: {}", row.name, row.settings);
+    }
+}
+
+/// Repeats every search on the tuning seeds, logging as it goes.
+fn tune(noise: &Noise) -> Tuned {
+    let mut log = String::new();
+    let flush = |log: &mut String| {
+        print!("{log}");
+        log.clear();
+    };
+    let pid = tune_pid(noise, &mut log);
+    flush(&mut log);
+    let lqg = tune_lqg(noise, false, None, &mut log).0;
+    let lqg_kalman = tune_lqg(noise, true, None, &mut log);
+    let lqg_limited = tune_lqg(noise, false, Some(PEAK_LIMIT), &mut log).0;
+    flush(&mut log);
+    let mut ai = Vec::new();
+    for p in 0..=8 {
+        ai.push(tune_ai(p, noise, &mut log));
+        flush(&mut log);
+    }
+    Tuned { pid, lqg, lqg_kalman, lqg_limited, ai }
+}
+
+fn lqg_settings(weights: LqrWeights, noise_model: WhiteNoiseModel, kalman: &str) -> String {
+    let probe = Lqg::new(MODEL, weights, noise_model, SET_POINT).expect("a stabilisable design");
+    format!(
+        "{weights:?}, {kalman} (K = {:.4e}, [L_x, L_ξ] = [{:.4}, {:.4}])",
+        probe.kalman_gain(),
+        probe.feedback_gain()[0],
+        probe.feedback_gain()[1]
+    )
+}
+
+fn main() {
+    let noise = Noise::new();
+    let settings = if std::env::args().any(|a| a == "--tune") {
+        let found = tune(&noise);
+        if found == recorded() {
+            println!("\nThe searches reproduce the recorded settings.");
+        } else {
+            println!("\nThe searches do NOT reproduce the recorded settings; update `recorded()` from the log above.");
+        }
+        found
+    } else {
+        recorded()
+    };
+
+    let white = WhiteNoiseModel::from_sigma(SIGMA, SIGMA);
+    let white_text = "Kalman for white noise of variance σ² = 0.0025";
+    let mut rows = Vec::new();
+    let pid = settings.pid;
+    rows.push(evaluate(PID_ROW, format!("{pid:?}, no saturation"), &Controller::Pid(pid), &noise));
+    let lqg = settings.lqg;
+    rows.push(evaluate(LQG_ROW, lqg_settings(lqg, white, white_text), &Controller::Lqg(lqg, white), &noise));
+    let (weights, factor) = settings.lqg_kalman;
+    let tuned_noise = WhiteNoiseModel { process_variance: white.process_variance * factor, ..white };
+    rows.push(evaluate(
+        "LQG (Kalman Q tuned)",
+        lqg_settings(weights, tuned_noise, &format!("Kalman process variance {factor} σ²")),
+        &Controller::Lqg(weights, tuned_noise),
+        &noise,
+    ));
+    let limited = settings.lqg_limited;
+    rows.push(evaluate(
+        LQG_LIMITED_ROW,
+        lqg_settings(limited, white, white_text),
+        &Controller::Lqg(limited, white),
+        &noise,
+    ));
+    for p in 0..=8 {
+        let o = AiOptions::table_5_1(p);
+        let text = format!("{} (table 5.1), ρ = {:.7}", o.describe(), o.spectral_radius());
+        rows.push(evaluate(&format!("AI p = {p}, table 5.1"), text, &Controller::Ai(o), &noise));
+    }
+    for (p, best) in settings.ai.iter().enumerate() {
+        match best {
+            Some(o) => {
+                let rho = o.spectral_radius();
+                let (name, stability) = if rho < 1.0 {
+                    (format!("AI p = {p}, best"), "asymptotically stable".to_string())
+                } else {
+                    (
+                        format!("AI p = {p}, least unstable"),
+                        format!(
+                            "NOT asymptotically stable: |λ| − 1 = {:.2e}, e-folding {:.0} s",
+                            rho - 1.0,
+                            H / rho.ln()
+                        ),
+                    )
+                };
+                let text = format!("{}, ρ = {rho:.7}, {stability}", o.describe());
+                rows.push(evaluate(&name, text, &Controller::Ai(o.clone()), &noise));
+            }
+            None => rows.push(Row {
+                name: format!("AI p = {p}, best"),
+                settings: "no searched configuration is stable".into(),
+                outcomes: Vec::new(),
+            }),
+        }
+    }
+    print_tables(&rows);
+}
