@@ -6,11 +6,9 @@
 
 use std::hint::black_box;
 
-use activeinf::runtime::agent::{Agent, LearningRates};
+use activeinf::runtime::agent::Agent;
 use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
-use activeinf::runtime::exact::stencil::{Embedding, Stencil};
-use activeinf::runtime::exact::{parse_rational, Matrix, Rational};
+use activeinf::runtime::exact::{parse_rational, Rational};
 use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
 use activeinf::runtime::plant::LtiPlant;
 use activeinf::runtime::simulation::{run, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
@@ -35,22 +33,7 @@ fn q(text: &str) -> Rational {
 }
 
 fn config() -> AgentConfig {
-    let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
-    let noise = NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
-    AgentConfig {
-        model: AgentModel {
-            a: one("-1"),
-            b: one("1"),
-            c: one("1"),
-            d: None,
-            order: 3,
-            process: noise.clone(),
-            observation: noise,
-        },
-        embedding: Embedding::stencil(Stencil::Backward, 1),
-        sample_time: q("0.001"),
-        rates: LearningRates { perception: 0.2, action: 0.1 },
-    }
+    AgentConfig::table_5_1(3)
 }
 
 fn noise(seed: u64) -> NoiseSignal {

@@ -23,9 +23,8 @@ use activeinf::runtime::baselines::{
     run_metrics, EulerModel, Lqg, LqrWeights, Pid, PidGains, RunMetrics, WhiteNoiseModel, Windowed,
 };
 use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
 use activeinf::runtime::exact::stencil::{Embedding, Stencil};
-use activeinf::runtime::exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
+use activeinf::runtime::exact::{format_rational, parse_rational, to_f64, Rational};
 use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
 use activeinf::runtime::plant::LtiPlant;
 use activeinf::runtime::simulation::{run, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
@@ -139,21 +138,10 @@ impl AiOptions {
     }
 
     fn config(&self) -> AgentConfig {
-        let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
-        let noise = NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
         AgentConfig {
-            model: AgentModel {
-                a: one("-1"),
-                b: one("1"),
-                c: one("1"),
-                d: None,
-                order: self.order,
-                process: noise.clone(),
-                observation: noise,
-            },
             embedding: self.embedding,
-            sample_time: q(SAMPLE_TIME),
             rates: LearningRates { perception: to_f64(&self.perception), action: to_f64(&self.action) },
+            ..AgentConfig::table_5_1(self.order)
         }
     }
 

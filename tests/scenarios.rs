@@ -1,11 +1,9 @@
 //! The thesis's qualitative results (§5.4), with the macro-generated agent
 //! and with the run-time agent, which must agree.
 
-use activeinf::runtime::agent::{Agent, LearningRates};
+use activeinf::runtime::agent::Agent;
 use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
-use activeinf::runtime::exact::stencil::{Embedding, Stencil};
-use activeinf::runtime::exact::{parse_rational, Matrix, Rational};
+use activeinf::runtime::exact::{parse_rational, Rational};
 use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
 use activeinf::runtime::plant::LtiPlant;
 use activeinf::runtime::simulation::{run, summarise, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
@@ -31,22 +29,7 @@ fn q(text: &str) -> Rational {
 }
 
 fn config(order: usize) -> AgentConfig {
-    let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
-    let noise = NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
-    AgentConfig {
-        model: AgentModel {
-            a: one("-1"),
-            b: one("1"),
-            c: one("1"),
-            d: None,
-            order,
-            process: noise.clone(),
-            observation: noise,
-        },
-        embedding: Embedding::stencil(Stencil::Backward, 1),
-        sample_time: q("0.001"),
-        rates: LearningRates { perception: 0.2, action: 0.1 },
-    }
+    AgentConfig::table_5_1(order)
 }
 
 fn noise(seed: u64) -> NoiseSignal {

@@ -4,9 +4,7 @@
 
 use activeinf::runtime::agent::LearningRates;
 use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf::runtime::exact::folding::{AgentModel, NoiseModel};
-use activeinf::runtime::exact::stencil::{Embedding, Stencil};
-use activeinf::runtime::exact::{parse_rational, to_f64, Matrix, Rational};
+use activeinf::runtime::exact::{parse_rational, to_f64, Rational};
 use activeinf::runtime::noise::NoiseSignal;
 use activeinf::runtime::plant::LtiPlant;
 use activeinf::runtime::simulation::{run, RunSettings, Scenario};
@@ -17,21 +15,9 @@ fn q(text: &str) -> Rational {
 }
 
 fn config(p: usize, perception: &Rational, action: &Rational) -> AgentConfig {
-    let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
-    let noise = NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
     AgentConfig {
-        model: AgentModel {
-            a: one("-1"),
-            b: one("1"),
-            c: one("1"),
-            d: None,
-            order: p,
-            process: noise.clone(),
-            observation: noise,
-        },
-        embedding: Embedding::stencil(Stencil::Backward, 1),
-        sample_time: q("0.001"),
         rates: LearningRates { perception: to_f64(perception), action: to_f64(action) },
+        ..AgentConfig::table_5_1(p)
     }
 }
 

@@ -811,30 +811,7 @@ fn suggest(table: &str, word: &str, known: &[&str]) -> Option<String> {
     }
 }
 
-/// The known word closest to `word` (case-insensitive edit distance), if
-/// close; also for the names of other commands' options.
-pub(crate) fn closest<'a>(word: &str, known: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    let lower = word.to_lowercase();
-    let best = known.map(|k| (edit_distance(&lower, &k.to_lowercase()), k)).min();
-    match best {
-        Some((distance, k)) if distance <= 1.max(k.len() / 3) => Some(k),
-        _ => None,
-    }
-}
-
-fn edit_distance(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut previous: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut current = vec![i + 1];
-        for (j, cb) in b.iter().enumerate() {
-            let substitute = previous[j] + usize::from(ca != *cb);
-            current.push(substitute.min(previous[j + 1] + 1).min(current[j] + 1));
-        }
-        previous = current;
-    }
-    previous[b.len()]
-}
+pub(crate) use activeinf_codegen::validate::closest;
 
 type Entry<'d, 'i> = (&'d Spanned<std::borrow::Cow<'i, str>>, &'d Spanned<DeValue<'i>>);
 

@@ -33,6 +33,31 @@ pub struct AgentConfig {
     pub rates: LearningRates,
 }
 
+impl AgentConfig {
+    /// The agent of thesis table 5.1 at embedding order `order`: the damped
+    /// point mass A = −1, B = C = 1, σ = 0.05 and s = 0.1 for both noises,
+    /// backward differences of accuracy 1, h = 1 ms, α_μ = 0.2, α_u = 0.1.
+    pub fn table_5_1(order: usize) -> AgentConfig {
+        let q = |text: &str| crate::exact::parse_rational(text).expect("a literal number");
+        let scalar = |text: &str| Matrix::from_rows(vec![vec![q(text)]]);
+        let noise = crate::exact::folding::NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
+        AgentConfig {
+            model: AgentModel {
+                a: scalar("-1"),
+                b: scalar("1"),
+                c: scalar("1"),
+                d: None,
+                order,
+                process: noise.clone(),
+                observation: noise,
+            },
+            embedding: Embedding::stencil(crate::exact::stencil::Stencil::Backward, 1),
+            sample_time: q("0.001"),
+            rates: LearningRates { perception: 0.2, action: 0.1 },
+        }
+    }
+}
+
 /// Why an [`AgentConfig`] cannot make an agent.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ConfigError(pub String);

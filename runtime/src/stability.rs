@@ -298,32 +298,15 @@ pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) ->
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::agent::LearningRates;
-    use crate::exact::folding::{AgentModel, NoiseModel};
+
     use crate::exact::parse_rational;
-    use crate::exact::stencil::{Embedding, Stencil};
 
     fn q(s: &str) -> Rational {
         parse_rational(s).unwrap()
     }
 
     fn table_5_1(p: usize) -> AgentConfig {
-        let one = |v: &str| Matrix::from_rows(std::vec![std::vec![q(v)]]);
-        let noise = NoiseModel { sigma: std::vec![q("0.05")], smoothness: q("0.1") };
-        AgentConfig {
-            model: AgentModel {
-                a: one("-1"),
-                b: one("1"),
-                c: one("1"),
-                d: None,
-                order: p,
-                process: noise.clone(),
-                observation: noise,
-            },
-            embedding: Embedding::stencil(Stencil::Backward, 1),
-            sample_time: q("0.001"),
-            rates: LearningRates { perception: 0.2, action: 0.1 },
-        }
+        AgentConfig::table_5_1(p)
     }
 
     #[test]

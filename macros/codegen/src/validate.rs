@@ -232,7 +232,7 @@ fn embedding(top: &Block, order: Option<usize>, errors: &mut Errors) -> Option<E
             match ident.to_string().parse::<Stencil>() {
                 Ok(s) if ident != "b" && ident != "c" && ident != "f" => Some(Some(s)),
                 _ => {
-                    let hint = closest(&ident.to_string(), &STENCILS)
+                    let hint = closest(&ident.to_string(), STENCILS)
                         .map_or(String::new(), |k| format!("; did you mean `{k}`?"));
                     errors.push(
                     ident.span(),
@@ -321,7 +321,7 @@ impl<'a> Block<'a> {
         for field in fields {
             let key = field.key.to_string();
             if !known.contains(&key.as_str()) {
-                match closest(&key, known) {
+                match closest(&key, known.iter().copied()) {
                     Some(k) => {
                         errors.push(field.key.span(), format!("unknown key `{key}` in {level}; did you mean `{k}`?"));
                         suggested.push(k);
@@ -609,9 +609,12 @@ fn quoted(keys: &[&str]) -> String {
     keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")
 }
 
-/// The known word closest to `word`, if it is close.
-fn closest(word: &str, known: &[&'static str]) -> Option<&'static str> {
-    let best = known.iter().map(|k| (edit_distance(&word.to_lowercase(), &k.to_lowercase()), *k)).min();
+/// The known word closest to `word` (case-insensitive edit distance), if it
+/// is close: at most a third of its length away. Also used for the command
+/// line's configuration keys and options.
+pub fn closest<'a>(word: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let lower = word.to_lowercase();
+    let best = known.into_iter().map(|k| (edit_distance(&lower, &k.to_lowercase()), k)).min();
     match best {
         Some((distance, k)) if distance <= 1.max(k.len() / 3) => Some(k),
         _ => None,
@@ -638,9 +641,9 @@ mod tests {
 
     #[test]
     fn suggestions_are_close_words_only() {
-        assert_eq!(closest("embeding_order", TOP_KEYS), Some("embedding_order"));
-        assert_eq!(closest("sigmas", NOISE_KEYS), Some("sigma"));
-        assert_eq!(closest("zzz", TOP_KEYS), None);
+        assert_eq!(closest("embeding_order", TOP_KEYS.iter().copied()), Some("embedding_order"));
+        assert_eq!(closest("sigmas", NOISE_KEYS.iter().copied()), Some("sigma"));
+        assert_eq!(closest("zzz", TOP_KEYS.iter().copied()), None);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
     }
 }
