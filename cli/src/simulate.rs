@@ -56,15 +56,9 @@ pub struct SimulateArgs {
     /// sigma smoothness seed|file, …). Without it: table 5.1.
     #[arg(value_name = "CONFIG.toml")]
     pub config: Option<PathBuf>,
-    /// Embedding order p (overrides `embedding_order`).
-    #[arg(long, value_name = "P")]
-    pub embedding_order: Option<usize>,
-    /// Perception learning rate α_μ, exact (overrides `learning_rate.perception`).
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
-    pub perception_rate: Option<String>,
-    /// Action learning rate α_u, exact (overrides `learning_rate.action`).
-    #[arg(long, value_name = "A", allow_hyphen_values = true)]
-    pub action_rate: Option<String>,
+    /// The agent's flags (embedding order, learning rates, stride, least squares).
+    #[command(flatten)]
+    pub agent: crate::stability::AgentFlags,
     /// Process noise w from a CSV file, one column per state (instead of generated noise).
     #[arg(long, value_name = "FILE.csv")]
     pub process_noise: Option<PathBuf>,
@@ -165,27 +159,11 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Re
 
 /// The configuration file (or table 5.1) with the flags applied.
 fn load(args: &SimulateArgs) -> Result<Config, Failure> {
-    let mut config = match &args.config {
-        Some(path) => {
-            let name = path.display().to_string();
-            let text = fs::read_to_string(path).map_err(|e| usage(format!("{name}: cannot read the file: {e}")))?;
-            let dir = path.parent().unwrap_or(Path::new(""));
-            Config::from_toml(&text, &name, dir)?
-        }
-        None => Config::table_5_1(),
-    };
-    if let Some(p) = args.embedding_order {
-        config.embedding_order = Setting { value: p, origin: Origin::Flag("--embedding-order") };
-    }
+    let mut config = Config::load(args.config.as_deref())?;
+    args.agent.apply(&mut config)?;
     let exact = |flag: &'static str, text: &str| -> Result<Setting<Rational>, Failure> {
         Ok(Setting { value: parse::number(flag, text)?, origin: Origin::Flag(flag) })
     };
-    if let Some(text) = &args.perception_rate {
-        config.perception_rate = exact("--perception-rate", text)?;
-    }
-    if let Some(text) = &args.action_rate {
-        config.action_rate = exact("--action-rate", text)?;
-    }
     if let Some(text) = &args.settling_time {
         config.settling_time = exact("--settling-time", text)?;
     }
