@@ -52,7 +52,7 @@ use crate::plot::{find_font, Dash, Figure, LineStyle, Panel, Series as PlotSerie
 /// Options of `activeinf simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// Configuration file (TOML; keys as listing B.8: scenario, [plant] A B C D, set_point, [process_noise]
+    /// Configuration file (TOML; keys as listing B.8: scenario, `[plant]` A B C D, set_point, `[process_noise]`
     /// sigma smoothness seed|file, …). Without it: table 5.1.
     #[arg(value_name = "CONFIG.toml")]
     pub config: Option<PathBuf>,
@@ -596,7 +596,7 @@ fn write_human(
 const MAX_POINTS: usize = 4000;
 
 /// The points `(t_k, v_k)`, thinned to at most about [`MAX_POINTS`] with
-/// [`plot::thin`], which keeps each run's smallest and largest value so that
+/// [`crate::plot::thin`], which keeps each run's smallest and largest value so that
 /// peaks (such as the start-up peaks of §5.4) survive.
 fn curve(times: &[f64], values: impl Iterator<Item = f64>) -> Vec<(f64, f64)> {
     let points: Vec<(f64, f64)> = times.iter().copied().zip(values).collect();
