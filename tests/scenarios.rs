@@ -86,7 +86,57 @@ fn orders_above_three_diverge_on_line() {
 fn runtime_agent_matches_generated_agent() {
     let generated = simulate(&mut Table51::new([2.0]), (4, 6));
     let mut runtime = RuntimeAgent::new(&config(3), &[2.0]).unwrap();
-    let dynamic = simulate(&mut runtime, (4, 6));
+    assert_same_trajectories(&generated, &simulate(&mut runtime, (4, 6)));
+}
+
+activeinf::activeinf! {
+    /// p = 5 with a strided stencil and a tuned observation precision.
+    Strided {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 5,
+        stride: 40,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.01 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+
+activeinf::activeinf! {
+    /// p = 3 with a least-squares embedding over 100 samples.
+    Smoothed {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 3,
+        stencil: least_squares,
+        window: 100,
+        degree: 4,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+
+/// The beyond-the-thesis options give the same agent from the macro and at
+/// run time (same bound as above, same reasoning).
+#[test]
+fn embedding_options_agree_between_macro_and_runtime() {
+    use activeinf::runtime::exact::stencil::{Embedding, Stencil};
+    let mut strided = AgentConfig::table_5_1(5);
+    strided.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 40 };
+    strided.model.observation.smoothness = q("0.01");
+    let generated = simulate(&mut Strided::new([2.0]), (4, 6));
+    assert!(generated.divergence.is_none());
+    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&strided, &[2.0]).unwrap(), (4, 6)));
+
+    let mut smoothed = AgentConfig::table_5_1(3);
+    smoothed.embedding = Embedding::LeastSquares { degree: 4, window: 100 };
+    let generated = simulate(&mut Smoothed::new([2.0]), (4, 6));
+    assert!(generated.divergence.is_none());
+    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&smoothed, &[2.0]).unwrap(), (4, 6)));
+}
+
+fn assert_same_trajectories(generated: &Trajectory, dynamic: &Trajectory) {
     let scale = |s: &activeinf::runtime::simulation::Series| {
         (0..s.len()).flat_map(|k| s.row(k).iter().copied()).fold(0.0f64, |m, v| m.max(v.abs()))
     };
