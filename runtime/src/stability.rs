@@ -91,9 +91,30 @@ impl core::fmt::Display for AnalysisError {
 
 impl std::error::Error for AnalysisError {}
 
+/// How the plant receives the generalised action between two samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActionDelivery {
+    /// `u = ũ⁽⁰⁾` held for the period, as in the thesis (§5.4): the higher
+    /// orders of ũ never reach the plant.
+    ZeroOrder,
+    /// The Taylor expansion `u(t+τ) = Σ_k ũ⁽ᵏ⁾ τ^k/k!` over the period, so the
+    /// forward-Euler plant receives its mean `Σ_k ũ⁽ᵏ⁾ h^k/(k+1)!`.
+    Taylor,
+}
+
 /// Builds the exact transition matrix for `config` with learning rates
-/// given exactly.
+/// given exactly, the plant holding `ũ⁽⁰⁾` over each period.
 pub fn transition(config: &AgentConfig, perception: &Rational, action: &Rational) -> Result<Transition, AnalysisError> {
+    transition_with_delivery(config, perception, action, ActionDelivery::ZeroOrder)
+}
+
+/// [`transition`] with the generalised action delivered as `delivery` says.
+pub fn transition_with_delivery(
+    config: &AgentConfig,
+    perception: &Rational,
+    action: &Rational,
+    delivery: ActionDelivery,
+) -> Result<Transition, AnalysisError> {
     let model = &config.model;
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
     let full = derive_order(model, &config.embedding, &config.sample_time, p)
@@ -126,6 +147,14 @@ pub fn transition(config: &AgentConfig, perception: &Rational, action: &Rational
     // x_{k+1} = (I + hA) x_k + h B u_k^(0)
     m.set_block(ix, ix, &Matrix::identity(n).add(&model.a.scale(h)));
     m.set_block(ix, iu, &model.b.scale(h));
+    if delivery == ActionDelivery::Taylor {
+        // h · mean of Σ_k u^(k) τ^k/k! over [0, h] = Σ_k u^(k) h^(k+1)/(k+1)!
+        let mut weight = h.clone();
+        for k in 1..=p {
+            weight = weight * h / Rational::from_integer(((k + 1) as i64).into());
+            m.set_block(ix, iu + k * l, &model.b.scale(&weight));
+        }
+    }
     // Window shift.
     for c in 0..past.saturating_sub(q) {
         m[(is + c, is + c + q)] = Rational::one();
@@ -354,6 +383,27 @@ mod tests {
         for p in [7, 8] {
             assert_eq!(perception_unstable_modes(&table_5_1(p), &q("0.2")).unwrap(), Some(2), "p = {p}");
         }
+    }
+
+    /// Delivering ũ's higher orders to the plant (thesis §5.4, "input
+    /// incompatibility") turns their marginal modes into loop modes: the
+    /// spectral radius of table 5.1 moves from 0.99924 (p = 2) and 0.99998
+    /// (p = 3) to 1 within f64 accuracy, and p = 4 stays as unstable.
+    #[test]
+    fn taylor_delivered_action_does_not_stabilise() {
+        let (a_mu, a_u) = (q("0.2"), q("0.1"));
+        for p in [2, 3] {
+            let held = analyse(&transition(&table_5_1(p), &a_mu, &a_u).unwrap()).unwrap();
+            let taylor =
+                analyse(&transition_with_delivery(&table_5_1(p), &a_mu, &a_u, ActionDelivery::Taylor).unwrap())
+                    .unwrap();
+            assert!(held.stable && held.marginal_unread == p, "p = {p}: {}", held.spectral_radius);
+            assert_eq!(taylor.marginal_unread, 0, "p = {p}: every order now reaches the plant");
+            assert!(taylor.spectral_radius > held.spectral_radius, "p = {p}: {}", taylor.spectral_radius);
+        }
+        let taylor =
+            analyse(&transition_with_delivery(&table_5_1(4), &a_mu, &a_u, ActionDelivery::Taylor).unwrap()).unwrap();
+        assert!(taylor.spectral_radius > 40.0, "{}", taylor.spectral_radius);
     }
 
     /// With learning rates zero the agent is inert: the plant's own pole
