@@ -6,14 +6,18 @@
 //! the square of the round-off estimate ε·Σ|w_j|·max(|y| + |t y'|)/h^d. Where
 //! the MSE is far above the first, rounding of the samples dominates.
 //!
-//! `cargo run --example finite_differences` (the `exact` feature of the
-//! runtime, which the study needs, comes with this crate's dev-dependencies).
+//! It also writes figures 4.1–4.5 (SVG, and PNG when a TrueType font is
+//! found) to the folder given as its argument, `out/finite_differences` by
+//! default.
+//!
+//! `cargo run --release --example finite_differences [DIR]`
 
 use activeinf::runtime::exact::parse_rational;
 use activeinf::runtime::exact::stencil::Stencil;
 use activeinf::runtime::fd_study::mse_table;
 
 fn main() {
+    let dir = std::env::args().nth(1).unwrap_or_else(|| "out/finite_differences".into());
     let cases = [("4.2", "0.01", 1), ("4.3", "0.01", 2), ("4.4", "0.001", 1)];
     for (name, h, accuracy) in cases {
         let h_exact = parse_rational(h).expect("a decimal sampling time");
@@ -38,4 +42,17 @@ fn main() {
         }
         println!("  * round-off dominated\n");
     }
+    write_figures(std::path::Path::new(&dir));
+}
+
+fn write_figures(dir: &std::path::Path) {
+    std::fs::create_dir_all(dir).expect("the output folder can be created");
+    let font = activeinf_plot::find_font().ok();
+    for (stem, figure) in activeinf_plot::thesis::finite_difference_figures().expect("valid noise parameters") {
+        std::fs::write(dir.join(format!("{stem}.svg")), figure.to_svg().expect("the figure draws")).expect("writable");
+        if let Some(font) = font {
+            figure.write_png(&dir.join(format!("{stem}.png")), font).expect("the figure draws");
+        }
+    }
+    println!("figures 4.1–4.5 written to {}", dir.display());
 }

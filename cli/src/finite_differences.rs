@@ -13,14 +13,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use activeinf_runtime::exact::stencil::Stencil;
-use activeinf_runtime::exact::{parse_rational, to_f64, Rational};
-use activeinf_runtime::fd_study::{derivative_estimates, mse_table, DerivativeEstimates, MseTable};
-use activeinf_runtime::noise::ColouredNoise;
+use activeinf_runtime::exact::{parse_rational, to_f64};
+use activeinf_runtime::fd_study::{mse_table, MseTable};
 use clap::Args;
 use serde_json::Value;
 
 use crate::error::{usage, Failure};
-use crate::plot::{find_font, Dash, Figure, LineStyle, Panel, Series, BLACK_RGB, PALETTE};
+use crate::plot::find_font;
 
 /// Options of `activeinf finite-differences`.
 #[derive(Debug, Args)]
@@ -41,10 +40,6 @@ pub struct FiniteDifferencesArgs {
 const DURATION: f64 = 10.0;
 /// Highest derivative order (the thesis's p).
 const MAX_ORDER: usize = 6;
-/// Seed of the coloured noise of figures 4.3–4.5. One seed for all of them,
-/// so that the figures differ only in σ and s: the same white noise is
-/// filtered with a different kernel or scaled by a different σ.
-const NOISE_SEED: u64 = 2020;
 
 /// One of tables 4.2–4.4 with the values the thesis prints.
 struct Case {
@@ -317,106 +312,6 @@ fn wrap(text: &str, width: usize, indent: &str) -> String {
 
 // ---- Files ----------------------------------------------------------------
 
-/// One figure to draw: its file stem, the study behind it and how to scale it.
-struct FigureSpec {
-    stem: &'static str,
-    title: String,
-    accuracy: usize,
-    noise: Option<(f64, f64)>,
-    scaled: bool,
-}
-
-fn figure_specs() -> Vec<FigureSpec> {
-    let clean = |stem, title: &str, accuracy| FigureSpec {
-        stem,
-        title: title.to_string(),
-        accuracy,
-        noise: None,
-        scaled: false,
-    };
-    let noisy = |stem, label: &str, sigma: f64, s: f64, scaled| FigureSpec {
-        stem,
-        title: format!(
-            "Figure {label}: coloured noise σ = {sigma:e}, s = {s} s (seed {NOISE_SEED}), h = 0.01 s, o = 1{}",
-            if scaled { ", zoomed to the truth" } else { "" }
-        ),
-        accuracy: 1,
-        noise: Some((sigma, s)),
-        scaled,
-    };
-    vec![
-        clean(
-            "fig4_1_h1e-2_o1",
-            "Figure 4.1: derivatives of y(t) = sin t + 3 cos(t/10) + t³/100, h = 0.01 s, O(h) (o = 1)",
-            1,
-        ),
-        clean(
-            "fig4_2_h1e-2_o2",
-            "Figure 4.2: derivatives of y(t) = sin t + 3 cos(t/10) + t³/100, h = 0.01 s, O(h²) (o = 2)",
-            2,
-        ),
-        noisy("fig4_3a_sigma1e-3_s0.5_full", "4.3a", 1e-3, 0.5, false),
-        noisy("fig4_3b_sigma1e-3_s0.5_scaled", "4.3b", 1e-3, 0.5, true),
-        noisy("fig4_4a_sigma1e-3_s0.3", "4.4a", 1e-3, 0.3, false),
-        noisy("fig4_4b_sigma1e-3_s0.1", "4.4b", 1e-3, 0.1, false),
-        noisy("fig4_5a_sigma2e-3_s0.5", "4.5a", 2e-3, 0.5, false),
-        noisy("fig4_5b_sigma5e-3_s0.5", "4.5b", 5e-3, 0.5, false),
-    ]
-}
-
-/// `y⁽ᵈ⁾` with superscript digits.
-fn derivative_name(d: usize) -> String {
-    const DIGITS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
-    let digits: String = d.to_string().chars().map(|c| DIGITS[c.to_digit(10).unwrap_or(0) as usize]).collect();
-    format!("y⁽{digits}⁾(t)")
-}
-
-/// True derivatives solid black; backward dashed, forward dotted, central
-/// dash-dotted, as in the thesis, and each in its own colour.
-fn styles() -> [(String, LineStyle); 4] {
-    [
-        // Wider, and drawn first, so that it shows around estimates on top of it.
-        ("true derivative".to_string(), LineStyle { width: 3, ..LineStyle::solid(BLACK_RGB) }),
-        ("backward".to_string(), LineStyle::dashed(PALETTE[0], Dash::Dashed)),
-        ("forward".to_string(), LineStyle::dashed(PALETTE[1], Dash::Dotted)),
-        ("central".to_string(), LineStyle::dashed(PALETTE[2], Dash::DashDot)),
-    ]
-}
-
-fn derivative_figure(title: &str, study: &DerivativeEstimates, scaled: bool) -> Figure {
-    let [truth_style, rest @ ..] = styles();
-    let panels = (0..study.truth.len())
-        .map(|d| {
-            let mut series = vec![Series::from_samples(
-                truth_style.0.clone(),
-                truth_style.1,
-                &study.times,
-                study.truth[d].iter().map(|&v| Some(v)),
-            )];
-            for (column, (label, style)) in study.estimates.iter().zip(&rest) {
-                series.push(Series::from_samples(
-                    label.clone(),
-                    *style,
-                    &study.times,
-                    column.orders[d].iter().copied(),
-                ));
-            }
-            let mut panel = Panel::lines(derivative_name(d), series).x_label("t [s]");
-            if scaled {
-                // The true derivative's range with half its span again on
-                // either side: the noisy estimates are clipped.
-                let (lo, hi) = study.truth[d]
-                    .iter()
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-                let pad = (0.5 * (hi - lo)).max(1e-3 * hi.abs().max(lo.abs())).max(1e-12);
-                panel = panel.y_range(lo - pad, hi + pad);
-            }
-            panel
-        })
-        .collect();
-    Figure::new(title, 2, panels).with_legend(styles().to_vec())
-}
-
 /// A file staged under a temporary name in the output directory.
 struct Staged {
     temp: PathBuf,
@@ -471,16 +366,13 @@ fn stage_all(dir: &Path, json: &str, err: &mut impl Write, staged: &mut Vec<Stag
             None
         }
     };
-    for spec in figure_specs() {
-        let h: Rational = parse_rational("0.01").expect("a decimal");
-        let noise = spec.noise.map(|(sigma, s)| ColouredNoise { sigma: vec![sigma], smoothness: s, seed: NOISE_SEED });
-        let study = derivative_estimates(&h, spec.accuracy, DURATION, MAX_ORDER, noise.as_ref())
-            .map_err(|e| Failure::Failed(format!("cannot generate the noise of {}: {e}", spec.stem)))?;
-        let figure = derivative_figure(&spec.title, &study, spec.scaled);
-        let svg = figure.to_svg().map_err(|e| Failure::Failed(format!("cannot draw {}: {e}", spec.stem)))?;
-        stage_text(format!("{}.svg", spec.stem), &svg, staged)?;
+    let figures = activeinf_plot::thesis::finite_difference_figures()
+        .map_err(|e| Failure::Failed(format!("cannot generate the noise of the figures: {e}")))?;
+    for (stem, figure) in figures {
+        let svg = figure.to_svg().map_err(|e| Failure::Failed(format!("cannot draw {stem}: {e}")))?;
+        stage_text(format!("{stem}.svg"), &svg, staged)?;
         if let Some(font) = font {
-            let name = format!("{}.png", spec.stem);
+            let name = format!("{stem}.png");
             let temp = temp_path(dir, &name);
             staged.push(Staged { temp: temp.clone(), name });
             figure.write_png(&temp, font).map_err(|e| write_error(&temp, &e))?;
@@ -529,11 +421,5 @@ mod tests {
     fn notes_wrap_at_spaces() {
         assert_eq!(wrap("note: a bb ccc", 8, "  "), "note: a\n  bb ccc\n");
         assert_eq!(wrap("short", 80, "  "), "short\n");
-    }
-
-    #[test]
-    fn superscript_names() {
-        assert_eq!(derivative_name(0), "y⁽⁰⁾(t)");
-        assert_eq!(derivative_name(6), "y⁽⁶⁾(t)");
     }
 }
