@@ -56,8 +56,10 @@
 //!
 //! Caps: `embedding_order ≤ 12` (beyond it S⁻¹ grows like (2p−1)!!/(2s²)^p and
 //! the difference gains like 2^p/h^p, so an f64 agent has no accuracy left),
-//! `accuracy ≤ 8`, and at most 6 states, outputs and inputs (the unrolled
-//! update grows like (n(p+1))² multiply-adds).
+//! `accuracy ≤ 8`, at most 6 states, outputs and inputs, and at most 28
+//! generalised states n(p+1), outputs q(p+1) and inputs l(p+1) (the unrolled
+//! update grows like (n(p+1))² multiply-adds and its exact derivation like
+//! (n(p+1))³; larger models belong in the run-time agent).
 //!
 //! # The generated type
 //!
