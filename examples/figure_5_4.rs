@@ -20,22 +20,7 @@ use std::error::Error;
 use activeinf::runtime::simulation::Scenario;
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, Series as Curve, PALETTE};
 
-use thesis::{Noise, SEEDS, START_UP, TABLE_5_1_NOISE};
-
-activeinf::activeinf! {
-    /// Table 5.1: Δt = 1 ms, p = 3, o = 1, σ_{w,z} = 0.05 m/s,
-    /// s_{w,z} = 0.1 s, α_μ = 0.2, α_u = 0.1.
-    pub Table51 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        accuracy: 1,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
-}
+use thesis::{Noise, Table51, SEEDS, START_UP, TABLE_5_1_NOISE};
 
 activeinf::activeinf! {
     /// Table 5.1 with one more order, p = 4: the thesis's limit exceeded.

@@ -27,7 +27,7 @@ use activeinf::runtime::exact::stencil::Stencil;
 use activeinf::runtime::simulation::{Scenario, Series, Trajectory};
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, PALETTE};
 
-use thesis::{Metrics, START_UP, TABLE_5_1_NOISE};
+use thesis::{Metrics, Table51, START_UP, TABLE_5_1_NOISE};
 
 activeinf::activeinf! {
     /// Table 5.3: table 5.1 with p = 5 (Δt = 1 ms, o = 1,
@@ -35,20 +35,6 @@ activeinf::activeinf! {
     pub Table53 {
         plant: { A: [[-1]], B: [[1]], C: [[1]] },
         embedding_order: 5,
-        accuracy: 1,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
-}
-
-activeinf::activeinf! {
-    /// Table 5.1, the on-line reference of §5.4.
-    pub Table51 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
         accuracy: 1,
         stencil: backward,
         sample_time: 0.001,

@@ -15,6 +15,21 @@ use activeinf::runtime::simulation::{
 };
 use activeinf_plot::{find_font, thin, Dash, Figure, Font, LineStyle, Panel, Series as Curve, BLACK_RGB, PALETTE};
 
+activeinf::activeinf! {
+    /// Table 5.1: Δt = 1 ms, p = 3, o = 1, σ_{w,z} = 0.05 m/s,
+    /// s_{w,z} = 0.1 s, α_μ = 0.2, α_u = 0.1.
+    pub Table51 {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 3,
+        accuracy: 1,
+        stencil: backward,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+
 /// Δt of every table, as the agents' `sample_time` spells it.
 pub const SAMPLE_TIME: &str = "0.001";
 /// Listing B.9's `0:dt:T` with T = 5 s.
