@@ -1,20 +1,25 @@
 //! Latency of one full-order `step` of a generated agent against the same
-//! update written with nalgebra, dense `DMatrix` and stack `SMatrix`, in the
-//! folded form of eq. 5.4–5.5:
+//! update written with nalgebra, dense `DMatrix` and stack `SMatrix`, each in
+//! two forms of eq. 5.4–5.5 (ỹ = E w first, w the window of the last samples):
 //!
 //! ```text
-//! ỹ = E w                      (w: the window of the last samples)
-//! r = K μ̃ − b − H ỹ            (K = (D−Ã)ᵀΠ_w(D−Ã) + C̃ᵀΠ_zC̃, b = (D−Ã)ᵀΠ_w ξ̃, H = C̃ᵀΠ_z)
-//! g = G_z ỹ − G_zC μ̃           (G_z = G̃ᵀΠ_z, G_zC = G̃ᵀΠ_zC̃)
-//! μ̃ ← μ̃ + h (D μ̃ − α_μ r),  ũ ← ũ − h α_u g
+//! factored (what the generated code runs, and listing B.11's form):
+//!   ε_μ = (D̃−Ã) μ̃ − ξ̃,  ε_y = ỹ − C̃ μ̃
+//!   r = (D̃−Ã)ᵀ Π_w ε_μ − C̃ᵀ Π_z ε_y,  g = G̃ᵀ Π_z ε_y
+//! folded (fewer, denser products):
+//!   r = K μ̃ − b − H ỹ,  g = G_z ỹ − G_zC μ̃
+//!   (K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃, b = (D̃−Ã)ᵀΠ_w ξ̃, H = C̃ᵀΠ_z, G_z = G̃ᵀΠ_z, G_zC = G_z C̃)
+//! then μ̃ ← μ̃ + h (D̃ μ̃ − α_μ r),  ũ ← ũ − h α_u g
 //! ```
 //!
-//! All three use the generated constants, so they compute the same thing
-//! (checked before timing). The nalgebra versions allocate nothing per step
-//! (`gemv` into preallocated vectors, or stack matrices), so the comparison
-//! is of the arithmetic, not of the allocator. Agents are warmed up past the
-//! window fill, so every timed step is a full-order step; the outputs fed to
-//! them cycle through a precomputed table.
+//! Every version uses the generated constants (the folded products are
+//! formed from them in f64), so all compute the same thing, which is checked
+//! before timing. `gemv` versions write into preallocated vectors and stack
+//! matrices never allocate, so those comparisons are of the arithmetic, not
+//! of the allocator; the operator versions allocate every product, the way
+//! `DMatrix` code usually reads. Agents are warmed up past the window fill,
+//! so every timed step is a full-order step; the outputs fed to them cycle
+//! through a precomputed table.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -55,151 +60,184 @@ activeinf! {
     }
 }
 
-/// The folded matrices of one generated type, as plain rows.
-struct Folded {
-    n: usize,
-    q: usize,
-    l: usize,
-    h: f64,
-    alpha_mu: f64,
-    alpha_u: f64,
-    difference: Vec<Vec<f64>>,
-    belief_gain: Vec<Vec<f64>>,
-    output_gain: Vec<Vec<f64>>,
-    action_output_gain: Vec<Vec<f64>>,
-    action_belief_gain: Vec<Vec<f64>>,
-    /// `b = PRIOR_GAIN · MODEL_ERROR · μ̃_ref`.
-    prior_force: Vec<f64>,
-}
-
-fn rows<const C: usize>(m: &[[f64; C]]) -> Vec<Vec<f64>> {
-    m.iter().map(|r| r.to_vec()).collect()
-}
-
-fn mat_vec(m: &[Vec<f64>], x: &[f64]) -> Vec<f64> {
-    m.iter().map(|r| r.iter().zip(x).map(|(a, b)| a * b).sum()).collect()
-}
-
-macro_rules! folded {
-    ($t:ident, $set_point:expr) => {{
-        let mut reference = vec![0.0; $t::STATES * ($t::EMBEDDING_ORDER + 1)];
-        reference[..$t::STATES].copy_from_slice(&$set_point);
-        let prior = mat_vec(&rows(&$t::MODEL_ERROR), &reference);
-        let rates = $t::DEFAULT_LEARNING_RATES;
-        Folded {
-            n: $t::STATES,
-            q: $t::OUTPUTS,
-            l: $t::INPUTS,
-            h: $t::SAMPLE_TIME,
-            alpha_mu: rates.perception,
-            alpha_u: rates.action,
-            difference: rows(&$t::DIFFERENCE),
-            belief_gain: rows(&$t::BELIEF_GAIN),
-            output_gain: rows(&$t::OUTPUT_GAIN),
-            action_output_gain: rows(&$t::ACTION_OUTPUT_GAIN),
-            action_belief_gain: rows(&$t::ACTION_BELIEF_GAIN),
-            prior_force: mat_vec(&rows(&$t::PRIOR_GAIN), &prior),
-        }
-    }};
-}
-
-fn dmatrix(m: &[Vec<f64>]) -> DMatrix<f64> {
-    DMatrix::from_fn(m.len(), m[0].len(), |r, c| m[r][c])
-}
-
-/// The folded update with heap matrices and preallocated vectors.
-struct Dense {
+/// The constants of one generated type as dense matrices, and the folded
+/// products formed from them.
+#[derive(Clone)]
+struct Constants {
     n: usize,
     q: usize,
     l: usize,
     dt: f64,
     dt_alpha_mu: f64,
     dt_alpha_u: f64,
-    e: DMatrix<f64>,
-    k: DMatrix<f64>,
-    h: DMatrix<f64>,
-    gz: DMatrix<f64>,
-    gzc: DMatrix<f64>,
-    b: DVector<f64>,
+    difference: DMatrix<f64>,
+    model_error: DMatrix<f64>,
+    output: DMatrix<f64>,
+    process_precision: DMatrix<f64>,
+    observation_precision: DMatrix<f64>,
+    forward_model: DMatrix<f64>,
+    /// ξ̃ = (D̃−Ã) μ̃_ref.
+    prior: DVector<f64>,
+    belief_gain: DMatrix<f64>,
+    output_gain: DMatrix<f64>,
+    action_output_gain: DMatrix<f64>,
+    action_belief_gain: DMatrix<f64>,
+    /// b = (D̃−Ã)ᵀ Π_w ξ̃.
+    prior_force: DVector<f64>,
+}
+
+fn dmatrix<const R: usize, const C: usize>(m: &[[f64; C]; R]) -> DMatrix<f64> {
+    DMatrix::from_fn(R, C, |r, c| m[r][c])
+}
+
+macro_rules! constants {
+    ($t:ident, $set_point:expr) => {{
+        let mut reference = DVector::zeros($t::STATES * ($t::EMBEDDING_ORDER + 1));
+        reference.rows_mut(0, $t::STATES).copy_from_slice(&$set_point);
+        let rates = $t::DEFAULT_LEARNING_RATES;
+        let (me, c) = (dmatrix(&$t::MODEL_ERROR), dmatrix(&$t::OUTPUT_MATRIX));
+        let (pw, pz, g) =
+            (dmatrix(&$t::PROCESS_PRECISION), dmatrix(&$t::OBSERVATION_PRECISION), dmatrix(&$t::FORWARD_MODEL));
+        let prior = &me * &reference;
+        Constants {
+            n: $t::STATES,
+            q: $t::OUTPUTS,
+            l: $t::INPUTS,
+            dt: $t::SAMPLE_TIME,
+            dt_alpha_mu: $t::SAMPLE_TIME * rates.perception,
+            dt_alpha_u: $t::SAMPLE_TIME * rates.action,
+            difference: dmatrix(&$t::DIFFERENCE),
+            belief_gain: me.transpose() * &pw * &me + c.transpose() * &pz * &c,
+            output_gain: c.transpose() * &pz,
+            action_output_gain: g.transpose() * &pz,
+            action_belief_gain: g.transpose() * &pz * &c,
+            prior_force: me.transpose() * &pw * &prior,
+            model_error: me,
+            output: c,
+            process_precision: pw,
+            observation_precision: pz,
+            forward_model: g,
+            prior,
+        }
+    }};
+}
+
+/// Which form of the update a nalgebra version evaluates.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Form {
+    Folded,
+    Factored,
+}
+
+/// Heap matrices with preallocated vectors (`gemv`), or with operators.
+struct Dense {
+    form: Form,
+    k: Constants,
     window: DVector<f64>,
     mu: DVector<f64>,
     u: DVector<f64>,
     y: DVector<f64>,
+    eps_mu: DVector<f64>,
+    eps_y: DVector<f64>,
+    pi_eps_mu: DVector<f64>,
+    pi_eps_y: DVector<f64>,
     r: DVector<f64>,
     g: DVector<f64>,
 }
 
 impl Dense {
-    fn new(f: &Folded) -> Self {
-        let (np, qp, lp, qw) =
-            (f.belief_gain.len(), f.output_gain[0].len(), f.action_output_gain.len(), f.difference[0].len());
+    fn new(k: &Constants, form: Form) -> Self {
+        let (np, qp, lp, qw) = (k.model_error.nrows(), k.output.nrows(), k.forward_model.ncols(), k.difference.ncols());
         Dense {
-            n: f.n,
-            q: f.q,
-            l: f.l,
-            dt: f.h,
-            dt_alpha_mu: f.h * f.alpha_mu,
-            dt_alpha_u: f.h * f.alpha_u,
-            e: dmatrix(&f.difference),
-            k: dmatrix(&f.belief_gain),
-            h: dmatrix(&f.output_gain),
-            gz: dmatrix(&f.action_output_gain),
-            gzc: dmatrix(&f.action_belief_gain),
-            b: DVector::from_vec(f.prior_force.clone()),
+            form,
+            k: k.clone(),
             window: DVector::zeros(qw),
             mu: DVector::zeros(np),
             u: DVector::zeros(lp),
             y: DVector::zeros(qp),
+            eps_mu: DVector::zeros(np),
+            eps_y: DVector::zeros(qp),
+            pi_eps_mu: DVector::zeros(np),
+            pi_eps_y: DVector::zeros(qp),
             r: DVector::zeros(np),
             g: DVector::zeros(lp),
         }
     }
 
-    fn step(&mut self, sample: &[f64]) -> &[f64] {
-        let (n, q) = (self.n, self.q);
+    fn push(&mut self, sample: &[f64]) {
+        let q = self.k.q;
         let window = self.window.as_mut_slice();
         window.copy_within(q.., 0);
         let len = window.len();
         window[len - q..].copy_from_slice(sample);
-        self.y.gemv(1.0, &self.e, &self.window, 0.0);
-        self.r.copy_from(&self.b);
-        self.r.gemv(1.0, &self.k, &self.mu, -1.0);
-        self.r.gemv(-1.0, &self.h, &self.y, 1.0);
-        self.g.gemv(1.0, &self.gz, &self.y, 0.0);
-        self.g.gemv(-1.0, &self.gzc, &self.mu, 1.0);
-        let np = self.mu.len();
+    }
+
+    /// Forward Euler of μ̃ from the gradient in `self.r`.
+    fn euler(&mut self) {
+        let (n, np) = (self.k.n, self.mu.len());
         for i in 0..np {
             // μ[i + n] is read before it is overwritten (i increases).
             let drift = if i + n < np { self.mu[i + n] } else { 0.0 };
-            self.mu[i] += self.dt * drift - self.dt_alpha_mu * self.r[i];
+            self.mu[i] += self.k.dt * drift - self.k.dt_alpha_mu * self.r[i];
         }
-        self.u.axpy(-self.dt_alpha_u, &self.g, 1.0);
-        &self.u.as_slice()[..self.l]
+        self.u.axpy(-self.k.dt_alpha_u, &self.g, 1.0);
     }
-}
 
-impl Dense {
+    fn step(&mut self, sample: &[f64]) -> f64 {
+        self.push(sample);
+        let k = &self.k;
+        self.y.gemv(1.0, &k.difference, &self.window, 0.0);
+        match self.form {
+            Form::Folded => {
+                self.r.copy_from(&k.prior_force);
+                self.r.gemv(1.0, &k.belief_gain, &self.mu, -1.0);
+                self.r.gemv(-1.0, &k.output_gain, &self.y, 1.0);
+                self.g.gemv(1.0, &k.action_output_gain, &self.y, 0.0);
+                self.g.gemv(-1.0, &k.action_belief_gain, &self.mu, 1.0);
+            }
+            Form::Factored => {
+                self.eps_mu.copy_from(&k.prior);
+                self.eps_mu.gemv(1.0, &k.model_error, &self.mu, -1.0);
+                self.eps_y.copy_from(&self.y);
+                self.eps_y.gemv(-1.0, &k.output, &self.mu, 1.0);
+                self.pi_eps_mu.gemv(1.0, &k.process_precision, &self.eps_mu, 0.0);
+                self.pi_eps_y.gemv(1.0, &k.observation_precision, &self.eps_y, 0.0);
+                self.r.gemv_tr(1.0, &k.model_error, &self.pi_eps_mu, 0.0);
+                self.r.gemv_tr(-1.0, &k.output, &self.pi_eps_y, 1.0);
+                self.g.gemv_tr(1.0, &k.forward_model, &self.pi_eps_y, 0.0);
+            }
+        }
+        self.euler();
+        self.u[0]
+    }
+
     /// The same update written with nalgebra operators, the way it reads
     /// in the thesis: every product allocates its result.
     fn step_allocating(&mut self, sample: &[f64]) -> f64 {
-        let (n, q) = (self.n, self.q);
-        let window = self.window.as_mut_slice();
-        window.copy_within(q.., 0);
-        let len = window.len();
-        window[len - q..].copy_from_slice(sample);
-        let y = &self.e * &self.window;
-        let r = &self.k * &self.mu - &self.b - &self.h * &y;
-        let g = &self.gz * &y - &self.gzc * &self.mu;
-        let np = self.mu.len();
+        self.push(sample);
+        let k = &self.k;
+        let y = &k.difference * &self.window;
+        let (r, g) = match self.form {
+            Form::Folded => (
+                &k.belief_gain * &self.mu - &k.prior_force - &k.output_gain * &y,
+                &k.action_output_gain * &y - &k.action_belief_gain * &self.mu,
+            ),
+            Form::Factored => {
+                let pi_eps_mu = &k.process_precision * (&k.model_error * &self.mu - &k.prior);
+                let pi_eps_y = &k.observation_precision * (y - &k.output * &self.mu);
+                (k.model_error.tr_mul(&pi_eps_mu) - k.output.tr_mul(&pi_eps_y), k.forward_model.tr_mul(&pi_eps_y))
+            }
+        };
+        let (n, np) = (k.n, self.mu.len());
         let mut shifted = DVector::zeros(np);
         shifted.rows_mut(0, np - n).copy_from(&self.mu.rows(n, np - n));
-        self.mu += self.dt * shifted - self.dt_alpha_mu * r;
-        self.u -= self.dt_alpha_u * g;
+        self.mu += k.dt * shifted - k.dt_alpha_mu * r;
+        self.u -= k.dt_alpha_u * g;
         self.u[0]
     }
 }
 
-/// The folded update with stack matrices of compile-time size.
+/// Stack matrices of compile-time size, operators.
 struct Static<
     const N: usize,
     const Q: usize,
@@ -209,15 +247,22 @@ struct Static<
     const LP: usize,
     const QW: usize,
 > {
+    form: Form,
     dt: f64,
     dt_alpha_mu: f64,
     dt_alpha_u: f64,
     e: SMatrix<f64, QP, QW>,
-    k: SMatrix<f64, NP, NP>,
-    h: SMatrix<f64, NP, QP>,
-    gz: SMatrix<f64, LP, QP>,
-    gzc: SMatrix<f64, LP, NP>,
-    b: SVector<f64, NP>,
+    model_error: SMatrix<f64, NP, NP>,
+    output: SMatrix<f64, QP, NP>,
+    process_precision: SMatrix<f64, NP, NP>,
+    observation_precision: SMatrix<f64, QP, QP>,
+    forward_model: SMatrix<f64, QP, LP>,
+    prior: SVector<f64, NP>,
+    belief_gain: SMatrix<f64, NP, NP>,
+    output_gain: SMatrix<f64, NP, QP>,
+    action_output_gain: SMatrix<f64, LP, QP>,
+    action_belief_gain: SMatrix<f64, LP, NP>,
+    prior_force: SVector<f64, NP>,
     window: SVector<f64, QW>,
     mu: SVector<f64, NP>,
     u: SVector<f64, LP>,
@@ -233,21 +278,31 @@ impl<
         const QW: usize,
     > Static<N, Q, L, NP, QP, LP, QW>
 {
-    fn new(f: &Folded) -> Self {
+    fn new(k: &Constants, form: Form) -> Self {
         assert_eq!(
-            (f.n, f.q, f.belief_gain.len(), f.output_gain[0].len(), f.action_output_gain.len(), f.difference[0].len()),
-            (N, Q, NP, QP, LP, QW)
+            (k.n, k.q, k.l, k.model_error.nrows(), k.output.nrows(), k.forward_model.ncols(), k.difference.ncols()),
+            (N, Q, L, NP, QP, LP, QW)
         );
+        fn fixed<const R: usize, const C: usize>(m: &DMatrix<f64>) -> SMatrix<f64, R, C> {
+            SMatrix::from_fn(|r, c| m[(r, c)])
+        }
         Static {
-            dt: f.h,
-            dt_alpha_mu: f.h * f.alpha_mu,
-            dt_alpha_u: f.h * f.alpha_u,
-            e: SMatrix::from_fn(|r, c| f.difference[r][c]),
-            k: SMatrix::from_fn(|r, c| f.belief_gain[r][c]),
-            h: SMatrix::from_fn(|r, c| f.output_gain[r][c]),
-            gz: SMatrix::from_fn(|r, c| f.action_output_gain[r][c]),
-            gzc: SMatrix::from_fn(|r, c| f.action_belief_gain[r][c]),
-            b: SVector::from_fn(|r, _| f.prior_force[r]),
+            form,
+            dt: k.dt,
+            dt_alpha_mu: k.dt_alpha_mu,
+            dt_alpha_u: k.dt_alpha_u,
+            e: fixed(&k.difference),
+            model_error: fixed(&k.model_error),
+            output: fixed(&k.output),
+            process_precision: fixed(&k.process_precision),
+            observation_precision: fixed(&k.observation_precision),
+            forward_model: fixed(&k.forward_model),
+            prior: SVector::from_fn(|r, _| k.prior[r]),
+            belief_gain: fixed(&k.belief_gain),
+            output_gain: fixed(&k.output_gain),
+            action_output_gain: fixed(&k.action_output_gain),
+            action_belief_gain: fixed(&k.action_belief_gain),
+            prior_force: SVector::from_fn(|r, _| k.prior_force[r]),
             window: SVector::zeros(),
             mu: SVector::zeros(),
             u: SVector::zeros(),
@@ -259,8 +314,20 @@ impl<
         window.copy_within(Q.., 0);
         window[QW - Q..].copy_from_slice(sample);
         let y = self.e * self.window;
-        let r = self.k * self.mu - self.b - self.h * y;
-        let g = self.gz * y - self.gzc * self.mu;
+        let (r, g) = match self.form {
+            Form::Folded => (
+                self.belief_gain * self.mu - self.prior_force - self.output_gain * y,
+                self.action_output_gain * y - self.action_belief_gain * self.mu,
+            ),
+            Form::Factored => {
+                let pi_eps_mu = self.process_precision * (self.model_error * self.mu - self.prior);
+                let pi_eps_y = self.observation_precision * (y - self.output * self.mu);
+                (
+                    self.model_error.tr_mul(&pi_eps_mu) - self.output.tr_mul(&pi_eps_y),
+                    self.forward_model.tr_mul(&pi_eps_y),
+                )
+            }
+        };
         let mut shifted = SVector::<f64, NP>::zeros();
         shifted.as_mut_slice()[..NP - N].copy_from_slice(&self.mu.as_slice()[N..]);
         self.mu += self.dt * shifted - self.dt_alpha_mu * r;
@@ -279,63 +346,17 @@ fn outputs<const Q: usize>() -> Vec<[f64; Q]> {
     (0..LEN).map(|k| std::array::from_fn(|i| 1.0 + 0.3 * (phase(k) + i as f64).sin())).collect()
 }
 
-/// Runs all four on the same outputs and checks that they agree, then
-/// returns them warmed up (window full, full order active).
-macro_rules! prepared {
-    ($t:ident, $set_point:expr, $ys:expr, $n:literal, $q:literal, $l:literal) => {{
-        let folded = folded!($t, $set_point);
-        let mut agent = $t::new($set_point);
-        let mut dense = Dense::new(&folded);
-        let mut stat = Static::<
-            $n,
-            $q,
-            $l,
-            { $n * ($t::EMBEDDING_ORDER + 1) },
-            { $q * ($t::EMBEDDING_ORDER + 1) },
-            { $l * ($t::EMBEDDING_ORDER + 1) },
-            { $q * $t::WINDOW_LEN },
-        >::new(&folded);
-        // The dense versions run at full order from the first sample on, so
-        // the states are copied over once the windows are full (and the
-        // generated agent runs at full order); from then on all four must agree.
-        let mut allocating = Dense::new(&folded);
-        for y in $ys.iter().take($t::WINDOW_LEN) {
-            agent.step(*y);
-            dense.step(y);
-            allocating.step_allocating(y);
-            stat.step(y);
-        }
-        assert_eq!(agent.active_order(), $t::EMBEDDING_ORDER);
-        dense.mu.copy_from_slice(agent.belief());
-        dense.u.copy_from_slice(agent.generalised_action());
-        allocating.mu.copy_from_slice(agent.belief());
-        allocating.u.copy_from_slice(agent.generalised_action());
-        stat.mu.copy_from_slice(agent.belief());
-        stat.u.copy_from_slice(agent.generalised_action());
-        for y in $ys.iter().cycle().skip($t::WINDOW_LEN).take(3 * LEN) {
-            let a = agent.step(*y);
-            let b = dense.step(y).to_vec();
-            let d = allocating.step_allocating(y);
-            let c = stat.step(y);
-            let scale = |v: f64| v.abs().max(1e-3);
-            for i in 0..$l {
-                let agree = (a[i] - b[i]).abs() <= 1e-9 * scale(a[i]) && (a[i] - c[i]).abs() <= 1e-9 * scale(a[i]);
-                assert!(agree, "implementations disagree: {a:?} {b:?} {c:?}");
-            }
-            assert!((a[0] - d).abs() <= 1e-9 * scale(a[0]), "operator form disagrees: {a:?} {d}");
-        }
-        (agent, dense, allocating, stat)
-    }};
-}
-
 /// Interleaved timing, robust against other load on the machine: rounds of
 /// `BLOCK` steps of each implementation in turn; per implementation the
 /// fastest round (least disturbed) and the median, in ns per step.
 const BLOCK: usize = 20_000;
 const ROUNDS: usize = 40;
 
-fn interleaved<const K: usize>(name: &str, mut runs: [(&str, &mut dyn FnMut()); K]) {
-    let mut times = [[0.0f64; ROUNDS]; K];
+/// One timed implementation: its label and one step on the next output.
+type Run<'a> = (&'static str, Box<dyn FnMut() + 'a>);
+
+fn interleaved(name: &str, runs: &mut [Run<'_>]) {
+    let mut times = vec![[0.0f64; ROUNDS]; runs.len()];
     for round in 0..ROUNDS {
         for ((_, run), series) in runs.iter_mut().zip(times.iter_mut()) {
             let start = std::time::Instant::now();
@@ -345,145 +366,109 @@ fn interleaved<const K: usize>(name: &str, mut runs: [(&str, &mut dyn FnMut()); 
             series[round] = start.elapsed().as_secs_f64() * 1e9 / BLOCK as f64;
         }
     }
-    let stats = times.map(|mut t| {
-        t.sort_by(f64::total_cmp);
-        (t[0], t[ROUNDS / 2])
-    });
-    for (i, (label, _)) in runs.iter().enumerate() {
+    let stats: Vec<(f64, f64)> = times
+        .into_iter()
+        .map(|mut t| {
+            t.sort_by(f64::total_cmp);
+            (t[0], t[ROUNDS / 2])
+        })
+        .collect();
+    for ((label, _), (fastest, median)) in runs.iter().zip(&stats) {
         eprintln!(
-            "{name}: {label:18} fastest round {:7.2} ns/step, median {:7.2} ns/step, fastest ratio to generated {:5.2}",
-            stats[i].0,
-            stats[i].1,
-            stats[i].0 / stats[0].0
+            "{name}: {label:30} fastest round {fastest:7.2} ns/step, median {median:7.2} ns/step, \
+             fastest ratio to generated {:5.2}",
+            fastest / stats[0].0
         );
     }
 }
 
+/// Prepares the generated agent and the six nalgebra versions on the same
+/// outputs, checks that they agree, then times them interleaved and with
+/// criterion.
+macro_rules! compare {
+    ($c:expr, $t:ident, $label:literal, $set_point:expr, $n:literal, $q:literal, $l:literal) => {{
+        let ys = outputs::<$q>();
+        let constants = constants!($t, $set_point);
+        type Stack = Static<
+            $n,
+            $q,
+            $l,
+            { $n * ($t::EMBEDDING_ORDER + 1) },
+            { $q * ($t::EMBEDDING_ORDER + 1) },
+            { $l * ($t::EMBEDDING_ORDER + 1) },
+            { $q * $t::WINDOW_LEN },
+        >;
+        let mut agent = $t::new($set_point);
+        let mut dense = [Form::Folded, Form::Factored].map(|f| Dense::new(&constants, f));
+        let mut allocating = [Form::Folded, Form::Factored].map(|f| Dense::new(&constants, f));
+        let mut stack = [Form::Folded, Form::Factored].map(|f| Stack::new(&constants, f));
+        // The nalgebra versions run at full order from the first sample on,
+        // so their states are copied over once the windows are full (and the
+        // generated agent runs at full order); from then on all must agree.
+        for y in ys.iter().take($t::WINDOW_LEN) {
+            agent.step(*y);
+            dense.iter_mut().chain(allocating.iter_mut()).for_each(|d| {
+                d.push(y);
+            });
+            stack.iter_mut().for_each(|s| {
+                s.step(y);
+            });
+        }
+        assert_eq!(agent.active_order(), $t::EMBEDDING_ORDER);
+        for d in dense.iter_mut().chain(allocating.iter_mut()) {
+            d.mu.copy_from_slice(agent.belief());
+            d.u.copy_from_slice(agent.generalised_action());
+        }
+        for s in stack.iter_mut() {
+            s.mu.copy_from_slice(agent.belief());
+            s.u.copy_from_slice(agent.generalised_action());
+        }
+        let scale = |v: f64| v.abs().max(1e-3);
+        for y in ys.iter().cycle().skip($t::WINDOW_LEN).take(3 * LEN) {
+            let a = agent.step(*y)[0];
+            let others = dense.iter_mut().map(|d| d.step(y)).chain(allocating.iter_mut().map(|d| d.step_allocating(y)));
+            let others: Vec<f64> = others.chain(stack.iter_mut().map(|s| s.step(y)[0])).collect();
+            for b in &others {
+                assert!((a - b).abs() <= 1e-9 * scale(a), "implementations disagree: {a} vs {others:?}");
+            }
+        }
+        eprintln!("{}: MULTIPLY_ADDS = {}", $label, $t::MULTIPLY_ADDS);
+        let [dense_folded, dense_factored] = &mut dense;
+        let [allocating_folded, allocating_factored] = &mut allocating;
+        let [stack_folded, stack_factored] = &mut stack;
+        let mut runs: Vec<Run> = Vec::new();
+        macro_rules! run {
+            ($name:literal, $call:expr) => {{
+                let mut i = 0;
+                let ys = &ys;
+                runs.push((
+                    $name,
+                    Box::new(move || {
+                        i = (i + 1) % LEN;
+                        black_box($call(black_box(&ys[i])));
+                    }),
+                ));
+            }};
+        }
+        run!("generated", |y: &[f64; $q]| agent.step(*y));
+        run!("DMatrix gemv, folded", |y: &[f64; $q]| dense_folded.step(y));
+        run!("DMatrix gemv, factored", |y: &[f64; $q]| dense_factored.step(y));
+        run!("DMatrix operators, folded", |y: &[f64; $q]| allocating_folded.step_allocating(y));
+        run!("DMatrix operators, factored", |y: &[f64; $q]| allocating_factored.step_allocating(y));
+        run!("SMatrix, folded", |y: &[f64; $q]| stack_folded.step(y));
+        run!("SMatrix, factored", |y: &[f64; $q]| stack_factored.step(y));
+        interleaved($label, &mut runs);
+        let mut group = $c.benchmark_group(concat!("step/", $label));
+        for (name, run) in runs.iter_mut() {
+            group.bench_function(BenchmarkId::from_parameter(*name), |b| b.iter(|| run()));
+        }
+        group.finish();
+    }};
+}
+
 fn step(c: &mut Criterion) {
-    {
-        let ys = outputs::<1>();
-        let (mut agent, mut dense, mut allocating, mut stat) = prepared!(Thesis, [2.0], ys, 1, 1, 1);
-        eprintln!("thesis (n=q=l=1, p=3, o=1): MULTIPLY_ADDS = {}", Thesis::MULTIPLY_ADDS);
-        let (mut i, mut j, mut a, mut m) = (0, 0, 0, 0);
-        interleaved(
-            "thesis",
-            [
-                ("generated", &mut || {
-                    i = (i + 1) % LEN;
-                    black_box(agent.step(black_box(ys[i])));
-                }),
-                ("nalgebra DMatrix", &mut || {
-                    j = (j + 1) % LEN;
-                    black_box(dense.step(black_box(&ys[j]))[0]);
-                }),
-                ("DMatrix operators", &mut || {
-                    a = (a + 1) % LEN;
-                    black_box(allocating.step_allocating(black_box(&ys[a])));
-                }),
-                ("nalgebra SMatrix", &mut || {
-                    m = (m + 1) % LEN;
-                    black_box(stat.step(black_box(&ys[m])));
-                }),
-            ],
-        );
-        let mut group = c.benchmark_group("step/thesis n=q=l=1 p=3 o=1");
-        let label = format!("generated ({} multiply-adds)", Thesis::MULTIPLY_ADDS);
-        let mut k = 0;
-        group.bench_function(BenchmarkId::from_parameter(label), |b| {
-            b.iter(|| {
-                k = (k + 1) % LEN;
-                black_box(agent.step(black_box(ys[k])))
-            })
-        });
-        group.bench_function(BenchmarkId::from_parameter("nalgebra DMatrix"), |b| {
-            b.iter(|| {
-                k = (k + 1) % LEN;
-                black_box(dense.step(black_box(&ys[k]))[0])
-            })
-        });
-        group.bench_function(BenchmarkId::from_parameter("nalgebra DMatrix operators (allocating)"), |b| {
-            b.iter(|| {
-                k = (k + 1) % LEN;
-                black_box(allocating.step_allocating(black_box(&ys[k])))
-            })
-        });
-        group.bench_function(BenchmarkId::from_parameter("nalgebra SMatrix"), |b| {
-            b.iter(|| {
-                k = (k + 1) % LEN;
-                black_box(stat.step(black_box(&ys[k])))
-            })
-        });
-        group.finish();
-        assert!(agent
-            .belief()
-            .iter()
-            .chain(dense.mu.iter())
-            .chain(allocating.mu.iter())
-            .chain(stat.mu.iter())
-            .all(|v| v.is_finite()));
-    }
-    {
-        let ys = outputs::<2>();
-        let (mut agent, mut dense, mut allocating, mut stat) = prepared!(Mimo, [0.5, -0.5, 1.0, 0.0], ys, 4, 2, 2);
-        eprintln!("MIMO (n=4, q=2, l=2, p=5, o=2): MULTIPLY_ADDS = {}", Mimo::MULTIPLY_ADDS);
-        let (mut i, mut j, mut a, mut m) = (0, 0, 0, 0);
-        interleaved(
-            "mimo",
-            [
-                ("generated", &mut || {
-                    i = (i + 1) % LEN;
-                    black_box(agent.step(black_box(ys[i])));
-                }),
-                ("nalgebra DMatrix", &mut || {
-                    j = (j + 1) % LEN;
-                    black_box(dense.step(black_box(&ys[j]))[0]);
-                }),
-                ("DMatrix operators", &mut || {
-                    a = (a + 1) % LEN;
-                    black_box(allocating.step_allocating(black_box(&ys[a])));
-                }),
-                ("nalgebra SMatrix", &mut || {
-                    m = (m + 1) % LEN;
-                    black_box(stat.step(black_box(&ys[m])));
-                }),
-            ],
-        );
-        let mut group = c.benchmark_group("step/mimo n=4 q=2 l=2 p=5 o=2");
-        let label = format!("generated ({} multiply-adds)", Mimo::MULTIPLY_ADDS);
-        let mut k = 0;
-        group.bench_function(BenchmarkId::from_parameter(label), |b| {
-            b.iter(|| {
-                k = (k + 1) % LEN;
-                black_box(agent.step(black_box(ys[k])))
-            })
-        });
-        group.bench_function(BenchmarkId::from_parameter("nalgebra DMatrix"), |b| {
-            b.iter(|| {
-                k = (k + 1) % LEN;
-                black_box(dense.step(black_box(&ys[k]))[0])
-            })
-        });
-        group.bench_function(BenchmarkId::from_parameter("nalgebra DMatrix operators (allocating)"), |b| {
-            b.iter(|| {
-                k = (k + 1) % LEN;
-                black_box(allocating.step_allocating(black_box(&ys[k])))
-            })
-        });
-        group.bench_function(BenchmarkId::from_parameter("nalgebra SMatrix"), |b| {
-            b.iter(|| {
-                k = (k + 1) % LEN;
-                black_box(stat.step(black_box(&ys[k])))
-            })
-        });
-        group.finish();
-        assert!(agent
-            .belief()
-            .iter()
-            .chain(dense.mu.iter())
-            .chain(allocating.mu.iter())
-            .chain(stat.mu.iter())
-            .all(|v| v.is_finite()));
-    }
+    compare!(c, Thesis, "thesis n=q=l=1 p=3 o=1", [2.0], 1, 1, 1);
+    compare!(c, Mimo, "mimo n=4 q=2 l=2 p=5 o=2", [0.5, -0.5, 1.0, 0.0], 4, 2, 2);
 }
 
 criterion_group! {

@@ -10,14 +10,17 @@
 //! 2. derives, in exact rationals, the finite-difference matrix E (thesis
 //!    eq. 4.9–4.11), the temporal precision S⁻¹ and generalised precisions
 //!    Π = S⁻¹ ⊗ Σ⁻¹ (eq. 3.11–3.14), the generalised forward model G̃
-//!    (eq. 5.7) and the folded perception and action updates (eq. 5.4–5.5),
-//!    for the full order and every warm-up order below it;
+//!    (eq. 5.7), the shift D̃, Ã and C̃ that the perception and action updates
+//!    (eq. 5.4–5.5) are built from, for the full order and every warm-up
+//!    order below it;
 //! 3. proves its results exactly — every stencil row satisfies its moment
 //!    conditions, `S·S⁻¹ = I`, G̃ satisfies the steady-state relations of
 //!    eq. 5.6 — and refuses to emit anything otherwise;
 //! 4. emits each matrix as correctly rounded f64 constants next to the exact
 //!    rationals (`*_EXACT`), and the full-order update as straight-line code
-//!    without products by exact zeros.
+//!    without products by exact zeros: the prediction errors ε_μ, ε_y, their
+//!    precision-weighted forms Π_w ε_μ, Π_z ε_y (shared by both gradients),
+//!    then the gradients through (D̃−Ã)ᵀ, C̃ᵀ and G̃ᵀ.
 //!
 //! # Input
 //!
@@ -45,7 +48,7 @@
 //!     u = next;
 //! }
 //! assert!((x - 2.0).abs() < 0.05);
-//! assert_eq!(PointMass::BELIEF_GAIN.len(), 4);
+//! assert_eq!(PointMass::OBSERVATION_PRECISION.len(), 4);
 //! assert_eq!(PointMass::DIFFERENCE_EXACT[1], ["0", "0", "-1000", "1000"]);
 //! ```
 //!
@@ -68,9 +71,8 @@
 //!   `ACCURACY`, `STENCIL`, `WINDOW_LEN`, `SAMPLE_TIME` (and `_EXACT`);
 //! - matrix constants `A`, `B`, `C`, (`D`), `DIFFERENCE`, `PROCESS_PRECISION`,
 //!   `OBSERVATION_PRECISION`, `MODEL_ERROR`, `OUTPUT_MATRIX`, `FORWARD_MODEL`,
-//!   `BELIEF_GAIN`, `PRIOR_GAIN`, `OUTPUT_GAIN`, `ACTION_OUTPUT_GAIN`,
-//!   `ACTION_BELIEF_GAIN`, each `[[f64; C]; R]` with a `NAME_EXACT` twin of
-//!   `&str` rationals;
+//!   each `[[f64; C]; R]` with a `NAME_EXACT` twin of `&str` rationals: the
+//!   factors of eq. 5.2–5.5 that the update multiplies by;
 //! - `new(set_point)`, `with_reference(μ̃_ref)`, `with_initial_belief`,
 //!   `with_initial_action`, `with_learning_rates`;
 //! - `step(y) -> u`, or `observe(y)` then `update()`, as in the on-line

@@ -253,11 +253,6 @@ macro_rules! generated {
                     ("MODEL_ERROR", rows(&$t::MODEL_ERROR), rows(&$t::MODEL_ERROR_EXACT)),
                     ("OUTPUT_MATRIX", rows(&$t::OUTPUT_MATRIX), rows(&$t::OUTPUT_MATRIX_EXACT)),
                     ("FORWARD_MODEL", rows(&$t::FORWARD_MODEL), rows(&$t::FORWARD_MODEL_EXACT)),
-                    ("BELIEF_GAIN", rows(&$t::BELIEF_GAIN), rows(&$t::BELIEF_GAIN_EXACT)),
-                    ("PRIOR_GAIN", rows(&$t::PRIOR_GAIN), rows(&$t::PRIOR_GAIN_EXACT)),
-                    ("OUTPUT_GAIN", rows(&$t::OUTPUT_GAIN), rows(&$t::OUTPUT_GAIN_EXACT)),
-                    ("ACTION_OUTPUT_GAIN", rows(&$t::ACTION_OUTPUT_GAIN), rows(&$t::ACTION_OUTPUT_GAIN_EXACT)),
-                    ("ACTION_BELIEF_GAIN", rows(&$t::ACTION_BELIEF_GAIN), rows(&$t::ACTION_BELIEF_GAIN_EXACT)),
                 ]
             }
             fn tables_exact() -> Vec<Vec<Vec<&'static str>>> {
@@ -589,14 +584,11 @@ impl Order {
     }
 
     /// Every matrix the generated constants hold, as `(name, value,
-    /// magnitude)`: the magnitude is the same product taken over absolute
+    /// magnitude)`: the magnitude is the same matrix computed over absolute
     /// values, the size that the entry's rounding errors are relative to
     /// (an entry that cancels is only that accurate).
-    fn folded(&self) -> Vec<(&'static str, DMatrix<f64>, DMatrix<f64>)> {
+    fn constants(&self) -> Vec<(&'static str, DMatrix<f64>, DMatrix<f64>)> {
         let (x, c, g) = (&self.model_error, &self.output, &self.forward);
-        let (xa, ca, ga, pwa, pza) = (abs(x), abs(c), &self.forward_magnitude, abs(&self.pi_w), abs(&self.pi_z));
-        let k = x.transpose() * &self.pi_w * x + c.transpose() * &self.pi_z * c;
-        let k_magnitude = xa.transpose() * &pwa * &xa + ca.transpose() * &pza * &ca;
         let plain = |m: &DMatrix<f64>| (m.clone(), abs(m));
         let (difference, difference_m) = plain(&self.difference);
         let (model_error, model_error_m) = plain(x);
@@ -605,16 +597,11 @@ impl Order {
         let (pi_z, pi_z_m) = plain(&self.pi_z);
         vec![
             ("DIFFERENCE", difference, difference_m),
-            ("BELIEF_GAIN", k, k_magnitude),
-            ("PRIOR_GAIN", x.transpose() * &self.pi_w, xa.transpose() * &pwa),
-            ("OUTPUT_GAIN", c.transpose() * &self.pi_z, ca.transpose() * &pza),
-            ("ACTION_OUTPUT_GAIN", g.transpose() * &self.pi_z, ga.transpose() * &pza),
-            ("ACTION_BELIEF_GAIN", g.transpose() * &self.pi_z * c, ga.transpose() * &pza * &ca),
             ("MODEL_ERROR", model_error, model_error_m),
             ("OUTPUT_MATRIX", output, output_m),
             ("PROCESS_PRECISION", pi_w, pi_w_m),
             ("OBSERVATION_PRECISION", pi_z, pi_z_m),
-            ("FORWARD_MODEL", g.clone(), ga.clone()),
+            ("FORWARD_MODEL", g.clone(), self.forward_magnitude.clone()),
         ]
     }
 }
@@ -912,7 +899,7 @@ fn compare_constants<T: Generated>(model: &Model) {
     let reference = Reference::new(model);
     let p = model.p;
     let full = &reference.orders[p];
-    let folded = full.folded();
+    let expected_constants = full.constants();
 
     // The exact strings, and their correctly rounded floats.
     for (name, floats, exact) in T::constants() {
@@ -948,18 +935,20 @@ fn compare_constants<T: Generated>(model: &Model) {
             }
         }
     }
-    // MULTIPLY_ADDS as documented: one per non-zero of the five matrices
-    // the straight-line step multiplies by, plus forward Euler (two per
-    // belief entry that has a higher derivative, one otherwise, one per
-    // action entry).
+    // MULTIPLY_ADDS as documented: one per non-zero of every product the
+    // straight-line step forms (E; D̃−Ã and C̃ forward and transposed; Π_w;
+    // Π_z; G̃ᵀ), plus forward Euler (two per belief entry that has a higher
+    // derivative, one otherwise, one per action entry).
     let nonzeros = |name: &str| {
         consts.iter().find(|(n, _, _)| *n == name).unwrap().2.iter().flatten().filter(|s| **s != "0").count()
     };
     let (np, lp) = (model.n() * (p + 1), model.l() * (p + 1));
-    let expected = ["DIFFERENCE", "BELIEF_GAIN", "OUTPUT_GAIN", "ACTION_OUTPUT_GAIN", "ACTION_BELIEF_GAIN"]
-        .map(nonzeros)
-        .iter()
-        .sum::<usize>()
+    let expected = nonzeros("DIFFERENCE")
+        + 2 * nonzeros("MODEL_ERROR")
+        + 2 * nonzeros("OUTPUT_MATRIX")
+        + nonzeros("PROCESS_PRECISION")
+        + nonzeros("OBSERVATION_PRECISION")
+        + nonzeros("FORWARD_MODEL")
         + 2 * (np - model.n())
         + model.n()
         + lp;
@@ -968,7 +957,7 @@ fn compare_constants<T: Generated>(model: &Model) {
     assert_eq!(T::learning_rates(), (model.alpha_mu, model.alpha_u));
     assert_eq!(T::window_lens(), reference.orders.iter().map(|o| o.window_len).collect::<Vec<_>>());
     let tolerance = constant_tolerance(model);
-    for (name, m, magnitude) in &folded {
+    for (name, m, magnitude) in &expected_constants {
         let generated = lookup(name);
         let (err, r, c) = matrix_error(&generated, m, magnitude);
         assert!(
@@ -988,7 +977,7 @@ fn compare_constants<T: Generated>(model: &Model) {
     assert_eq!(tables.len(), p + 1);
     for (k, order_tables) in tables.iter().enumerate() {
         let order = &reference.orders[k];
-        let expected = order.folded();
+        let expected = order.constants();
         for (t, values) in order_tables.iter().enumerate() {
             let field = names[t];
             let name = field.to_uppercase();
@@ -1033,8 +1022,8 @@ fn compare_constants<T: Generated>(model: &Model) {
 /// of products and one inverse. The inverse of the unit-diagonal S loses
 /// `κ(S_unit)` in relative accuracy (κ computed here), A⁻¹ and its powers
 /// `(p+1) κ(A)`, and every product a few units of roundoff per term. The
-/// folded products sum terms of mixed sign, so an entry that cancels is
-/// only accurate relative to its row; the comparison uses the row scale.
+/// forward model's entries sum products of mixed sign, so an entry that
+/// cancels is only accurate relative to its magnitude; the comparison uses it.
 fn constant_tolerance(model: &Model) -> f64 {
     let p = model.p;
     let cond = |m: &DMatrix<f64>| {
@@ -1151,10 +1140,9 @@ fn to_f64_reference(q: &BigRational) -> f64 {
 /// it, with `|ỹ|` replaced by `Σ|E||y|`, the size that ỹ's own rounding is
 /// relative to), a dot product of length m computed in any order is off by
 /// at most `γ_m M`, `γ_m = m u / (1 − m u)` (Higham, Accuracy and Stability
-/// of Numerical Algorithms, §3.1). The reference nests three products per
-/// gradient (`(D−Ã)ᵀ (Π (ε))`), the generated code one (folded gains, exactly
-/// derived and rounded once), so
-/// `|Δ| ≤ (γ_{3m+4} + γ_{m+4} + δ_c) M` with `m` the longest row
+/// of Numerical Algorithms, §3.1). Both implementations nest three products
+/// per gradient (`(D−Ã)ᵀ (Π (ε))`), in different orders of summation, so
+/// `|Δ| ≤ (2 γ_{3m+4} + δ_c) M` with `m` the longest row
 /// (`max(n, q, l)(p+1)`) and `δ_c` the relative error of the reference's
 /// matrices (`constant_tolerance`). The warm-up orders are smaller, so the
 /// same bound holds there. Free energy is compared the same way.
@@ -1200,7 +1188,7 @@ fn lockstep<T: Generated>(model: &Model, reference: &mut Reference) -> f64 {
 fn lockstep_bound(model: &Model) -> f64 {
     let m = (model.n().max(model.q()).max(model.l()) * (model.p + 1)) as f64;
     let gamma = |m: f64| m * EPS / (1.0 - m * EPS);
-    gamma(3.0 * m + 4.0) + gamma(m + 4.0) + constant_tolerance(model)
+    2.0 * gamma(3.0 * m + 4.0) + constant_tolerance(model)
 }
 
 /// Largest `|a − b| / scale` over time and entries: `(error, entry, sample)`.

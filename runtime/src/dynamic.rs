@@ -112,7 +112,7 @@ impl OwnedSparse {
 struct OwnedTables {
     order: usize,
     window_len: usize,
-    tables: [OwnedSparse; 10],
+    tables: [OwnedSparse; 6],
 }
 
 impl OwnedTables {
@@ -130,15 +130,11 @@ impl OwnedTables {
             order: self.order,
             window_len: self.window_len,
             difference: t[0].view(),
-            belief_gain: t[1].view(),
-            prior_gain: t[2].view(),
-            output_gain: t[3].view(),
-            action_output_gain: t[4].view(),
-            action_belief_gain: t[5].view(),
-            model_error: t[6].view(),
-            output: t[7].view(),
-            process_precision: t[8].view(),
-            observation_precision: t[9].view(),
+            model_error: t[1].view(),
+            output: t[2].view(),
+            process_precision: t[3].view(),
+            observation_precision: t[4].view(),
+            forward_model: t[5].view(),
         }
     }
 }
@@ -207,7 +203,7 @@ impl RuntimeAgent {
             output: vec![0.0; q * (p + 1)],
             action: vec![0.0; l * (p + 1)],
             reference,
-            scratch: vec![0.0; 2 * np + (l * (p + 1)).max(q * (p + 1))],
+            scratch: vec![0.0; OrderTables::scratch_len(n, q, l, p)],
             energy_scratch: core::cell::RefCell::new(vec![0.0; (n + q) * (p + 1)]),
         })
     }

@@ -34,6 +34,17 @@ impl SparseMatrix<'_> {
         self.columns[start..end].iter().zip(&self.values[start..end]).map(|(&c, &v)| v * x[c as usize]).sum()
     }
 
+    /// `out[c] += Σ_r M[r][c] x[r]` for `c < cols`: the product with `Mᵀ`,
+    /// added to `out`.
+    pub fn transpose_mul_add(&self, x: &[f64], out: &mut [f64]) {
+        for (r, &xr) in x.iter().enumerate().take(self.rows) {
+            let (start, end) = (self.row_starts[r] as usize, self.row_starts[r + 1] as usize);
+            for (&c, &v) in self.columns[start..end].iter().zip(&self.values[start..end]) {
+                out[c as usize] += v * xr;
+            }
+        }
+    }
+
     /// `xᵀ M x`.
     pub fn quadratic_form(&self, x: &[f64]) -> f64 {
         (0..self.rows).map(|r| x[r] * self.row_dot(r, x)).sum()
@@ -55,16 +66,6 @@ pub struct OrderTables<'a> {
     pub window_len: usize,
     /// `E_k ⊗ I_q` with rows divided by `h^d`.
     pub difference: SparseMatrix<'a>,
-    /// `K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`.
-    pub belief_gain: SparseMatrix<'a>,
-    /// `(D̃−Ã)ᵀΠ_w`.
-    pub prior_gain: SparseMatrix<'a>,
-    /// `C̃ᵀΠ_z`.
-    pub output_gain: SparseMatrix<'a>,
-    /// `G̃ᵀΠ_z`.
-    pub action_output_gain: SparseMatrix<'a>,
-    /// `G̃ᵀΠ_zC̃`.
-    pub action_belief_gain: SparseMatrix<'a>,
     /// `D̃ − Ã`.
     pub model_error: SparseMatrix<'a>,
     /// `C̃`.
@@ -73,6 +74,8 @@ pub struct OrderTables<'a> {
     pub process_precision: SparseMatrix<'a>,
     /// `Π_z`.
     pub observation_precision: SparseMatrix<'a>,
+    /// The generalised forward model G̃.
+    pub forward_model: SparseMatrix<'a>,
 }
 
 /// Mutable agent state the table-driven routines work on.
@@ -90,11 +93,17 @@ pub struct AgentState<'s> {
     pub output: &'s [f64],
     /// The generalised reference μ̃_ref (full length `n(p+1)`).
     pub reference: &'s [f64],
-    /// Scratch of length at least `2n(p+1) + l(p+1)`.
+    /// Scratch of length at least [`OrderTables::scratch_len`] for the full order.
     pub scratch: &'s mut [f64],
 }
 
 impl OrderTables<'_> {
+    /// Scratch [`OrderTables::update`] needs for `n` states, `q` outputs and
+    /// `l` inputs at embedding order `k`: `(3n + 2q + l)(k + 1)`.
+    pub const fn scratch_len(n: usize, q: usize, l: usize, k: usize) -> usize {
+        (3 * n + 2 * q + l) * (k + 1)
+    }
+
     /// ỹ of this order from the newest `window_len` samples of a window of
     /// `q`-channel samples stored oldest first.
     pub fn differentiate(&self, window: &[f64], q: usize, out: &mut [f64]) {
@@ -103,32 +112,49 @@ impl OrderTables<'_> {
     }
 
     /// One forward-Euler step of eq. 5.4–5.5 at this order with time step
-    /// `dt`; entries of μ̃ and ũ above this order are left as they are.
+    /// `dt`, in the factored form of `exact::folding`; entries of μ̃ and ũ
+    /// above this order are left as they are.
     pub fn update(&self, state: AgentState<'_>, rates: crate::agent::LearningRates, dt: f64) {
         let n = state.states;
         let n_k = n * (self.order + 1);
+        let q_k = self.output.rows;
         let l_k = state.inputs * (self.order + 1);
-        let (prior, rest) = state.scratch.split_at_mut(n_k);
-        let (belief_rate, rest) = rest.split_at_mut(n_k);
+        let (deviation, rest) = state.scratch.split_at_mut(n_k);
+        let (weighted_model_error, rest) = rest.split_at_mut(n_k);
+        let (output_error, rest) = rest.split_at_mut(q_k);
+        let (weighted_output_error, rest) = rest.split_at_mut(q_k);
+        let (belief_gradient, rest) = rest.split_at_mut(n_k);
         let action_gradient = &mut rest[..l_k];
-        // ξ̃_k = (D̃−Ã)_k μ̃_ref, recomputed here because the order-k prior is
-        // not a truncation of the full-order one.
-        self.model_error.mul_into(&state.reference[..n_k], prior);
-        for (r, rate) in belief_rate.iter_mut().enumerate() {
+        let belief = &state.belief[..n_k];
+        // ε_μ = (D̃−Ã)_k (μ̃ − μ̃_ref): the order-k prior ξ̃_k = (D̃−Ã)_k μ̃_ref
+        // is not a truncation of the full-order one, so it is not stored.
+        // ε_μ lives in the gradient's storage until Π_w ε_μ is formed.
+        for ((d, mu), r) in deviation.iter_mut().zip(belief).zip(state.reference) {
+            *d = mu - r;
+        }
+        self.model_error.mul_into(deviation, belief_gradient);
+        self.process_precision.mul_into(belief_gradient, weighted_model_error);
+        for (r, e) in output_error.iter_mut().enumerate() {
+            *e = state.output[r] - self.output.row_dot(r, belief);
+        }
+        // −Π_z ε_y, so that both gradients below are sums.
+        self.observation_precision.mul_into(output_error, weighted_output_error);
+        for e in weighted_output_error.iter_mut() {
+            *e = -*e;
+        }
+        // ∂F/∂μ̃ = (D̃−Ã)ᵀ Π_w ε_μ − C̃ᵀ Π_z ε_y and −∂F/∂ũ = −G̃ᵀ Π_z ε_y.
+        belief_gradient.fill(0.0);
+        self.model_error.transpose_mul_add(weighted_model_error, belief_gradient);
+        self.output.transpose_mul_add(weighted_output_error, belief_gradient);
+        action_gradient.fill(0.0);
+        self.forward_model.transpose_mul_add(weighted_output_error, action_gradient);
+        // In place from the lowest order up: μ̃[r] reads μ̃[r + n] before it changes.
+        for (r, gradient) in belief_gradient.iter().enumerate() {
             let drift = if r + n < n_k { state.belief[r + n] } else { 0.0 };
-            let gradient = self.belief_gain.row_dot(r, state.belief)
-                - self.prior_gain.row_dot(r, prior)
-                - self.output_gain.row_dot(r, state.output);
-            *rate = drift - rates.perception * gradient;
+            state.belief[r] += dt * (drift - rates.perception * gradient);
         }
-        for (r, g) in action_gradient.iter_mut().enumerate() {
-            *g = self.action_output_gain.row_dot(r, state.output) - self.action_belief_gain.row_dot(r, state.belief);
-        }
-        for (mu, rate) in state.belief.iter_mut().zip(belief_rate.iter()) {
-            *mu += dt * rate;
-        }
-        for (u, g) in state.action.iter_mut().zip(action_gradient.iter()) {
-            *u -= dt * rates.action * g;
+        for (u, g) in state.action[..l_k].iter_mut().zip(action_gradient.iter()) {
+            *u += dt * rates.action * g;
         }
     }
 

@@ -119,7 +119,7 @@ pub fn transition_with_delivery(
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
     let full = derive_order(model, &config.embedding, &config.sample_time, p)
         .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
-    let f = &full.folded;
+    let f = full.fold(model);
     let h = &config.sample_time;
     let w = full.stencil.window_len();
     let (np, lp, past) = (n * (p + 1), l * (p + 1), q * (w - 1));
@@ -165,7 +165,7 @@ pub fn transition_with_delivery(
     // μ̃_{k+1} = (I + h D̃ − h α_μ K) μ̃ + h α_μ H ỹ
     let h_mu = h * perception;
     let h_u = h * action;
-    let mu_block = Matrix::identity(np).add(&f.shift.scale(h)).sub(&f.belief_gain.scale(&h_mu));
+    let mu_block = Matrix::identity(np).add(&f.factors.shift.scale(h)).sub(&f.belief_gain.scale(&h_mu));
     m.set_block(imu, imu, &mu_block);
     add_rows(&mut m, imu, &f.output_gain.scale(&h_mu).mul(&ytilde));
     // ũ_{k+1} = ũ − h α_u G_y ỹ + h α_u G_μ μ̃
@@ -320,7 +320,7 @@ pub fn right_half_plane_roots(c: &[Rational]) -> Option<usize> {
 /// rate can make the loop converge: the belief's own dynamics diverge.
 pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) -> Result<Option<usize>, AnalysisError> {
     let folded = config.model.fold().map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
-    let flow = folded.shift.sub(&folded.belief_gain.scale(perception));
+    let flow = folded.factors.shift.sub(&folded.belief_gain.scale(perception));
     Ok(right_half_plane_roots(&characteristic_polynomial(&flow)))
 }
 

@@ -71,16 +71,35 @@ fn linear(terms: impl IntoIterator<Item = (Rational, TokenStream)>) -> (TokenStr
     (out, count)
 }
 
+/// The terms `sign · M[r][j] · operands[j]` of row `r`.
 fn row_terms<'a>(
     m: &'a Matrix,
     r: usize,
-    var: &'a TokenStream,
-    sign: Rational,
+    operands: &'a [TokenStream],
+    sign: &'a Rational,
 ) -> impl Iterator<Item = (Rational, TokenStream)> + 'a {
-    m.row(r).iter().enumerate().map(move |(j, c)| {
-        let j = index(j);
-        (c * &sign, quote!(#var[#j]))
-    })
+    m.row(r).iter().zip(operands).map(move |(c, x)| (c * sign, x.clone()))
+}
+
+/// The terms `sign · M[j][c] · operands[j]` of column `c` (a row of `Mᵀ`).
+fn column_terms<'a>(
+    m: &'a Matrix,
+    c: usize,
+    operands: &'a [TokenStream],
+    sign: &'a Rational,
+) -> impl Iterator<Item = (Rational, TokenStream)> + 'a {
+    m.row_iter().zip(operands).map(move |(row, x)| (&row[c] * sign, x.clone()))
+}
+
+/// `var[0]`, `var[1]`, …
+fn elements(var: &str, len: usize) -> Vec<TokenStream> {
+    let array = format_ident!("{}", var);
+    (0..len).map(index).map(|i| quote!(#array[#i])).collect()
+}
+
+/// `prefix_0`, `prefix_1`, …
+fn scalars(prefix: &str, len: usize) -> Vec<TokenStream> {
+    (0..len).map(|i| format_ident!("{}_{}", prefix, i)).map(|v| quote!(#v)).collect()
 }
 
 /// `pub const NAME: [[f64; C]; R]` and `pub const NAME_EXACT: [[&str; C]; R]`.
@@ -154,19 +173,23 @@ fn sparse_exact(m: &Matrix) -> TokenStream {
     quote!(&[#(#values),*])
 }
 
-/// Multiply-adds of one full-order step: the constant-matrix products plus
+/// Multiply-adds of one full-order step: the terms of every constant-matrix
+/// product (E; (D̃−Ã) and C̃ forward and transposed; Π_w; Π_z; G̃ᵀ) plus
 /// forward Euler (two per belief entry with a higher order, one otherwise,
-/// one per action entry).
+/// one per action entry). Products by ±1, which the emitted code writes as
+/// additions, are counted too.
 pub fn multiply_adds(d: &Derived) -> usize {
     let full = d.full();
-    let f = &full.folded;
+    let f = &full.factors;
     let n = d.model.agent.states();
-    let np = f.belief_gain.rows();
-    let lp = f.action_output_gain.rows();
-    [&full.difference, &f.belief_gain, &f.output_gain, &f.action_output_gain, &f.action_belief_gain]
-        .iter()
-        .map(|m| m.nonzeros())
-        .sum::<usize>()
+    let np = f.model_error.rows();
+    let lp = f.forward.matrix.cols();
+    full.difference.nonzeros()
+        + 2 * f.model_error.nonzeros()
+        + 2 * f.output.nonzeros()
+        + f.process_precision.nonzeros()
+        + f.observation_precision.nonzeros()
+        + f.forward.matrix.nonzeros()
         + 2 * (np - n)
         + n
         + lp
@@ -178,7 +201,7 @@ pub fn emit(d: &Derived) -> TokenStream {
     let agent = &model.agent;
     let (n, q, l, p) = (agent.states(), agent.outputs(), agent.inputs(), agent.order);
     let full = d.full();
-    let f = &full.folded;
+    let f = &full.factors;
     let w = full.stencil.window_len();
     let (np, qp, lp, qw) = (n * (p + 1), q * (p + 1), l * (p + 1), q * w);
     let name = &model.name;
@@ -209,7 +232,7 @@ pub fn emit(d: &Derived) -> TokenStream {
     let window_lens = d.orders.iter().map(|o| index(o.stencil.window_len()));
     let mads_count = multiply_adds(d);
     let multiply_adds_lit = index(mads_count);
-    let scratch_len = index(2 * np + lp.max(qp));
+    let scratch_len = index((3 * n + 2 * q + l) * (p + 1));
 
     let mut matrices = vec![
         const_matrix("A", "State matrix A of the plant model (`n × n`).", &agent.a),
@@ -245,15 +268,6 @@ pub fn emit(d: &Derived) -> TokenStream {
         ),
         const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
         const_matrix("FORWARD_MODEL", "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).", &f.forward.matrix),
-        const_matrix(
-            "BELIEF_GAIN",
-            "`K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`: μ̃ in the perception gradient (eq. 5.4).",
-            &f.belief_gain,
-        ),
-        const_matrix("PRIOR_GAIN", "`(D̃−Ã)ᵀΠ_w`: the prior ξ̃ in the perception gradient (eq. 5.4).", &f.prior_gain),
-        const_matrix("OUTPUT_GAIN", "`C̃ᵀΠ_z`: ỹ in the perception gradient (eq. 5.4).", &f.output_gain),
-        const_matrix("ACTION_OUTPUT_GAIN", "`G̃ᵀΠ_z`: ỹ in the action gradient (eq. 5.5).", &f.action_output_gain),
-        const_matrix("ACTION_BELIEF_GAIN", "`G̃ᵀΠ_zC̃`: μ̃ in the action gradient (eq. 5.5).", &f.action_belief_gain),
     ]);
 
     let field_idents: Vec<_> = TABLE_NAMES.iter().map(|n| format_ident!("{}", n)).collect();
@@ -269,35 +283,45 @@ pub fn emit(d: &Derived) -> TokenStream {
         quote!([#(#mats),*])
     });
     let table_names = TABLE_NAMES;
+    let table_count = index(TABLE_NAMES.len());
 
-    // Straight-line full-order code.
-    let window = quote!(window);
-    let mu = quote!(mu);
-    let y = quote!(y);
+    // Straight-line full-order code, in the factored form of
+    // `activeinf_runtime::exact::folding`.
+    let one = Rational::one();
+    let minus_one = -Rational::one();
+    let window = elements("window", qw);
     let differentiate = (0..qp).map(|r| {
-        let (expr, _) = linear(row_terms(&full.difference, r, &window, Rational::one()));
+        let (expr, _) = linear(row_terms(&full.difference, r, &window, &one));
         let r = index(r);
         quote!(self.output[#r] = #expr;)
     });
-    let perception_gradient = (0..np).map(|r| {
-        let var = format_ident!("grad_mu_{}", r);
-        let ri = index(r);
-        let terms = row_terms(&f.belief_gain, r, &mu, Rational::one())
-            .chain(std::iter::once((-Rational::one(), quote!(prior_force[#ri]))))
-            .chain(row_terms(&f.output_gain, r, &y, -Rational::one()));
+    let (mu, y, prior) = (elements("mu", np), elements("y", qp), elements("prior", np));
+    let (eps_mu, eps_y) = (scalars("eps_mu", np), scalars("eps_y", qp));
+    let (pi_eps_mu, pi_eps_y) = (scalars("pi_eps_mu", np), scalars("pi_eps_y", qp));
+    let let_sum = |var: &TokenStream, terms: Vec<(Rational, TokenStream)>| {
         let (expr, _) = linear(terms);
         quote!(let #var = #expr;)
+    };
+    let model_errors = (0..np).map(|r| {
+        let terms = row_terms(&f.model_error, r, &mu, &one).chain([(minus_one.clone(), prior[r].clone())]);
+        let_sum(&eps_mu[r], terms.collect())
+    });
+    let output_errors = (0..qp).map(|r| {
+        let terms = std::iter::once((one.clone(), y[r].clone())).chain(row_terms(&f.output, r, &mu, &minus_one));
+        let_sum(&eps_y[r], terms.collect())
+    });
+    let weighted_model_errors =
+        (0..np).map(|r| let_sum(&pi_eps_mu[r], row_terms(&f.process_precision, r, &eps_mu, &one).collect()));
+    let weighted_output_errors =
+        (0..qp).map(|r| let_sum(&pi_eps_y[r], row_terms(&f.observation_precision, r, &eps_y, &one).collect()));
+    let perception_gradient = (0..np).map(|r| {
+        let terms =
+            column_terms(&f.model_error, r, &pi_eps_mu, &one).chain(column_terms(&f.output, r, &pi_eps_y, &minus_one));
+        let_sum(&quote::ToTokens::to_token_stream(&format_ident!("grad_mu_{}", r)), terms.collect())
     });
     let action_gradient = (0..lp).map(|r| {
-        let var = format_ident!("grad_u_{}", r);
-        let terms = row_terms(&f.action_output_gain, r, &y, Rational::one()).chain(row_terms(
-            &f.action_belief_gain,
-            r,
-            &mu,
-            -Rational::one(),
-        ));
-        let (expr, _) = linear(terms);
-        quote!(let #var = #expr;)
+        let terms = column_terms(&f.forward.matrix, r, &pi_eps_y, &one);
+        let_sum(&quote::ToTokens::to_token_stream(&format_ident!("grad_u_{}", r)), terms.collect())
     });
     let belief_euler = (0..np).map(|r| {
         let grad = format_ident!("grad_mu_{}", r);
@@ -338,7 +362,7 @@ pub fn emit(d: &Derived) -> TokenStream {
             output: [f64; #qp_],
             action: [f64; #lp_],
             reference: [f64; #np_],
-            prior_force: [f64; #np_],
+            prior: [f64; #np_],
             rates: #private::LearningRates,
         }
 
@@ -364,7 +388,8 @@ pub fn emit(d: &Derived) -> TokenStream {
             pub const SAMPLE_TIME: f64 = #sample_time;
             /// Sample time h in seconds, exact.
             pub const SAMPLE_TIME_EXACT: &'static str = #sample_time_exact;
-            /// Multiply-adds of one full-order step (difference matrix, both gradients, forward Euler).
+            /// Multiply-adds of one full-order step (difference matrix, prediction errors, precision
+            /// weighting, both gradients, forward Euler; terms with a coefficient ±1 included).
             pub const MULTIPLY_ADDS: usize = #multiply_adds_lit;
             /// Learning rates given in the macro input.
             pub const DEFAULT_LEARNING_RATES: #private::LearningRates =
@@ -375,9 +400,9 @@ pub fn emit(d: &Derived) -> TokenStream {
             /// Sparse tables of every order `0..=p` (the warm-up path and the free energy).
             const TABLES: [#private::OrderTables<'static>; #orders_] = [#(#tables),*];
             /// Exact values of the non-zero entries of [`Self::TABLES`], row by row, per order.
-            pub const TABLES_EXACT: [[&'static [&'static str]; 10]; #orders_] = [#(#tables_exact),*];
-            /// Names of the ten tables in [`Self::TABLES_EXACT`], in order.
-            pub const TABLE_NAMES: [&'static str; 10] = [#(#table_names),*];
+            pub const TABLES_EXACT: [[&'static [&'static str]; #table_count]; #orders_] = [#(#tables_exact),*];
+            /// Names of the tables in [`Self::TABLES_EXACT`], in order.
+            pub const TABLE_NAMES: [&'static str; #table_count] = [#(#table_names),*];
 
             /// An agent steering its belief to `set_point` (higher derivatives zero):
             /// `μ̃_ref = [set_point, 0, …]` and `ξ̃ = (D̃ − Ã) μ̃_ref`.
@@ -397,7 +422,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                     output: [0.0; #qp_],
                     action: [0.0; #lp_],
                     reference,
-                    prior_force: [0.0; #np_],
+                    prior: [0.0; #np_],
                     rates: Self::DEFAULT_LEARNING_RATES,
                 };
                 agent.set_reference(reference);
@@ -406,10 +431,7 @@ pub fn emit(d: &Derived) -> TokenStream {
 
             /// Changes the generalised reference `μ̃_ref` (and so the prior ξ̃).
             pub fn set_reference(&mut self, reference: [f64; #np_]) {
-                let tables = &Self::TABLES[#p_];
-                let mut prior = [0.0; #np_];
-                tables.model_error.mul_into(&reference, &mut prior);
-                tables.prior_gain.mul_into(&prior, &mut self.prior_force);
+                Self::TABLES[#p_].model_error.mul_into(&reference, &mut self.prior);
                 self.reference = reference;
             }
 
@@ -523,17 +545,25 @@ pub fn emit(d: &Derived) -> TokenStream {
                 #(#differentiate)*
             }
 
-            /// Full-order perception and action, unrolled: gradients of eq. 5.4
-            /// (`grad_mu`) and eq. 5.5 (`grad_u`), then forward Euler.
+            /// Full-order perception and action, unrolled: the prediction errors
+            /// `eps_mu = (D̃−Ã)μ̃ − ξ̃` and `eps_y = ỹ − C̃μ̃` (eq. 5.2), their
+            /// precision-weighted forms `pi_eps_mu = Π_w eps_mu` and
+            /// `pi_eps_y = Π_z eps_y`, the gradients of eq. 5.4
+            /// (`grad_mu = (D̃−Ã)ᵀ pi_eps_mu − C̃ᵀ pi_eps_y`) and eq. 5.5
+            /// (`grad_u = G̃ᵀ pi_eps_y`), then forward Euler.
             #[inline]
             #[allow(clippy::neg_multiply, clippy::double_neg, unused_variables)]
             fn update_full(&mut self) {
                 let mu = self.belief;
                 let y = self.output;
-                let prior_force = &self.prior_force;
+                let prior = &self.prior;
                 let dt = Self::SAMPLE_TIME;
                 let dt_alpha_mu = dt * self.rates.perception;
                 let dt_alpha_u = dt * self.rates.action;
+                #(#model_errors)*
+                #(#output_errors)*
+                #(#weighted_model_errors)*
+                #(#weighted_output_errors)*
                 #(#perception_gradient)*
                 #(#action_gradient)*
                 #(#belief_euler)*

@@ -44,12 +44,12 @@ fn verify_order(
     inverse_identity(
         "process",
         &temporal_covariance(k, &model.process.smoothness),
-        &order.folded.process_temporal_precision,
+        &order.factors.process_temporal_precision,
     )?;
     inverse_identity(
         "observation",
         &temporal_covariance(k, &model.observation.smoothness),
-        &order.folded.observation_temporal_precision,
+        &order.factors.observation_temporal_precision,
     )?;
     steady_state_relations(order, model)?;
     representable(order)
@@ -57,9 +57,7 @@ fn verify_order(
 
 /// Every constant that will be emitted is a finite f64 once rounded.
 pub fn representable(order: &ExactOrder) -> Result<(), Violation> {
-    let named = TABLE_NAMES.iter().zip(order.tables());
-    let all = named.chain(std::iter::once((&"forward_model", &order.folded.forward.matrix)));
-    for (name, m) in all {
+    for (name, m) in TABLE_NAMES.iter().zip(order.tables()) {
         for (r, row) in m.row_iter().enumerate() {
             for (c, v) in row.iter().enumerate() {
                 if !to_f64(v).is_finite() {
@@ -129,7 +127,7 @@ pub fn steady_state_relations(
     order: &ExactOrder,
     model: &activeinf_runtime::exact::folding::AgentModel,
 ) -> Result<(), Violation> {
-    let forward = &order.folded.forward;
+    let forward = &order.factors.forward;
     let gains = &forward.state_gains;
     let (q, l) = (model.outputs(), model.inputs());
     let minus_b = model.b.scale(&-Rational::one());
@@ -217,7 +215,7 @@ mod tests {
     #[test]
     fn a_corrupted_precision_is_rejected() {
         let mut d = derived();
-        d.orders[2].folded.process_temporal_precision[(1, 1)] += r(1, 10_000);
+        d.orders[2].factors.process_temporal_precision[(1, 1)] += r(1, 10_000);
         let err = verify(&d).unwrap_err().to_string();
         assert!(err.contains("S·S⁻¹ ≠ I for the process noise") && err.contains("order 2"), "{err}");
     }
@@ -225,14 +223,14 @@ mod tests {
     #[test]
     fn a_corrupted_forward_model_is_rejected() {
         let mut d = derived();
-        d.orders[3].folded.forward.matrix[(0, 2)] += r(1, 3);
+        d.orders[3].factors.forward.matrix[(0, 2)] += r(1, 3);
         let err = verify(&d).unwrap_err().to_string();
         assert!(err.contains("G̃ block (0, 2)"), "{err}");
         let mut d = derived();
-        d.orders[1].folded.forward.matrix[(1, 0)] = r(1, 1);
+        d.orders[1].factors.forward.matrix[(1, 0)] = r(1, 1);
         assert!(verify(&d).unwrap_err().to_string().contains("G̃ block (1, 0)"));
         let mut d = derived();
-        d.orders[2].folded.forward.state_gains[1][(0, 0)] += r(1, 2);
+        d.orders[2].factors.forward.state_gains[1][(0, 0)] += r(1, 2);
         assert!(verify(&d).unwrap_err().to_string().contains("eq. 5.6"));
     }
 

@@ -1,17 +1,27 @@
-//! The agent's generalised model and its update rules folded into constant
-//! matrices (thesis §5.1, eq. 5.2–5.5, listing B.11).
+//! The agent's generalised model, the constant factors of its update rules,
+//! and their folded products (thesis §5.1, eq. 5.2–5.5, listing B.11).
 //!
 //! With `ε_μ = (D̃ − Ã) μ̃ − ξ̃` and `ε_y = ỹ − C̃ μ̃`, perception and action are
+//!
+//! ```text
+//! μ̃' = D̃ μ̃ − α_μ [ (D̃−Ã)ᵀ Π_w ε_μ − C̃ᵀ Π_z ε_y ]
+//! ũ' = −α_u G̃ᵀ Π_z ε_y
+//! ```
+//!
+//! Agents evaluate this factored form: its factors ([`AgentFactors`]) are
+//! sparse, and the two precision-weighted errors are shared by both
+//! gradients. The same update folded into products,
 //!
 //! ```text
 //! μ̃' = D̃ μ̃ − α_μ [ K μ̃ − (D̃−Ã)ᵀΠ_w ξ̃ − C̃ᵀΠ_z ỹ ],   K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃
 //! ũ' = −α_u [ G̃ᵀΠ_z ỹ − G̃ᵀΠ_zC̃ μ̃ ]
 //! ```
 //!
-//! so every matrix product is a constant and the learning rates stay free.
-//! The products are formed through the Kronecker structure
-//! (`D̃ = D ⊗ I_n`, `Ã = I ⊗ A`, `C̃ = I ⊗ C`, `Π = S⁻¹ ⊗ Σ⁻¹`) and the
-//! block-Toeplitz structure of G̃, never as dense products of the big matrices.
+//! ([`FoldedAgent`]) is what the closed-loop analysis builds its transition
+//! matrix from; the learning rates stay free in both. The products are
+//! formed through the Kronecker structure (`D̃ = D ⊗ I_n`, `Ã = I ⊗ A`,
+//! `C̃ = I ⊗ C`, `Π = S⁻¹ ⊗ Σ⁻¹`) and the block-Toeplitz structure of G̃,
+//! never as dense products of the big matrices.
 
 use alloc::vec::Vec;
 
@@ -50,15 +60,20 @@ pub struct AgentModel {
     pub observation: NoiseModel,
 }
 
-/// The folded constant matrices of one embedding order.
+/// The constant factors of eq. 5.2–5.5 at one embedding order: the
+/// matrices the agents multiply by.
 #[derive(Debug, Clone)]
-pub struct FoldedAgent {
+pub struct AgentFactors {
     /// Embedding order p of these matrices.
     pub order: usize,
     /// Temporal precision `S(s_w²)⁻¹`.
     pub process_temporal_precision: Matrix,
     /// Temporal precision `S(s_z²)⁻¹`.
     pub observation_temporal_precision: Matrix,
+    /// Channel precision `Σ_w⁻¹ = diag(σ_w)⁻²`.
+    pub process_channel_precision: Matrix,
+    /// Channel precision `Σ_z⁻¹ = diag(σ_z)⁻²`.
+    pub observation_channel_precision: Matrix,
     /// `Π_w = S(s_w²)⁻¹ ⊗ Σ_w⁻¹`.
     pub process_precision: Matrix,
     /// `Π_z = S(s_z²)⁻¹ ⊗ Σ_z⁻¹`.
@@ -71,6 +86,14 @@ pub struct FoldedAgent {
     pub output: Matrix,
     /// G̃ and its parts.
     pub forward: ForwardModel,
+}
+
+/// The factors and their products: the update of eq. 5.4–5.5 as a few
+/// constant matrices (the closed-loop analysis uses this form).
+#[derive(Debug, Clone)]
+pub struct FoldedAgent {
+    /// The factors the products are formed from.
+    pub factors: AgentFactors,
     /// `K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`.
     pub belief_gain: Matrix,
     /// `(D̃−Ã)ᵀΠ_w`: maps the prior ξ̃ into the belief update.
@@ -109,59 +132,68 @@ impl AgentModel {
         AgentModel { order, ..self.clone() }
     }
 
-    /// Folds eq. 5.4–5.5 into constant matrices. Fails only if `A` is
-    /// singular or a σ is zero.
-    pub fn fold(&self) -> Result<FoldedAgent, SingularMatrix> {
+    /// The factors of eq. 5.2–5.5 with the ideal derivative precisions
+    /// `S(s²)⁻¹` of both noises. Fails only if `A` is singular or a σ is
+    /// zero.
+    pub fn factors(&self) -> Result<AgentFactors, SingularMatrix> {
         let p = self.order;
-        let (n, q) = (self.states(), self.outputs());
         let identity_p = Matrix::identity(p + 1);
-        let identity_n = Matrix::identity(n);
-        let d = shift(p);
-        let d_t = d.transpose();
         let sw = temporal_precision(p, &self.process.smoothness)?;
         let sz = temporal_precision(p, &self.observation.smoothness)?;
         let w = channel_precision(&self.process.sigma)?;
         let z = channel_precision(&self.observation.sigma)?;
-        let a_t = self.a.transpose();
-        let c_t = self.c.transpose();
-
-        let shift_n = d.kron(&identity_n);
-        let model_error = shift_n.sub(&identity_p.kron(&self.a));
-        let output = identity_p.kron(&self.c);
-
-        // (D⊗I − I⊗A)ᵀ (S⁻¹⊗W) (D⊗I − I⊗A), expanded by the mixed-product rule.
-        let dt_sw = d_t.mul(&sw);
-        let process_part = dt_sw
-            .mul(&d)
-            .kron(&w)
-            .sub(&dt_sw.kron(&w.mul(&self.a)))
-            .sub(&sw.mul(&d).kron(&a_t.mul(&w)))
-            .add(&sw.kron(&a_t.mul(&w).mul(&self.a)));
-        let ct_z = c_t.mul(&z);
-        let belief_gain = process_part.add(&sz.kron(&ct_z.mul(&self.c)));
-        let prior_gain = dt_sw.kron(&w).sub(&sw.kron(&a_t.mul(&w)));
-        let output_gain = sz.kron(&ct_z);
-
-        let forward = forward_model(&self.a, &self.b, &self.c, self.d.as_ref(), p)?;
-        let action_output_gain = forward_transpose_times_precision(&forward, self.d.as_ref(), &self.c, &sz, &z, p);
-        let action_belief_gain = block_columns_times(&action_output_gain, q, &self.c, p);
-
-        Ok(FoldedAgent {
+        let shift_n = shift(p).kron(&Matrix::identity(self.states()));
+        Ok(AgentFactors {
             order: p,
             process_precision: sw.kron(&w),
             observation_precision: sz.kron(&z),
             process_temporal_precision: sw,
             observation_temporal_precision: sz,
+            process_channel_precision: w,
+            observation_channel_precision: z,
+            model_error: shift_n.sub(&identity_p.kron(&self.a)),
             shift: shift_n,
-            model_error,
-            output,
-            forward,
-            belief_gain,
-            prior_gain,
-            output_gain,
-            action_output_gain,
-            action_belief_gain,
+            output: identity_p.kron(&self.c),
+            forward: forward_model(&self.a, &self.b, &self.c, self.d.as_ref(), p)?,
         })
+    }
+
+    /// Folds eq. 5.4–5.5 into constant matrices. Fails only if `A` is
+    /// singular or a σ is zero.
+    pub fn fold(&self) -> Result<FoldedAgent, SingularMatrix> {
+        Ok(self.fold_factors(self.factors()?))
+    }
+
+    /// The products of `factors` (which must be this model's, at its order).
+    pub fn fold_factors(&self, factors: AgentFactors) -> FoldedAgent {
+        let p = self.order;
+        let q = self.outputs();
+        let d = shift(p);
+        let d_t = d.transpose();
+        let sw = &factors.process_temporal_precision;
+        let sz = &factors.observation_temporal_precision;
+        let w = &factors.process_channel_precision;
+        let z = &factors.observation_channel_precision;
+        let a_t = self.a.transpose();
+        let c_t = self.c.transpose();
+
+        // (D⊗I − I⊗A)ᵀ (S⁻¹⊗W) (D⊗I − I⊗A), expanded by the mixed-product rule.
+        let dt_sw = d_t.mul(sw);
+        let process_part = dt_sw
+            .mul(&d)
+            .kron(w)
+            .sub(&dt_sw.kron(&w.mul(&self.a)))
+            .sub(&sw.mul(&d).kron(&a_t.mul(w)))
+            .add(&sw.kron(&a_t.mul(w).mul(&self.a)));
+        let ct_z = c_t.mul(z);
+        let belief_gain = process_part.add(&sz.kron(&ct_z.mul(&self.c)));
+        let prior_gain = dt_sw.kron(w).sub(&sw.kron(&a_t.mul(w)));
+        let output_gain = sz.kron(&ct_z);
+        let action_output_gain =
+            forward_transpose_times_precision(&factors.forward, self.d.as_ref(), &self.c, sz, z, p);
+        let action_belief_gain = block_columns_times(&action_output_gain, q, &self.c, p);
+
+        FoldedAgent { factors, belief_gain, prior_gain, output_gain, action_output_gain, action_belief_gain }
     }
 }
 
@@ -209,7 +241,7 @@ fn block_columns_times(m: &Matrix, q: usize, c: &Matrix, p: usize) -> Matrix {
     out
 }
 
-impl FoldedAgent {
+impl AgentFactors {
     /// The prior `ξ̃ = (D̃ − Ã) μ̃_ref` that steers the belief to `μ̃_ref`.
     pub fn prior(&self, reference: &[Rational]) -> Vec<Rational> {
         self.model_error.mul_vec(reference)
@@ -268,9 +300,9 @@ mod tests {
             let dense_a = Matrix::identity(p + 1).kron(&m.a);
             let model_error = shift(p).kron(&Matrix::identity(n)).sub(&dense_a);
             let c_tilde = Matrix::identity(p + 1).kron(&m.c);
-            let pw = f.process_precision.clone();
-            let pz = f.observation_precision.clone();
-            let g = &f.forward.matrix;
+            let pw = f.factors.process_precision.clone();
+            let pz = f.factors.observation_precision.clone();
+            let g = &f.factors.forward.matrix;
             let expect_k =
                 model_error.transpose().mul(&pw).mul(&model_error).add(&c_tilde.transpose().mul(&pz).mul(&c_tilde));
             assert_eq!(f.belief_gain, expect_k);
@@ -278,7 +310,7 @@ mod tests {
             assert_eq!(f.output_gain, c_tilde.transpose().mul(&pz));
             assert_eq!(f.action_output_gain, g.transpose().mul(&pz));
             assert_eq!(f.action_belief_gain, g.transpose().mul(&pz).mul(&c_tilde));
-            assert_eq!(f.model_error, model_error);
+            assert_eq!(f.factors.model_error, model_error);
         }
     }
 
@@ -296,7 +328,7 @@ mod tests {
             process: noise.clone(),
             observation: noise,
         };
-        let f = m.fold().unwrap();
+        let f = m.factors().unwrap();
         let reference = [r(2, 1), r(0, 1), r(0, 1), r(0, 1)];
         assert_eq!(f.prior(&reference), alloc::vec![r(2, 1), r(0, 1), r(0, 1), r(0, 1)]);
         // At μ = μ_ref and ỹ = C̃ μ_ref both errors vanish.

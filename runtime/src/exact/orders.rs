@@ -1,11 +1,11 @@
 //! The exact matrices of every embedding order `0..=p` an on-line agent
-//! passes through while its sample window fills, and the ten tables each
+//! passes through while its sample window fills, and the six tables each
 //! order runs from. Shared by the macro (which emits them) and the run-time
 //! agent (which rounds them at construction).
 
 use alloc::vec::Vec;
 
-use super::folding::{AgentModel, FoldedAgent};
+use super::folding::{AgentFactors, AgentModel, FoldedAgent};
 use super::stencil::{DifferenceMatrix, Embedding};
 use super::{Matrix, Rational, SingularMatrix};
 
@@ -18,41 +18,26 @@ pub struct ExactOrder {
     pub stencil: DifferenceMatrix,
     /// `E_k ⊗ I_q`, rows divided by `h^d`.
     pub difference: Matrix,
-    /// Folded update matrices of order k.
-    pub folded: FoldedAgent,
+    /// The factors of the update at order k.
+    pub factors: AgentFactors,
 }
 
 /// Names of the tables of [`ExactOrder::tables`], in order; they are the
 /// field names of `sparse::OrderTables`.
-pub const TABLE_NAMES: [&str; 10] = [
-    "difference",
-    "belief_gain",
-    "prior_gain",
-    "output_gain",
-    "action_output_gain",
-    "action_belief_gain",
-    "model_error",
-    "output",
-    "process_precision",
-    "observation_precision",
-];
+pub const TABLE_NAMES: [&str; 6] =
+    ["difference", "model_error", "output", "process_precision", "observation_precision", "forward_model"];
 
 impl ExactOrder {
-    /// The ten matrices an order runs from, in [`TABLE_NAMES`] order.
-    pub fn tables(&self) -> [&Matrix; 10] {
-        let f = &self.folded;
-        [
-            &self.difference,
-            &f.belief_gain,
-            &f.prior_gain,
-            &f.output_gain,
-            &f.action_output_gain,
-            &f.action_belief_gain,
-            &f.model_error,
-            &f.output,
-            &f.process_precision,
-            &f.observation_precision,
-        ]
+    /// The six matrices an order runs from, in [`TABLE_NAMES`] order.
+    pub fn tables(&self) -> [&Matrix; 6] {
+        let f = &self.factors;
+        [&self.difference, &f.model_error, &f.output, &f.process_precision, &f.observation_precision, &f.forward.matrix]
+    }
+
+    /// The folded products of this order's factors; `model` is the model
+    /// the order was derived from.
+    pub fn fold(&self, model: &AgentModel) -> FoldedAgent {
+        model.with_order(self.order).fold_factors(self.factors.clone())
     }
 }
 
@@ -73,8 +58,8 @@ pub fn derive_order(
     h: &Rational,
     k: usize,
 ) -> Result<ExactOrder, SingularMatrix> {
-    let folded = model.with_order(k).fold()?;
+    let factors = model.with_order(k).factors()?;
     let stencil = embedding.matrix(k, model.order);
     let difference = stencil.for_channels(h, model.outputs());
-    Ok(ExactOrder { order: k, stencil, difference, folded })
+    Ok(ExactOrder { order: k, stencil, difference, factors })
 }
