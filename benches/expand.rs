@@ -97,8 +97,8 @@ fn report_phases() {
     }
 }
 
-/// Inside `derive` for the largest model: every warm-up order is folded from
-/// scratch, so the time per order (and the forward model at the full order
+/// Inside `derive` for the largest model: the factors of every warm-up order
+/// are derived from scratch, so the time per order (and the forward model at the full order
 /// alone) shows how the total builds up. Also: how much of the emitted code
 /// is the exact rationals spelled out as string literals.
 fn report_largest() {
@@ -109,12 +109,12 @@ fn report_largest() {
     let mut sum = Duration::ZERO;
     for k in 0..=p {
         let start = Instant::now();
-        black_box(agent.with_order(k).fold().unwrap());
+        black_box(agent.with_order(k).factors().unwrap());
         let t = start.elapsed();
         sum += t;
         write!(line, " {k}:{:.0}", t.as_secs_f64() * 1e3).unwrap();
     }
-    eprintln!("n=q=l={n} p={p}: fold per order (ms){line}; sum {:.0} ms", sum.as_secs_f64() * 1e3);
+    eprintln!("n=q=l={n} p={p}: factors per order (ms){line}; sum {:.0} ms", sum.as_secs_f64() * 1e3);
     let start = Instant::now();
     black_box(activeinf_runtime::exact::forward::forward_model(&agent.a, &agent.b, &agent.c, None, p).unwrap());
     eprintln!("n=q=l={n} p={p}: forward model G̃ alone {:.0} ms", start.elapsed().as_secs_f64() * 1e3);

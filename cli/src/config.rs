@@ -48,7 +48,7 @@ use std::path::{Path, PathBuf};
 
 use activeinf_runtime::agent::LearningRates;
 use activeinf_runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf_runtime::exact::folding::{AgentModel, NoiseModel};
+use activeinf_runtime::exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_runtime::exact::stencil::{Embedding, Stencil};
 use activeinf_runtime::exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
 use activeinf_runtime::noise::{gaussian_kernel, KERNEL_CUTOFF};
@@ -109,6 +109,9 @@ pub struct Noise {
     /// The kernel width the agent's precision assumes, when it is not the
     /// noise's own (precision as a tuning parameter, thesis §5.6).
     pub agent_smoothness: Option<Setting<Rational>>,
+    /// The temporal precision the agent gives ỹ (observation noise only):
+    /// the ideal `S(s²)⁻¹` by default, or the estimator's own.
+    pub agent_precision: Option<Setting<ObservationPrecision>>,
     /// Seed or file.
     pub source: Setting<NoiseSource>,
 }
@@ -187,6 +190,7 @@ impl Config {
             sigma: Setting::fallback(vec![q("0.05")], "[0.05]"),
             smoothness: Setting::fallback(q("0.1"), "0.1"),
             agent_smoothness: None,
+            agent_precision: None,
             source: Setting::fallback(NoiseSource::Seed(seed), seed_text),
         };
         Config {
@@ -402,6 +406,11 @@ impl Config {
                 order: self.embedding_order.value,
                 process: noise_model(&self.process_noise),
                 observation: noise_model(&self.observation_noise),
+                observation_precision: self
+                    .observation_noise
+                    .agent_precision
+                    .as_ref()
+                    .map_or_else(ObservationPrecision::default, |setting| setting.value),
             },
             // Outside scenario 1 the stencil is backward (checked in
             // `check_embedding`); in scenario 1 the plant delivers ỹ and the
@@ -635,6 +644,13 @@ impl Config {
         if let Some(assumed) = &noise.agent_smoothness {
             self.positive(&format!("{table}.agent_smoothness"), assumed, "the smoothness the agent assumes")?;
         }
+        if let (Some(setting), false) = (&noise.agent_precision, table == "observation_noise") {
+            return self.error(
+                &format!("{table}.agent_precision"),
+                &setting.origin,
+                "only the observation noise has an estimated precision; move the key to [observation_noise]",
+            );
+        }
         Ok((sigma, smoothness))
     }
 
@@ -747,7 +763,7 @@ const TOP_KEYS: &[&str] = &[
     "divergence_bound",
 ];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
-const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "agent_smoothness", "seed", "file"];
+const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "agent_smoothness", "agent_precision", "seed", "file"];
 const RATE_KEYS: &[&str] = &["perception", "action"];
 
 /// Listing B.8's names and their keys here.
@@ -1008,6 +1024,18 @@ impl<'t> Reader<'t> {
                 "smoothness" => noise.smoothness = Setting { value: self.number(&path, value)?, origin: at },
                 "agent_smoothness" => {
                     noise.agent_smoothness = Some(Setting { value: self.number(&path, value)?, origin: at })
+                }
+                "agent_precision" => {
+                    let name = value.get_ref().as_str();
+                    let Some(precision) = name.and_then(ObservationPrecision::from_name) else {
+                        return self.fail(
+                            line,
+                            &path,
+                            "expected \"ideal\" (S(s²)⁻¹, the precision of the true derivatives) or \"estimator\" \
+                             (the precision of what the finite differences deliver from the noise)",
+                        );
+                    };
+                    noise.agent_precision = Some(Setting { value: precision, origin: at });
                 }
                 "seed" => {
                     let seed = self.integer(&path, value)?;

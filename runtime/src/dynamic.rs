@@ -50,6 +50,7 @@ impl AgentConfig {
                 order,
                 process: noise.clone(),
                 observation: noise,
+                observation_precision: crate::exact::folding::ObservationPrecision::Ideal,
             },
             embedding: Embedding::stencil(crate::exact::stencil::Stencil::Backward, 1),
             sample_time: q("0.001"),

@@ -319,7 +319,10 @@ pub fn right_half_plane_roots(c: &[Rational]) -> Option<usize> {
 /// undecided. When this is not zero no output embedding, stride or action
 /// rate can make the loop converge: the belief's own dynamics diverge.
 pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) -> Result<Option<usize>, AnalysisError> {
-    let folded = config.model.fold().map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
+    let model = &config.model;
+    let full = derive_order(model, &config.embedding, &config.sample_time, model.order)
+        .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
+    let folded = full.fold(model);
     let flow = folded.factors.shift.sub(&folded.belief_gain.scale(perception));
     Ok(right_half_plane_roots(&characteristic_polynomial(&flow)))
 }

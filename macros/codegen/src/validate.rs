@@ -1,7 +1,7 @@
 //! [`Spec`] → [`Model`]: exact numbers, known keys, shapes and ranges. Every
 //! problem found is reported, each at the token it concerns.
 
-use activeinf_runtime::exact::folding::{AgentModel, NoiseModel};
+use activeinf_runtime::exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_runtime::exact::stencil::{Embedding, Stencil};
 use activeinf_runtime::exact::{parse_rational, Matrix, Rational};
 use num_traits::{Signed, Zero};
@@ -71,6 +71,7 @@ const TOP_KEYS: &[&str] = &[
 ];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
+const OBSERVATION_NOISE_KEYS: &[&str] = &["sigma", "smoothness", "precision"];
 const RATE_KEYS: &[&str] = &["perception", "action"];
 
 /// Collects errors so that all of them are reported at once.
@@ -138,8 +139,8 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
 
     let states = a.as_ref().map(|(m, _)| m.rows());
     let outputs = c.as_ref().map(|(m, _)| m.rows());
-    let process = noise(&top, "process_noise", states, "state", &mut errors);
-    let observation = noise(&top, "observation_noise", outputs, "output", &mut errors);
+    let process = noise(&top, "process_noise", NOISE_KEYS, states, "state", &mut errors).map(|(noise, _)| noise);
+    let observation = noise(&top, "observation_noise", OBSERVATION_NOISE_KEYS, outputs, "output", &mut errors);
 
     let rates = top
         .required("learning_rate", "the default learning rates `{ perception: 0.2, action: 0.1 }`", &mut errors)
@@ -204,7 +205,8 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
                 d: d.map(|(m, _)| m),
                 order: order?,
                 process: process?,
-                observation: observation?,
+                observation: observation.as_ref()?.0.clone(),
+                observation_precision: observation?.1?,
             },
             embedding: embedding?,
             sample_time: sample_time?,
@@ -364,17 +366,36 @@ fn block_fields<'a>(value: &'a Value, errors: &mut Errors) -> Option<&'a [Field]
     }
 }
 
+/// A noise block; the second value is its `precision` (`None` when it is
+/// given but invalid, the error reported), `ideal` when absent.
 fn noise(
     top: &Block,
     key: &str,
+    keys: &'static [&'static str],
     channels: Option<usize>,
     channel_name: &str,
     errors: &mut Errors,
-) -> Option<NoiseModel> {
+) -> Option<(NoiseModel, Option<ObservationPrecision>)> {
     let what = "its parameters `{ sigma: [0.05], smoothness: 0.1 }`";
     let value = top.required(key, what, errors)?;
     let fields = block_fields(value, errors)?;
-    let block = Block::new(fields, NOISE_KEYS, key, value.span(), errors);
+    let block = Block::new(fields, keys, key, value.span(), errors);
+    let precision = match block.get("precision") {
+        None => Some(ObservationPrecision::Ideal),
+        Some(Value::Ident(ident)) if ObservationPrecision::from_name(&ident.to_string()).is_some() => {
+            ObservationPrecision::from_name(&ident.to_string())
+        }
+        Some(other) => {
+            errors.push(
+                other,
+                format!(
+                    "unknown {key}.precision: expected `ideal` (S(s²)⁻¹, the precision of the true derivatives) or \
+                     `estimator` (the precision of what the finite differences deliver from the noise)"
+                ),
+            );
+            None
+        }
+    };
     let sigma_value = block.required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors);
     let smoothness_value = block.required("smoothness", "the kernel width s, e.g. `smoothness: 0.1`", errors);
     let smoothness = smoothness_value.and_then(|v| positive_number(v, "smoothness", "the smoothness s", errors));
@@ -416,7 +437,7 @@ fn noise(
         }
         Some(values)
     });
-    Some(NoiseModel { sigma: sigma?, smoothness: smoothness? })
+    Some((NoiseModel { sigma: sigma?, smoothness: smoothness? }, precision))
 }
 
 fn check_shapes(

@@ -2,6 +2,8 @@
 //! a compile error that names the obligation; nothing is generated.
 
 use activeinf_runtime::exact::covariance::temporal_covariance;
+use activeinf_runtime::exact::estimator::estimator_covariance;
+use activeinf_runtime::exact::folding::ObservationPrecision;
 use activeinf_runtime::exact::stencil::DifferenceMatrix;
 use activeinf_runtime::exact::{format_rational, to_f64, Matrix, Rational};
 use num_bigint::BigInt;
@@ -46,11 +48,11 @@ fn verify_order(
         &temporal_covariance(k, &model.process.smoothness),
         &order.factors.process_temporal_precision,
     )?;
-    inverse_identity(
-        "observation",
-        &temporal_covariance(k, &model.observation.smoothness),
-        &order.factors.observation_temporal_precision,
-    )?;
+    let observation_covariance = match model.observation_precision {
+        ObservationPrecision::Ideal => temporal_covariance(k, &model.observation.smoothness),
+        ObservationPrecision::Estimator => estimator_covariance(&order.stencil, h, &model.observation.smoothness),
+    };
+    inverse_identity("observation", &observation_covariance, &order.factors.observation_temporal_precision)?;
     steady_state_relations(order, model)?;
     representable(order)
 }

@@ -41,6 +41,38 @@ pub struct NoiseModel {
     pub smoothness: Rational,
 }
 
+/// Which temporal precision the agent gives its generalised output ỹ.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ObservationPrecision {
+    /// `S(s_z²)⁻¹`, the precision of the true derivatives of the noise
+    /// (eq. 3.14), as in the thesis.
+    #[default]
+    Ideal,
+    /// `(E_h R E_hᵀ)⁻¹`, the precision of what the finite-difference
+    /// estimator really delivers from the coloured noise in its window
+    /// (`exact::estimator`).
+    Estimator,
+}
+
+impl ObservationPrecision {
+    /// The name used in macro input and configuration files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObservationPrecision::Ideal => "ideal",
+            ObservationPrecision::Estimator => "estimator",
+        }
+    }
+
+    /// Parses [`ObservationPrecision::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "ideal" => Some(ObservationPrecision::Ideal),
+            "estimator" => Some(ObservationPrecision::Estimator),
+            _ => None,
+        }
+    }
+}
+
 /// Everything that defines the agent's generalised model.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct AgentModel {
@@ -58,6 +90,8 @@ pub struct AgentModel {
     pub process: NoiseModel,
     /// Observation noise z (one σ per output).
     pub observation: NoiseModel,
+    /// The temporal precision given to ỹ.
+    pub observation_precision: ObservationPrecision,
 }
 
 /// The constant factors of eq. 5.2–5.5 at one embedding order: the
@@ -133,13 +167,21 @@ impl AgentModel {
     }
 
     /// The factors of eq. 5.2–5.5 with the ideal derivative precisions
-    /// `S(s²)⁻¹` of both noises. Fails only if `A` is singular or a σ is
+    /// `S(s²)⁻¹` of both noises, whatever [`AgentModel::observation_precision`]
+    /// says (the estimator precision needs the embedding:
+    /// `exact::orders::derive_order` applies it). Fails only if `A` is singular or a σ is
     /// zero.
     pub fn factors(&self) -> Result<AgentFactors, SingularMatrix> {
+        self.factors_with(temporal_precision(self.order, &self.observation.smoothness)?)
+    }
+
+    /// The factors with `observation_temporal_precision` (`(p+1) × (p+1)`) in
+    /// place of `S(s_z²)⁻¹`.
+    pub fn factors_with(&self, observation_temporal_precision: Matrix) -> Result<AgentFactors, SingularMatrix> {
         let p = self.order;
         let identity_p = Matrix::identity(p + 1);
         let sw = temporal_precision(p, &self.process.smoothness)?;
-        let sz = temporal_precision(p, &self.observation.smoothness)?;
+        let sz = observation_temporal_precision;
         let w = channel_precision(&self.process.sigma)?;
         let z = channel_precision(&self.observation.sigma)?;
         let shift_n = shift(p).kron(&Matrix::identity(self.states()));
@@ -285,6 +327,7 @@ mod tests {
             order: p,
             process: NoiseModel { sigma: (0..n).map(|i| r(1 + i as i64, 20)).collect(), smoothness: r(1, 10) },
             observation: NoiseModel { sigma: (0..q).map(|i| r(2 + i as i64, 30)).collect(), smoothness: r(1, 5) },
+            observation_precision: ObservationPrecision::Ideal,
         }
     }
 
@@ -327,6 +370,7 @@ mod tests {
             order: 3,
             process: noise.clone(),
             observation: noise,
+            observation_precision: ObservationPrecision::Ideal,
         };
         let f = m.factors().unwrap();
         let reference = [r(2, 1), r(0, 1), r(0, 1), r(0, 1)];

@@ -9,6 +9,7 @@
 //! |---|---|
 //! | [`stencil`] | finite-difference matrix E (eq. 4.9–4.11), recursive form Q (eq. 4.12) |
 //! | [`covariance`] | temporal covariance S (eq. 3.11–3.12), generalised precision (eq. 3.14) |
+//! | [`estimator`] | covariance `E_h R E_hᵀ` of the finite-difference estimate of coloured noise, and its inverse |
 //! | [`forward`] | generalised forward model G̃ (eq. 5.6–5.7) |
 //! | [`folding`] | shift D, Ã, C̃, prior ξ, the factors of eq. 5.4–5.5 and their folded products, free energy (eq. 5.3) |
 //! | [`orders`] | the matrices of every warm-up order `0..=p` of the on-line agent |
@@ -17,6 +18,7 @@ mod matrix;
 mod number;
 
 pub mod covariance;
+pub mod estimator;
 pub mod folding;
 pub mod forward;
 pub mod orders;

@@ -5,7 +5,8 @@
 
 use alloc::vec::Vec;
 
-use super::folding::{AgentFactors, AgentModel, FoldedAgent};
+use super::estimator::estimator_precision;
+use super::folding::{AgentFactors, AgentModel, FoldedAgent, ObservationPrecision};
 use super::stencil::{DifferenceMatrix, Embedding};
 use super::{Matrix, Rational, SingularMatrix};
 
@@ -41,8 +42,10 @@ impl ExactOrder {
     }
 }
 
-/// Orders `0..=model.order` for the output `embedding` at sample time `h`.
-/// Fails only if A is singular or a σ is zero.
+/// Orders `0..=model.order` for the output `embedding` at sample time `h`,
+/// with the observation precision `model.observation_precision` asks for.
+/// Fails only if A is singular or a σ is zero. `h` and the smoothnesses
+/// must be positive.
 pub fn derive_orders(
     model: &AgentModel,
     embedding: &Embedding,
@@ -58,8 +61,14 @@ pub fn derive_order(
     h: &Rational,
     k: usize,
 ) -> Result<ExactOrder, SingularMatrix> {
-    let factors = model.with_order(k).factors()?;
     let stencil = embedding.matrix(k, model.order);
+    let model_k = model.with_order(k);
+    let factors = match model.observation_precision {
+        ObservationPrecision::Ideal => model_k.factors()?,
+        ObservationPrecision::Estimator => {
+            model_k.factors_with(estimator_precision(&stencil, h, &model.observation.smoothness)?)?
+        }
+    };
     let difference = stencil.for_channels(h, model.outputs());
     Ok(ExactOrder { order: k, stencil, difference, factors })
 }
