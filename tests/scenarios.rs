@@ -117,6 +117,19 @@ activeinf::activeinf! {
     }
 }
 
+activeinf::activeinf! {
+    /// p = 4, stride 40, with the precision of the estimator's own output.
+    Estimated {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 4,
+        stride: 40,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+
 /// The beyond-the-thesis options give the same agent from the macro and at
 /// run time (same bound as above, same reasoning).
 #[test]
@@ -134,6 +147,19 @@ fn embedding_options_agree_between_macro_and_runtime() {
     let generated = simulate(&mut Smoothed::new([2.0]), (4, 6));
     assert!(generated.divergence.is_none());
     assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&smoothed, &[2.0]).unwrap(), (4, 6)));
+
+    let mut estimated = AgentConfig::table_5_1(4);
+    estimated.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 40 };
+    estimated.model.observation_precision = activeinf::runtime::exact::folding::ObservationPrecision::Estimator;
+    let generated = simulate(&mut Estimated::new([2.0]), (4, 6));
+    assert!(generated.divergence.is_none());
+    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&estimated, &[2.0]).unwrap(), (4, 6)));
+    // The estimator precision is not the ideal one: the constant differs.
+    let ideal = RuntimeAgent::new(&AgentConfig::table_5_1(4), &[2.0]).unwrap();
+    assert_eq!(ideal.dimensions().order, 4);
+    let ideal_precision = activeinf::runtime::exact::covariance::temporal_precision(4, &q("0.1")).unwrap();
+    let entry: activeinf::runtime::exact::Rational = Estimated::OBSERVATION_PRECISION_EXACT[4][4].parse().unwrap();
+    assert_ne!(entry, &ideal_precision[(4, 4)] * q("400"), "Π_z[4][4] should be the estimator's, not S⁻¹/σ²");
 }
 
 fn assert_same_trajectories(generated: &Trajectory, dynamic: &Trajectory) {

@@ -1230,6 +1230,18 @@ mod tests {
     }
 
     #[test]
+    fn agent_precision_is_checked() {
+        let c = read("[observation_noise]\nagent_precision = \"estimator\"\n").unwrap();
+        assert_eq!(c.agent_config().unwrap().model.observation_precision, ObservationPrecision::Estimator);
+        assert_eq!(read("").unwrap().agent_config().unwrap().model.observation_precision, ObservationPrecision::Ideal);
+        let e = read("[observation_noise]\nagent_precision = \"exact\"\n").unwrap_err();
+        assert!(e.contains("c.toml:2: key 'observation_noise.agent_precision': expected \"ideal\""), "{e}");
+        let e = read("[process_noise]\nagent_precision = \"estimator\"\n").unwrap().agent_config().unwrap_err();
+        let e = e.to_string();
+        assert!(e.contains("c.toml:2: key 'process_noise.agent_precision': only the observation noise"), "{e}");
+    }
+
+    #[test]
     fn the_agent_alone_needs_only_its_own_settings() {
         let c = read("duration = -1\n[learning_rate]\nperception = \"1/3\"\n").unwrap();
         assert!(c.check().is_err());

@@ -331,7 +331,9 @@ pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) ->
 mod tests {
     use super::*;
 
+    use crate::exact::folding::ObservationPrecision;
     use crate::exact::parse_rational;
+    use crate::exact::stencil::{Embedding, Stencil};
 
     fn q(s: &str) -> Rational {
         parse_rational(s).unwrap()
@@ -386,6 +388,27 @@ mod tests {
         for p in [7, 8] {
             assert_eq!(perception_unstable_modes(&table_5_1(p), &q("0.2")).unwrap(), Some(2), "p = {p}");
         }
+    }
+
+    /// The precision of what the stencil really delivers (exact::estimator)
+    /// removes the loop's unstable pair at p = 4 with stride 40, where the
+    /// ideal S⁻¹ leaves ρ = 1.0025. (That it leaves the perception filter's
+    /// two unstable modes at p = 8 is the ignored experiment in
+    /// `exact::estimator`; its exact Routh array is too slow for a unit test.)
+    #[test]
+    fn estimator_precision_stabilises_strided_order_four() {
+        let strided = |p: usize, precision: ObservationPrecision| {
+            let mut config = table_5_1(p);
+            config.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 40 };
+            config.model.observation_precision = precision;
+            config
+        };
+        let (a_mu, a_u) = (q("0.2"), q("0.1"));
+        let radius = |config: &AgentConfig| analyse(&transition(config, &a_mu, &a_u).unwrap()).unwrap().spectral_radius;
+        let ideal = radius(&strided(4, ObservationPrecision::Ideal));
+        let estimator = radius(&strided(4, ObservationPrecision::Estimator));
+        assert!(ideal > 1.002, "ideal precision: ρ = {ideal}");
+        assert!(estimator < 1.0, "estimator precision: ρ = {estimator}");
     }
 
     /// Delivering ũ's higher orders to the plant (thesis §5.4, "input
