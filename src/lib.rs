@@ -35,7 +35,8 @@
 //!         stride: 1,                                   // samples between stencil points (default 1)
 //!         sample_time: 0.001,                          // h in seconds, > 0
 //!         process_noise: { sigma: [0.05], smoothness: 0.1 },      // σ per state, s > 0
-//!         observation_noise: { sigma: [0.05], smoothness: 0.1 },  // σ per output, s > 0
+//!         observation_noise: { sigma: [0.05], smoothness: 0.1 },  // σ per output, s > 0;
+//!                                                      // optional `precision: ideal | estimator`
 //!         learning_rate: { perception: 0.2, action: 0.1 },        // defaults of α_μ, α_u
 //!     }
 //! }
