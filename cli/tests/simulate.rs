@@ -116,6 +116,7 @@ fn every_example_config_runs() {
         ("table5_3_gp3.toml", 3, 5, 0),
         ("online_p4.toml", 0, 4, 3),
         ("stable-p5.toml", 0, 5, 0),
+        ("stable-p6.toml", 0, 6, 0),
     ];
     let mut found: Vec<String> = fs::read_dir(configs())
         .unwrap()
