@@ -49,6 +49,7 @@ fn benches(c: &mut Criterion) {
         sample_time: q("0.001"),
         accuracy: 1,
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+        action_delivery: Default::default(),
     };
     let cfg = config();
     let mut group = c.benchmark_group("table_5_1_run");

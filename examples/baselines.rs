@@ -201,6 +201,7 @@ fn simulate(agent: &mut dyn Agent, w: &NoiseSignal, z: &NoiseSignal) -> Trajecto
         sample_time: q(SAMPLE_TIME),
         accuracy: 1,
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+        action_delivery: Default::default(),
     };
     run(agent, &plant, w, z, &settings).expect("matching dimensions")
 }

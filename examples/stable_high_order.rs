@@ -28,7 +28,7 @@ use activeinf::runtime::exact::stencil::{Embedding, Stencil};
 use activeinf::runtime::exact::{parse_rational, Matrix};
 use activeinf::runtime::noise::ColouredNoise;
 use activeinf::runtime::plant::LtiPlant;
-use activeinf::runtime::simulation::{run, summarise, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
+use activeinf::runtime::simulation::{run, summarise, ActionDelivery, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
 use activeinf::runtime::stability::{analyse, transition};
 
 activeinf::activeinf! {
@@ -72,7 +72,7 @@ activeinf::activeinf! {
 const STEPS: usize = 5001;
 const SEEDS: u64 = 20;
 
-fn rmse_over_seeds(make: &dyn Fn() -> Box<dyn Agent>) -> (f64, f64, usize) {
+fn rmse_over_seeds(make: &dyn Fn() -> Box<dyn Agent>, action_delivery: ActionDelivery) -> (f64, f64, usize) {
     let plant =
         LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).expect("valid plant");
     let settings = RunSettings {
@@ -81,6 +81,7 @@ fn rmse_over_seeds(make: &dyn Fn() -> Box<dyn Agent>) -> (f64, f64, usize) {
         sample_time: activeinf::runtime::exact::parse_rational("0.001").expect("a number"),
         accuracy: 1,
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+        action_delivery,
     };
     let mut rmse = Vec::new();
     let mut diverged = 0;
@@ -139,13 +140,20 @@ fn main() {
             println!("    p = {p}, stride {stride}: {ideal:.7} | {estimator:.7}");
         }
     }
-    let (thesis, thesis_sd, thesis_div) = rmse_over_seeds(&|| Box::new(Thesis::new([2.0])));
-    let (p5, p5_sd, p5_div) = rmse_over_seeds(&|| Box::new(StableP5::new([2.0])));
-    let (p6, p6_sd, p6_div) = rmse_over_seeds(&|| Box::new(StableP6::new([2.0])));
+    let held = ActionDelivery::ZeroOrder;
+    let (thesis, thesis_sd, thesis_div) = rmse_over_seeds(&|| Box::new(Thesis::new([2.0])), held);
+    let (p5, p5_sd, p5_div) = rmse_over_seeds(&|| Box::new(StableP5::new([2.0])), held);
+    let (p6, p6_sd, p6_div) = rmse_over_seeds(&|| Box::new(StableP6::new([2.0])), held);
+    let taylor = ActionDelivery::Taylor;
+    let (thesis_t, thesis_t_sd, thesis_t_div) = rmse_over_seeds(&|| Box::new(Thesis::new([2.0])), taylor);
+    let (p5_t, p5_t_sd, p5_t_div) = rmse_over_seeds(&|| Box::new(StableP5::new([2.0])), taylor);
     println!("RMSE of x against 2 m/s over t in [1, 5] s, {SEEDS} noise seeds (σ = 0.05, s = 0.1):");
     println!("  thesis p = 3:                  {thesis:.4} ± {thesis_sd:.4}  (diverged: {thesis_div})");
     println!("  p = 5, stride 40, s_z 0.01:    {p5:.4} ± {p5_sd:.4}  (diverged: {p5_div})");
     println!("  p = 6, stride 60, estimator:   {p6:.4} ± {p6_sd:.4}  (diverged: {p6_div})");
+    println!("  with ũ delivered as its Taylor expansion over each period:");
+    println!("  thesis p = 3:                  {thesis_t:.4} ± {thesis_t_sd:.4}  (diverged: {thesis_t_div})");
+    println!("  p = 5, stride 40, s_z 0.01:    {p5_t:.4} ± {p5_t_sd:.4}  (diverged: {p5_t_div})");
     for (name, window, mads) in [
         ("p = 5", StableP5::WINDOW_LEN, StableP5::MULTIPLY_ADDS),
         ("p = 6", StableP6::WINDOW_LEN, StableP6::MULTIPLY_ADDS),

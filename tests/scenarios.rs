@@ -44,6 +44,7 @@ fn simulate(agent: &mut dyn Agent, seeds: (u64, u64)) -> Trajectory {
         sample_time: q("0.001"),
         accuracy: 1,
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+        action_delivery: Default::default(),
     };
     run(agent, &plant, &noise(seeds.0), &noise(seeds.1), &settings).unwrap()
 }
@@ -178,4 +179,60 @@ fn assert_same_trajectories(generated: &Trajectory, dynamic: &Trajectory) {
             .fold(0.0f64, f64::max);
         assert!(worst <= 1e-8 * s, "{name}: max difference {worst:e} vs scale {s:e}");
     }
+}
+
+/// `action_at(τ)` is the Taylor expansion Σ ũ⁽ᵏ⁾ τ^k/k! of the generalised
+/// action, here summed term by term with the factorials built up in f64.
+#[test]
+fn action_at_is_the_taylor_expansion_of_the_generalised_action() {
+    let mut agent = Table51::new([2.0]);
+    let mut x = 0.0;
+    for _ in 0..300 {
+        let u = agent.step([x]);
+        x += 0.001 * (-x + u[0]);
+    }
+    let action = *agent.generalised_action();
+    assert!(action.iter().skip(1).any(|v| *v != 0.0), "higher orders of ũ are non-zero: {action:?}");
+    assert_eq!(agent.action_at(0.0), [action[0]]);
+    for tau in [0.0005f64, 0.001, 0.01] {
+        let mut expected = 0.0;
+        let mut factorial = 1.0;
+        for (k, a) in action.iter().enumerate() {
+            if k > 0 {
+                factorial *= k as f64;
+            }
+            expected += a * tau.powi(k as i32) / factorial;
+        }
+        let got = agent.action_at(tau)[0];
+        assert!((got - expected).abs() <= 1e-14 * expected.abs().max(1.0), "τ = {tau}: {got} vs {expected}");
+    }
+}
+
+/// Delivering ũ as its Taylor expansion over each period: the run-time
+/// agent's closed loop at p = 3 stays bounded, and at p = 4 it diverges as
+/// the held action does (the stability analysis predicts both).
+#[test]
+fn taylor_delivered_action_runs() {
+    use activeinf::runtime::simulation::ActionDelivery;
+    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
+    let settings = |scenario| RunSettings {
+        scenario,
+        steps: STEPS,
+        sample_time: q("0.001"),
+        accuracy: 1,
+        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+        action_delivery: ActionDelivery::Taylor,
+    };
+    let mut held = Table51::new([2.0]);
+    let mut taylor = Table51::new([2.0]);
+    let t_held = simulate(&mut held, (4, 6));
+    let t_taylor = run(&mut taylor, &plant, &noise(4), &noise(6), &settings(Scenario::Online)).unwrap();
+    assert!(t_taylor.divergence.is_none());
+    let (a, b) = (t_held.state.row(STEPS - 1)[0], t_taylor.state.row(STEPS - 1)[0]);
+    assert!(a != b && (a - b).abs() < 0.5, "held {a}, Taylor {b}");
+    let mut p4 = RuntimeAgent::new(&config(4), &[2.0]).unwrap();
+    assert!(run(&mut p4, &plant, &noise(4), &noise(6), &settings(Scenario::Online)).unwrap().divergence.is_some());
+    let generalised = settings(Scenario::GeneralisedPlantLimited);
+    let e = run(&mut Table51::new([2.0]), &plant, &noise(4), &noise(6), &generalised).unwrap_err();
+    assert!(e.to_string().contains("is for the on-line scenario"), "{e}");
 }

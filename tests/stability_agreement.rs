@@ -7,8 +7,8 @@ use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
 use activeinf::runtime::exact::{parse_rational, to_f64, Rational};
 use activeinf::runtime::noise::NoiseSignal;
 use activeinf::runtime::plant::LtiPlant;
-use activeinf::runtime::simulation::{run, RunSettings, Scenario};
-use activeinf::runtime::stability::{analyse, transition};
+use activeinf::runtime::simulation::{run, ActionDelivery, RunSettings, Scenario};
+use activeinf::runtime::stability::{analyse, transition, transition_with_delivery};
 
 fn q(text: &str) -> Rational {
     parse_rational(text).unwrap()
@@ -22,7 +22,7 @@ fn config(p: usize, perception: &Rational, action: &Rational) -> AgentConfig {
 }
 
 /// Noise-free run of `steps` samples; returns whether it diverged.
-fn diverges(cfg: &AgentConfig, steps: usize) -> bool {
+fn diverges(cfg: &AgentConfig, steps: usize, action_delivery: ActionDelivery) -> bool {
     let mut agent = RuntimeAgent::new(cfg, &[2.0]).unwrap();
     let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
     let zeros = NoiseSignal::from_sample_major(1, vec![0.0; steps]).unwrap();
@@ -32,6 +32,7 @@ fn diverges(cfg: &AgentConfig, steps: usize) -> bool {
         sample_time: cfg.sample_time.clone(),
         accuracy: 1,
         divergence_bound: 1e6,
+        action_delivery,
     };
     run(&mut agent, &plant, &zeros, &zeros, &settings).unwrap().divergence.is_some()
 }
@@ -50,7 +51,7 @@ fn prediction_matches_simulation_on_a_grid() {
                 // Modes within 1e-3 of the unit circle grow or decay too slowly
                 // to decide in 10 s; they are counted but not asserted.
                 let decided = (s.spectral_radius - 1.0).abs() > 1e-3 || s.spectral_radius < 1.0;
-                let diverged = diverges(&cfg, 10_001);
+                let diverged = diverges(&cfg, 10_001, ActionDelivery::ZeroOrder);
                 rows.push((p, to_f64(&a_mu), to_f64(&a_u), s.spectral_radius, s.stable, diverged, decided));
             }
         }
@@ -63,4 +64,27 @@ fn prediction_matches_simulation_on_a_grid() {
     assert!(disagreements.is_empty(), "prediction and simulation disagree: {disagreements:?}");
     let stable = rows.iter().filter(|r| r.4).count();
     assert!(stable > 10 && stable < rows.len() - 10, "the grid must contain both kinds: {stable} stable");
+}
+
+/// The same agreement with the generalised action delivered to the plant as
+/// its Taylor expansion over each period (a smaller grid: most of these
+/// loops are marginal, ρ = 1 within f64, and only the decided ones count).
+#[test]
+fn taylor_delivery_prediction_matches_simulation() {
+    let mut rows = Vec::new();
+    for p in 0..=5 {
+        for (a_mu, a_u) in [("0.2", "0.1"), ("2", "0.1"), ("0.2", "1"), ("20", "10")] {
+            let (a_mu, a_u) = (q(a_mu), q(a_u));
+            let cfg = config(p, &a_mu, &a_u);
+            let s = analyse(&transition_with_delivery(&cfg, &a_mu, &a_u, ActionDelivery::Taylor).unwrap()).unwrap();
+            let decided = (s.spectral_radius - 1.0).abs() > 1e-3 || s.spectral_radius < 1.0 - 1e-6;
+            let diverged = diverges(&cfg, 10_001, ActionDelivery::Taylor);
+            rows.push((p, s.spectral_radius, s.stable, diverged, decided));
+        }
+    }
+    let disagreements: Vec<_> = rows.iter().filter(|r| r.4 && r.2 == r.3).collect();
+    assert!(disagreements.is_empty(), "prediction and simulation disagree: {disagreements:?}");
+    let decided_stable = rows.iter().filter(|r| r.4 && r.2).count();
+    let decided_unstable = rows.iter().filter(|r| r.4 && !r.2).count();
+    assert!(decided_stable > 0 && decided_unstable > 0, "{rows:?}");
 }

@@ -53,7 +53,7 @@ use activeinf_runtime::exact::stencil::{Embedding, Stencil};
 use activeinf_runtime::exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
 use activeinf_runtime::noise::{gaussian_kernel, KERNEL_CUTOFF};
 use activeinf_runtime::plant::LtiPlant;
-use activeinf_runtime::simulation::{RunSettings, Scenario};
+use activeinf_runtime::simulation::{ActionDelivery, RunSettings, Scenario};
 use num_traits::{Signed, ToPrimitive, Zero};
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
@@ -167,6 +167,8 @@ pub struct Config {
     pub settling_time: Setting<Rational>,
     /// A run stops when a state, belief or action exceeds this magnitude.
     pub divergence_bound: Setting<Rational>,
+    /// How the plant receives ũ between samples (on-line scenario).
+    pub action_delivery: Setting<ActionDelivery>,
 }
 
 /// Numbers are written by the defaults below as literals; they always parse.
@@ -218,6 +220,7 @@ impl Config {
             duration: Setting::fallback(q("5"), "5"),
             settling_time: Setting::fallback(q("1"), "1"),
             divergence_bound: Setting::fallback(q("1e6"), "1e6"),
+            action_delivery: Setting::fallback(ActionDelivery::ZeroOrder, "\"zero_order\""),
         }
     }
 
@@ -271,6 +274,17 @@ impl Config {
         let settling = self.non_negative("settling_time", &self.settling_time, "the settling time")?;
         let bound = self.positive("divergence_bound", &self.divergence_bound, "the divergence bound")?;
         let (perception, action) = self.check_rates()?;
+        if self.action_delivery.value != ActionDelivery::ZeroOrder && gp != 0 {
+            self.error(
+                "action_delivery",
+                &self.action_delivery.origin,
+                format_args!(
+                    "\"{}\" is for the on-line scenario 0; the generalised plant of scenario {gp} takes every \
+                     order of ũ anyway",
+                    self.action_delivery.value.name()
+                ),
+            )?;
+        }
 
         // Listing B.9's `0:dt:T`, counted exactly: samples at 0, h, …, ≤ T.
         let intervals = (&self.duration.value / &self.sample_time.value).floor().to_integer();
@@ -349,6 +363,7 @@ impl Config {
                 sample_time: self.sample_time.value.clone(),
                 accuracy: o,
                 divergence_bound: bound,
+                action_delivery: self.action_delivery.value,
             },
             noise_samples: needed,
             process,
@@ -761,6 +776,7 @@ const TOP_KEYS: &[&str] = &[
     "duration",
     "settling_time",
     "divergence_bound",
+    "action_delivery",
 ];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "agent_smoothness", "agent_precision", "seed", "file"];
@@ -951,6 +967,17 @@ impl<'t> Reader<'t> {
                 "settling_time" => config.settling_time = Setting { value: self.number(name, value)?, origin: at },
                 "divergence_bound" => {
                     config.divergence_bound = Setting { value: self.number(name, value)?, origin: at }
+                }
+                "action_delivery" => {
+                    let Some(delivery) = value.get_ref().as_str().and_then(ActionDelivery::from_name) else {
+                        return self.fail(
+                            line,
+                            name,
+                            "expected \"zero_order\" (ũ⁽⁰⁾ held over the period, as in the thesis) or \"taylor\" \
+                             (the Taylor expansion of ũ over the period)",
+                        );
+                    };
+                    config.action_delivery = Setting { value: delivery, origin: at };
                 }
                 _ => return Err(self.unknown("", key, TOP_KEYS)),
             }
@@ -1227,6 +1254,18 @@ mod tests {
         let e = read("x = [\n").unwrap_err();
         assert!(e.starts_with("error: c.toml:"), "{e}");
         assert!(!e.contains('\n'));
+    }
+
+    #[test]
+    fn action_delivery_is_checked() {
+        let c = read("action_delivery = \"taylor\"\n").unwrap();
+        assert_eq!(c.check().unwrap().settings.action_delivery, ActionDelivery::Taylor);
+        assert_eq!(read("").unwrap().check().unwrap().settings.action_delivery, ActionDelivery::ZeroOrder);
+        let e = read("action_delivery = \"held\"\n").unwrap_err();
+        assert!(e.contains("c.toml:1: key 'action_delivery': expected \"zero_order\""), "{e}");
+        let c = read("scenario = 2\nembedding_order = 5\naction_delivery = \"taylor\"\n").unwrap();
+        let e = c.check().unwrap_err().to_string();
+        assert!(e.contains("c.toml:3: key 'action_delivery': \"taylor\" is for the on-line scenario 0"), "{e}");
     }
 
     #[test]

@@ -34,7 +34,7 @@ use std::path::PathBuf;
 use activeinf_runtime::dynamic::AgentConfig;
 use activeinf_runtime::exact::stencil::Embedding;
 use activeinf_runtime::exact::{format_rational, Rational};
-use activeinf_runtime::stability::{analyse, transition, Stability, Transition};
+use activeinf_runtime::stability::{analyse, transition_with_delivery, ActionDelivery, Stability, Transition};
 use clap::Args;
 use serde_json::Value;
 
@@ -164,10 +164,11 @@ pub fn exact_agent(config: &Config) -> Result<ExactAgent, Failure> {
     Ok(ExactAgent { agent, perception: perception.clone(), action: action.clone() })
 }
 
-/// The exact transition matrix of `agent`; `config` names the key of an
-/// error (the only one left after the checks is a singular A).
+/// The exact transition matrix of `agent`, with the plant receiving ũ as
+/// `config.action_delivery` says; `config` names the key of an error (the
+/// only one left after the checks is a singular A).
 pub fn exact_transition(config: &Config, agent: &ExactAgent) -> Result<Transition, Failure> {
-    transition(&agent.agent, &agent.perception, &agent.action)
+    transition_with_delivery(&agent.agent, &agent.perception, &agent.action, config.action_delivery.value)
         .map_err(|e| usage(format!("{}: {e} (the forward model needs A⁻¹)", config.place("plant.A", &config.a.origin))))
 }
 
@@ -257,8 +258,10 @@ fn human(out: &mut dyn Write, config: &Config, a: &ExactAgent, t: &Transition, s
     writeln!(out, "configuration:   {source}")?;
     writeln!(
         out,
-        "loop:            on-line (scenario 0), window filled; {n} state(s), {q} output(s), {l} input(s); p = {p}, {}",
-        describe_embedding(&a.agent.embedding)
+        "loop:            on-line (scenario 0), window filled; {n} state(s), {q} output(s), {l} input(s); p = {p}, {}; \
+         action delivered {}",
+        describe_embedding(&a.agent.embedding),
+        describe_delivery(config.action_delivery.value)
     )?;
     writeln!(
         out,
@@ -330,6 +333,13 @@ pub fn ordered(fields: &[(&str, String)]) -> String {
     format!("{{{}}}", body.join(", "))
 }
 
+fn describe_delivery(delivery: ActionDelivery) -> &'static str {
+    match delivery {
+        ActionDelivery::ZeroOrder => "as ũ⁽⁰⁾ held over the period",
+        ActionDelivery::Taylor => "as the Taylor expansion of ũ over the period",
+    }
+}
+
 fn json(config: &Config, a: &ExactAgent, t: &Transition, s: &Stability) -> String {
     let modes: Vec<String> = s
         .unstable_modes
@@ -356,6 +366,7 @@ fn json(config: &Config, a: &ExactAgent, t: &Transition, s: &Stability) -> Strin
         ("file", config.file.as_ref().map_or(Value::Null, |f| Value::from(f.as_str())).to_string()),
         ("embedding_order", p.to_string()),
         ("embedding", text(describe_embedding(&a.agent.embedding))),
+        ("action_delivery", text(config.action_delivery.value.name().into())),
         ("perception_rate", text(format_rational(&a.perception))),
         ("action_rate", text(format_rational(&a.action))),
         ("sample_time", text(format_rational(&a.agent.sample_time))),

@@ -79,6 +79,7 @@ pub fn simulate(agent: &mut dyn Agent, scenario: Scenario, noise: Noise) -> Resu
         sample_time: parse_rational(SAMPLE_TIME)?,
         accuracy: 1,
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
+        action_delivery: Default::default(),
     };
     Ok(run(agent, &plant, &w, &z, &settings)?)
 }

@@ -823,6 +823,7 @@ mod tests {
             sample_time: parse_rational("0.001").unwrap(),
             accuracy: 1,
             divergence_bound: 1e6,
+            action_delivery: Default::default(),
         };
         run(agent, &plant, &zeros, &zeros, &settings).unwrap()
     }

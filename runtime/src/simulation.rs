@@ -68,6 +68,52 @@ impl Scenario {
     }
 }
 
+/// How the plant receives the generalised action between two samples.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ActionDelivery {
+    /// `u = ũ⁽⁰⁾` held for the period, as in the thesis (§5.4): the higher
+    /// orders of ũ never reach the plant.
+    #[default]
+    ZeroOrder,
+    /// The Taylor expansion `u(t+τ) = Σ_k ũ⁽ᵏ⁾ τ^k/k!` over the period, so the
+    /// forward-Euler plant receives its mean `Σ_k ũ⁽ᵏ⁾ h^k/(k+1)!` (the
+    /// thesis's "input incompatibility", §5.4).
+    Taylor,
+}
+
+impl ActionDelivery {
+    /// The name used in configuration files: `zero_order` or `taylor`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ActionDelivery::ZeroOrder => "zero_order",
+            ActionDelivery::Taylor => "taylor",
+        }
+    }
+
+    /// Parses [`ActionDelivery::name`].
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "zero_order" => Some(ActionDelivery::ZeroOrder),
+            "taylor" => Some(ActionDelivery::Taylor),
+            _ => None,
+        }
+    }
+
+    /// The exact weight of `ũ⁽ᵏ⁾`, `k = 0..=order`, in the input a
+    /// forward-Euler plant integrates over one period `h`: `[1, 0, …]` held,
+    /// `h^k/(k+1)!` (the mean of the Taylor expansion over the period).
+    pub fn period_weights(self, order: usize, h: &Rational) -> Vec<Rational> {
+        let mut weights = std::vec![Rational::from_integer(1.into())];
+        for k in 1..=order {
+            weights.push(match self {
+                ActionDelivery::ZeroOrder => Rational::from_integer(0.into()),
+                ActionDelivery::Taylor => &weights[k - 1] * h / Rational::from_integer(((k + 1) as i64).into()),
+            });
+        }
+        weights
+    }
+}
+
 /// A run's settings beyond the agent and the plant.
 #[derive(Debug, Clone)]
 pub struct RunSettings {
@@ -82,6 +128,9 @@ pub struct RunSettings {
     /// A run stops when any state, belief or action entry is not finite or
     /// exceeds this magnitude.
     pub divergence_bound: f64,
+    /// How the plant receives ũ between samples (on-line scenario only; the
+    /// generalised plants of `gp = 1..3` take every order of ũ anyway).
+    pub action_delivery: ActionDelivery,
 }
 
 /// Default [`RunSettings::divergence_bound`]: far beyond any physically
@@ -171,13 +220,15 @@ pub enum SimulationError {
     Plant(PlantError),
     /// Noise has the wrong number of channels or too few samples.
     Noise(std::string::String),
+    /// The settings do not fit the scenario.
+    Settings(std::string::String),
 }
 
 impl core::fmt::Display for SimulationError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             SimulationError::Plant(e) => write!(f, "{e}"),
-            SimulationError::Noise(e) => f.write_str(e),
+            SimulationError::Noise(e) | SimulationError::Settings(e) => f.write_str(e),
         }
     }
 }
@@ -207,6 +258,14 @@ pub fn run(
             plant.states(),
             plant.outputs(),
             plant.inputs()
+        )));
+    }
+    if settings.action_delivery != ActionDelivery::ZeroOrder && settings.scenario != Scenario::Online {
+        return Err(SimulationError::Settings(std::format!(
+            "action delivery `{}` is for the on-line scenario (gp = 0); the generalised plant of gp = {} already \
+             takes every order of ũ",
+            settings.action_delivery.name(),
+            settings.scenario.gp()
         )));
     }
     let needed = settings.scenario.noise_samples(settings.steps, p, settings.accuracy);
@@ -265,7 +324,17 @@ fn run_online(
     let (n, q, l) = (d.states, d.outputs, d.inputs);
     let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, d.order), n, (n, q));
     let mut y = std::vec![0.0; q];
+    let weights: Vec<f64> =
+        settings.action_delivery.period_weights(d.order, &settings.sample_time).iter().map(to_f64).collect();
+    // u(t_k) = ũ⁽⁰⁾ for the output, its period's mean for the plant's step.
     let mut u: Vec<f64> = agent.generalised_action()[..l].to_vec();
+    let mut u_mean = std::vec![0.0; l];
+    let mean = |action: &[f64], out: &mut [f64]| {
+        for (i, slot) in out.iter_mut().enumerate() {
+            *slot = weights.iter().enumerate().map(|(k, w)| w * action[k * l + i]).sum();
+        }
+    };
+    mean(agent.generalised_action(), &mut u_mean);
     for k in 0..settings.steps {
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
@@ -280,9 +349,10 @@ fn run_online(
         if k + 1 == settings.steps {
             break;
         }
-        plant.advance(&u, w, dt).expect("dimensions were checked");
+        plant.advance(&u_mean, w, dt).expect("dimensions were checked");
         agent.update();
         u.copy_from_slice(&agent.generalised_action()[..l]);
+        mean(agent.generalised_action(), &mut u_mean);
         if let Some(div) = diverged(k + 1, dt, settings.divergence_bound, plant.state(), agent) {
             t.divergence = Some(div);
             break;

@@ -28,6 +28,7 @@ use num_traits::{One, Signed, Zero};
 use crate::dynamic::AgentConfig;
 use crate::exact::orders::derive_order;
 use crate::exact::{to_f64, Matrix, Rational};
+pub use crate::simulation::ActionDelivery;
 
 /// A block of the loop state.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -91,17 +92,6 @@ impl core::fmt::Display for AnalysisError {
 
 impl std::error::Error for AnalysisError {}
 
-/// How the plant receives the generalised action between two samples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ActionDelivery {
-    /// `u = ũ⁽⁰⁾` held for the period, as in the thesis (§5.4): the higher
-    /// orders of ũ never reach the plant.
-    ZeroOrder,
-    /// The Taylor expansion `u(t+τ) = Σ_k ũ⁽ᵏ⁾ τ^k/k!` over the period, so the
-    /// forward-Euler plant receives its mean `Σ_k ũ⁽ᵏ⁾ h^k/(k+1)!`.
-    Taylor,
-}
-
 /// Builds the exact transition matrix for `config` with learning rates
 /// given exactly, the plant holding `ũ⁽⁰⁾` over each period.
 pub fn transition(config: &AgentConfig, perception: &Rational, action: &Rational) -> Result<Transition, AnalysisError> {
@@ -147,12 +137,10 @@ pub fn transition_with_delivery(
     // x_{k+1} = (I + hA) x_k + h B u_k^(0)
     m.set_block(ix, ix, &Matrix::identity(n).add(&model.a.scale(h)));
     m.set_block(ix, iu, &model.b.scale(h));
-    if delivery == ActionDelivery::Taylor {
-        // h · mean of Σ_k u^(k) τ^k/k! over [0, h] = Σ_k u^(k) h^(k+1)/(k+1)!
-        let mut weight = h.clone();
-        for k in 1..=p {
-            weight = weight * h / Rational::from_integer(((k + 1) as i64).into());
-            m.set_block(ix, iu + k * l, &model.b.scale(&weight));
+    // The higher orders of ũ reach the plant with their period weights.
+    for (k, weight) in delivery.period_weights(p, h).iter().enumerate().skip(1) {
+        if !weight.is_zero() {
+            m.set_block(ix, iu + k * l, &model.b.scale(&(h * weight)));
         }
     }
     // Window shift.
@@ -203,6 +191,46 @@ fn add_rows(m: &mut Matrix, start: usize, rows: &Matrix) {
     }
 }
 
+/// `D⁻¹ M D` with `D` a diagonal of powers of two that makes each row and
+/// column of similar size (Parlett and Reinsch's balancing, as LAPACK's
+/// `gebal` without permutations). Scaling by powers of two is exact, so the
+/// eigenvalues are exactly those of `M`.
+fn balanced(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut b = m.clone();
+    let n = b.nrows();
+    loop {
+        let mut converged = true;
+        for i in 0..n {
+            let column: f64 = (0..n).filter(|&j| j != i).map(|j| b[(j, i)].abs()).sum();
+            let row: f64 = (0..n).filter(|&j| j != i).map(|j| b[(i, j)].abs()).sum();
+            if column == 0.0 || row == 0.0 {
+                continue;
+            }
+            // After the loops c = column·f², so (c + row)/f is the new
+            // column plus row norm when column i is scaled by f and row i by 1/f.
+            let (mut f, mut c) = (1.0, column);
+            while c < row / 2.0 {
+                f *= 2.0;
+                c *= 4.0;
+            }
+            while c > row * 2.0 {
+                f /= 2.0;
+                c /= 4.0;
+            }
+            if (c + row) / f < 0.95 * (column + row) {
+                converged = false;
+                for j in 0..n {
+                    b[(i, j)] /= f;
+                    b[(j, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            return b;
+        }
+    }
+}
+
 /// Eigenvalues of the transition matrix (f64), with the unread ũ orders
 /// taken out exactly first.
 pub fn analyse(t: &Transition) -> Result<Stability, AnalysisError> {
@@ -210,8 +238,9 @@ pub fn analyse(t: &Transition) -> Result<Stability, AnalysisError> {
     let k = keep.len();
     let reduced = DMatrix::from_fn(k, k, |i, j| to_f64(&t.matrix[(keep[i], keep[j])]));
     // The QR iteration without a bound can cycle on some matrices; bound it
-    // and report failure instead of hanging.
-    let schur = nalgebra::linalg::Schur::try_new(reduced.clone(), f64::EPSILON, 100_000 + 1000 * k)
+    // and report failure instead of hanging. Balancing first keeps it from
+    // stalling on the loop's mix of 1/h^d gains and small couplings.
+    let schur = nalgebra::linalg::Schur::try_new(balanced(&reduced), f64::EPSILON, 100_000 + 1000 * k)
         .ok_or_else(|| AnalysisError("the eigenvalue iteration did not converge".into()))?;
     let eigenvalues = schur.complex_eigenvalues();
     let spectral_radius = eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max);

@@ -233,6 +233,15 @@ pub fn emit(d: &Derived) -> TokenStream {
     let mads_count = multiply_adds(d);
     let multiply_adds_lit = index(mads_count);
     let scratch_len = index((3 * n + 2 * q + l) * (p + 1));
+    let mut factorial = Rational::one();
+    let inverse_factorials: Vec<TokenStream> = (0..=p)
+        .map(|k| {
+            if k > 0 {
+                factorial *= Rational::from_integer((k as i64).into());
+            }
+            float(&factorial.recip())
+        })
+        .collect();
 
     let mut matrices = vec![
         const_matrix("A", "State matrix A of the plant model (`n × n`).", &agent.a),
@@ -391,6 +400,8 @@ pub fn emit(d: &Derived) -> TokenStream {
             /// Multiply-adds of one full-order step (difference matrix, prediction errors, precision
             /// weighting, both gradients, forward Euler; terms with a coefficient ±1 included).
             pub const MULTIPLY_ADDS: usize = #multiply_adds_lit;
+            /// `1/k!` for `k = 0..=p` (correctly rounded): the Taylor coefficients of [`Self::action_at`].
+            pub const INVERSE_FACTORIALS: [f64; #orders_] = [#(#inverse_factorials),*];
             /// Learning rates given in the macro input.
             pub const DEFAULT_LEARNING_RATES: #private::LearningRates =
                 #private::LearningRates { perception: #perception, action: #action };
@@ -510,6 +521,22 @@ pub fn emit(d: &Derived) -> TokenStream {
             /// The generalised action ũ; the plant receives its first l entries.
             pub fn generalised_action(&self) -> &[f64; #lp_] {
                 &self.action
+            }
+
+            /// The action `τ` seconds after the last update as the Taylor expansion of
+            /// the generalised action, `u(t+τ) = Σ_k ũ⁽ᵏ⁾ τ^k/k!`: to deliver ũ's higher
+            /// orders to an actuator between samples (thesis §5.4, "input
+            /// incompatibility"). `action_at(0.0)` is the `u` that [`step`](Self::step)
+            /// returns.
+            pub fn action_at(&self, tau: f64) -> [f64; #l_] {
+                let mut u = [0.0; #l_];
+                for (i, slot) in u.iter_mut().enumerate() {
+                    // Horner from the highest order down.
+                    *slot = (0..=#p_)
+                        .rev()
+                        .fold(0.0, |acc, k| acc * tau + Self::INVERSE_FACTORIALS[k] * self.action[k * Self::INPUTS + i]);
+                }
+                u
             }
 
             /// The generalised reference μ̃_ref.
