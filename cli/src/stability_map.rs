@@ -54,7 +54,7 @@ use serde_json::Value;
 
 use crate::config::{closest, Config, Origin, Setting};
 use crate::error::{usage, Failure};
-use crate::plot::{find_font, Figure, HeatMap, Panel};
+use crate::plot::{find_font, ColourScale, Figure, HeatMap, Panel};
 use crate::simulate::{number, Staging};
 use crate::stability::{exact_agent, exact_transition, ordered, AgentFlags, ExactAgent};
 
@@ -779,19 +779,23 @@ fn figure(config: &Config, x: &Axis, y: &Axis, map: &Map) -> Figure {
         .iter()
         .map(|row| row.iter().map(|r| if r.is_finite() { f64::from(u8::from(*r >= 1.0)) } else { f64::NAN }).collect())
         .collect();
-    let heat = |values: Vec<Vec<f64>>, label: &str| HeatMap {
+    let heat = |values: Vec<Vec<f64>>, label: &str, scale: ColourScale| HeatMap {
         x: edges(&map.xs),
         y: edges(&map.ys),
         values,
         colour_label: label.to_string(),
+        scale,
     };
     let source = config.file.as_deref().unwrap_or("table 5.1");
+    let (diverging, sequential) = (ColourScale::Diverging { centre: 0.0 }, ColourScale::Sequential);
     let mut figure = Figure::new(
         format!("Stability of the on-line loop ({source}): spectral radius ρ"),
         2,
         vec![
-            Panel::heat_map("log₁₀ ρ", heat(log_radius, "log₁₀ ρ")).x_label(x.caption()).y_label(y.caption()),
-            Panel::heat_map("ρ ≥ 1 (unstable) is 1, ρ < 1 (stable) is 0", heat(verdict, "unstable"))
+            Panel::heat_map("log₁₀ ρ (blue: stable, red: unstable)", heat(log_radius, "log₁₀ ρ", diverging))
+                .x_label(x.caption())
+                .y_label(y.caption()),
+            Panel::heat_map("ρ ≥ 1 (unstable) is 1, ρ < 1 (stable) is 0", heat(verdict, "unstable", sequential))
                 .x_label(x.caption())
                 .y_label(y.caption()),
         ],

@@ -190,6 +190,43 @@ pub struct HeatMap {
     pub values: Vec<Vec<f64>>,
     /// Caption of the colour bar.
     pub colour_label: String,
+    /// How values map to colours.
+    pub scale: ColourScale,
+}
+
+/// How a [`HeatMap`]'s values map to colours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ColourScale {
+    /// Viridis from the smallest to the largest value.
+    Sequential,
+    /// Blue below `centre`, red above, white at it; each side spans its own
+    /// range, so every value below the centre is blue however close it is
+    /// (for log₁₀ ρ with centre 0: stable blue, unstable red).
+    Diverging {
+        /// The value drawn white.
+        centre: f64,
+    },
+}
+
+impl ColourScale {
+    /// The position in `0..=1` of `v` on the colour bar of a map whose values
+    /// span `lo..=hi`; for [`ColourScale::Diverging`] the centre is at ½.
+    pub fn position(self, v: f64, (lo, hi): (f64, f64)) -> f64 {
+        let fraction = |v: f64, a: f64, b: f64| if b > a { ((v - a) / (b - a)).clamp(0.0, 1.0) } else { 0.0 };
+        match self {
+            ColourScale::Sequential => fraction(v, lo, hi),
+            ColourScale::Diverging { centre } if v < centre => 0.5 * fraction(v, lo, centre),
+            ColourScale::Diverging { centre } => 0.5 + 0.5 * fraction(v, centre, hi),
+        }
+    }
+
+    /// The colour at position `f` of the bar.
+    pub fn colour(self, f: f64) -> Rgb {
+        match self {
+            ColourScale::Sequential => colour_map(f),
+            ColourScale::Diverging { .. } => ramp(&COOLWARM, f),
+        }
+    }
 }
 
 /// What a panel shows.
@@ -955,7 +992,7 @@ fn draw_panel<DB: DrawingBackend>(cell: &DrawingArea<DB, Shift>, panel: &Panel) 
             let base = cell.get_base_pixel();
             let plot = area.get_base_pixel();
             let origin = (plot.0 - base.0 + w as i32 + 14, plot.1 - base.1);
-            draw_colour_bar(cell, origin, h as i32, (lo, hi), &map.colour_label)?;
+            draw_colour_bar(cell, origin, h as i32, (lo, hi), map.scale, &map.colour_label)?;
         }
     }
     Ok(())
@@ -1237,14 +1274,22 @@ const VIRIDIS: [Rgb; 9] = [
     (253, 231, 37),
 ];
 
+/// Moreland's cool-warm diverging map, white at the middle.
+const COOLWARM: [Rgb; 5] = [(59, 76, 192), (141, 176, 254), (242, 242, 242), (244, 154, 123), (180, 4, 38)];
+
 /// The colour of `f` in `0..=1` (clamped) on the viridis map.
 pub fn colour_map(f: f64) -> Rgb {
+    ramp(&VIRIDIS, f)
+}
+
+/// Linear interpolation along `stops` at `f` in `0..=1` (clamped; NaN is 0).
+fn ramp(stops: &[Rgb], f: f64) -> Rgb {
     let f = if f.is_finite() { f.clamp(0.0, 1.0) } else { 0.0 };
-    let position = f * (VIRIDIS.len() - 1) as f64;
-    let i = (position.floor() as usize).min(VIRIDIS.len() - 2);
+    let position = f * (stops.len() - 1) as f64;
+    let i = (position.floor() as usize).min(stops.len() - 2);
     let t = position - i as f64;
     let mix = |a: u8, b: u8| (f64::from(a) + t * (f64::from(b) - f64::from(a))).round() as u8;
-    let (a, b) = (VIRIDIS[i], VIRIDIS[i + 1]);
+    let (a, b) = (stops[i], stops[i + 1]);
     (mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
@@ -1269,7 +1314,7 @@ fn draw_heat_map<DB: DrawingBackend>(
             let (Some(a), Some(b)) = (frame.map((x0, y1)), frame.map((x1, y0))) else { continue };
             let clamp = |p: (f64, f64)| (p.0.clamp(0.0, frame.width), p.1.clamp(0.0, frame.height));
             let (a, b) = (clamp(a), clamp(b));
-            let colour = rgb(colour_map((v - lo) / (hi - lo)));
+            let colour = rgb(map.scale.colour(map.scale.position(v, (lo, hi))));
             let corners = [(a.0.floor() as i32, a.1.floor() as i32), (b.0.ceil() as i32, b.1.ceil() as i32)];
             area.draw(&Rectangle::new(corners, colour.filled())).map_err(plot_error)?;
         }
@@ -1282,20 +1327,29 @@ fn draw_colour_bar<DB: DrawingBackend>(
     (x, y): (i32, i32),
     height: i32,
     (lo, hi): (f64, f64),
+    scale: ColourScale,
     label: &str,
 ) -> Result<(), PlotError> {
     let width = 14;
     for i in 0..height.max(1) {
-        let colour = rgb(colour_map(1.0 - f64::from(i) / f64::from(height.max(1))));
+        let colour = rgb(scale.colour(1.0 - f64::from(i) / f64::from(height.max(1))));
         cell.draw(&Rectangle::new([(x, y + i), (x + width, y + i + 1)], colour.filled())).map_err(plot_error)?;
     }
     cell.draw(&Rectangle::new([(x, y), (x + width, y + height)], BLACK.mix(0.5))).map_err(plot_error)?;
     let style = text_style(LABEL_FONT - 2.0).pos(Pos::new(HPos::Left, VPos::Center));
     cell.draw_text(&tick_label(hi), &style, (x + width + 4, y)).map_err(plot_error)?;
     cell.draw_text(&tick_label(lo), &style, (x + width + 4, y + height)).map_err(plot_error)?;
+    if let ColourScale::Diverging { centre } = scale {
+        let tick = BLACK.mix(0.7);
+        cell.draw(&PathElement::new([(x - 3, y + height / 2), (x + width + 3, y + height / 2)], tick))
+            .map_err(plot_error)?;
+        cell.draw_text(&tick_label(centre), &style, (x + width + 4, y + height / 2)).map_err(plot_error)?;
+    }
     if !label.is_empty() {
         let style = text_style(LABEL_FONT - 2.0).pos(Pos::new(HPos::Left, VPos::Center));
-        cell.draw_text(label, &style, (x + width + 4, y + height / 2)).map_err(plot_error)?;
+        // A diverging bar has its centre tick at half height; the caption moves up.
+        let at = if matches!(scale, ColourScale::Diverging { .. }) { height / 4 } else { height / 2 };
+        cell.draw_text(label, &style, (x + width + 4, y + at)).map_err(plot_error)?;
     }
     Ok(())
 }
@@ -1436,6 +1490,7 @@ mod tests {
             y: (0.0, 2.0),
             values: vec![vec![0.0, 1.0], vec![2.0, f64::NAN]],
             colour_label: "v".into(),
+            scale: ColourScale::Sequential,
         };
         let figure = Figure::new(
             "Test figure",
@@ -1468,6 +1523,24 @@ mod tests {
         assert!(rows.windows(2).all(|w| w[0].end == w[1].start));
         assert_eq!(many.size().1, TITLE_HEIGHT + LEGEND_HEIGHT * rows.len() as u32 + 300);
         assert!(Figure::new("t", 1, vec![panel()]).legend_rows().is_empty());
+    }
+
+    #[test]
+    fn diverging_scale_puts_the_centre_in_the_middle() {
+        let scale = ColourScale::Diverging { centre: 0.0 };
+        let range = (-1e-5, 3.0);
+        assert_eq!(scale.position(0.0, range), 0.5);
+        assert_eq!(scale.position(-1e-5, range), 0.0);
+        assert_eq!(scale.position(3.0, range), 1.0);
+        // Barely below the centre is still on the blue side, however small.
+        assert!(scale.position(-1e-9, range) < 0.5);
+        assert!(scale.position(1.5, range) > 0.5 && scale.position(1.5, range) < 1.0);
+        assert_eq!(scale.colour(0.0), COOLWARM[0]);
+        assert_eq!(scale.colour(0.5), COOLWARM[2]);
+        assert_eq!(scale.colour(1.0), COOLWARM[4]);
+        // All values on one side: the other half of the bar stays unused.
+        assert_eq!(scale.position(-0.5, (-1.0, -0.5)), 0.25);
+        assert_eq!(ColourScale::Sequential.position(2.0, (1.0, 3.0)), 0.5);
     }
 
     #[test]
