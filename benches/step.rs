@@ -352,18 +352,39 @@ fn outputs<const Q: usize>() -> Vec<[f64; Q]> {
 const BLOCK: usize = 20_000;
 const ROUNDS: usize = 40;
 
-/// One timed implementation: its label and one step on the next output.
-type Run<'a> = (&'static str, Box<dyn FnMut() + 'a>);
+/// One step of an implementation on the next output, run in timed blocks.
+/// The block loop is generic over the closure, so each implementation's
+/// step is called directly (and can be inlined) inside its block; only the
+/// block itself is a dynamic call.
+trait Timed {
+    /// One step.
+    fn once(&mut self);
+    /// `BLOCK` steps; nanoseconds per step.
+    fn block(&mut self) -> f64;
+}
+
+impl<F: FnMut()> Timed for F {
+    fn once(&mut self) {
+        self()
+    }
+
+    fn block(&mut self) -> f64 {
+        let start = std::time::Instant::now();
+        for _ in 0..BLOCK {
+            self();
+        }
+        start.elapsed().as_secs_f64() * 1e9 / BLOCK as f64
+    }
+}
+
+/// One timed implementation: its label and its steps.
+type Run<'a> = (&'static str, Box<dyn Timed + 'a>);
 
 fn interleaved(name: &str, runs: &mut [Run<'_>]) {
     let mut times = vec![[0.0f64; ROUNDS]; runs.len()];
     for round in 0..ROUNDS {
         for ((_, run), series) in runs.iter_mut().zip(times.iter_mut()) {
-            let start = std::time::Instant::now();
-            for _ in 0..BLOCK {
-                run();
-            }
-            series[round] = start.elapsed().as_secs_f64() * 1e9 / BLOCK as f64;
+            series[round] = run.block();
         }
     }
     let stats: Vec<(f64, f64)> = times
@@ -460,7 +481,7 @@ macro_rules! compare {
         interleaved($label, &mut runs);
         let mut group = $c.benchmark_group(concat!("step/", $label));
         for (name, run) in runs.iter_mut() {
-            group.bench_function(BenchmarkId::from_parameter(*name), |b| b.iter(|| run()));
+            group.bench_function(BenchmarkId::from_parameter(*name), |b| b.iter(|| run.once()));
         }
         group.finish();
     }};
