@@ -440,6 +440,26 @@ mod tests {
         assert!(estimator < 1.0, "estimator precision: ρ = {estimator}");
     }
 
+    /// The perception filter's unstable pair at p = 8 belongs to table 5.1's
+    /// precisions, not to the order: an agent that assumes smoother
+    /// observation noise (s_z = 0.5), smoother process noise (s_w = 2) or a
+    /// weaker process model (σ_w = 5) has none. (Each of those fails
+    /// elsewhere in the on-line loop; see REPRODUCTION.md.)
+    #[test]
+    fn perception_instability_at_order_eight_depends_on_the_precisions() {
+        let with = |s_w: &str, s_z: &str, sigma_w: &str| {
+            let mut config = table_5_1(8);
+            config.model.process.smoothness = q(s_w);
+            config.model.observation.smoothness = q(s_z);
+            config.model.process.sigma = std::vec![q(sigma_w)];
+            perception_unstable_modes(&config, &q("0.2")).unwrap()
+        };
+        assert_eq!(with("0.1", "0.1", "0.05"), Some(2));
+        assert_eq!(with("0.1", "0.5", "0.05"), Some(0));
+        assert_eq!(with("2", "0.1", "0.05"), Some(0));
+        assert_eq!(with("0.1", "0.1", "5"), Some(0));
+    }
+
     /// Delivering ũ's higher orders to the plant (thesis §5.4, "input
     /// incompatibility") turns their marginal modes into loop modes: the
     /// spectral radius of table 5.1 moves from 0.99924 (p = 2) and 0.99998
