@@ -81,7 +81,9 @@
 //!   grows while the window fills;
 //! - accessors `belief()`, `generalised_output()`, `generalised_action()`,
 //!   `free_energy()`, `active_order()`, `learning_rates()`,
-//!   `set_learning_rates()`;
+//!   `set_learning_rates()`, and `action_at(τ)`, the Taylor expansion
+//!   Σ ũ⁽ᵏ⁾ τ^k/k! of the action τ seconds after the update (for actuators
+//!   that take commands between samples);
 //! - an implementation of [`runtime::Agent`].
 //!
 //! Vectors are derivative-major: entry `d·n + i` of the belief is `μ_i^(d)`.

@@ -460,6 +460,26 @@ mod tests {
         assert_eq!(with("0.1", "0.1", "5"), Some(0));
     }
 
+    /// Balancing is an exact similarity (powers of two) that evens out row
+    /// and column norms: a triangular matrix with a known spectrum, badly
+    /// scaled by D = diag(1, 2³⁰, 2⁻³⁰), keeps its eigenvalues exactly and
+    /// loses the scaling.
+    #[test]
+    fn balancing_keeps_the_spectrum_and_evens_the_norms() {
+        let t = DMatrix::from_row_slice(3, 3, &[0.5, 1.0, 2.0, 0.0, 0.9, 3.0, 0.0, 0.0, 1.2]);
+        let d = DVector::from_vec(std::vec![1.0, 2f64.powi(30), 2f64.powi(-30)]);
+        let scaled = DMatrix::from_fn(3, 3, |i, j| t[(i, j)] * d[j] / d[i]);
+        let b = balanced(&scaled);
+        let mut diagonal: Vec<f64> = (0..3).map(|i| b[(i, i)]).collect();
+        diagonal.sort_by(f64::total_cmp);
+        assert_eq!(diagonal, [0.5, 0.9, 1.2], "a diagonal similarity keeps the diagonal of a triangular matrix");
+        assert!((0..3).all(|i| (0..i).all(|j| b[(i, j)] == 0.0)), "and its zeros");
+        let largest = |m: &DMatrix<f64>| m.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(largest(&scaled) > 1e9 && largest(&b) < 1e3, "{} → {}", largest(&scaled), largest(&b));
+        let nonzero = |m: &DMatrix<f64>| m.iter().filter(|v| **v != 0.0).fold(f64::INFINITY, |a, v| a.min(v.abs()));
+        assert!(nonzero(&b) > 1e6 * nonzero(&scaled), "{} → {}", nonzero(&scaled), nonzero(&b));
+    }
+
     /// Delivering ũ's higher orders to the plant (thesis §5.4, "input
     /// incompatibility") turns their marginal modes into loop modes: the
     /// spectral radius of table 5.1 moves from 0.99924 (p = 2) and 0.99998
