@@ -23,6 +23,7 @@ use activeinf::runtime::baselines::{
     run_metrics, EulerModel, Lqg, LqrWeights, Pid, PidGains, RunMetrics, WhiteNoiseModel, Windowed,
 };
 use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
+use activeinf::runtime::exact::folding::ObservationPrecision;
 use activeinf::runtime::exact::stencil::{Embedding, Stencil};
 use activeinf::runtime::exact::{format_rational, parse_rational, to_f64, Rational};
 use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
@@ -92,16 +93,17 @@ struct Tuned {
 fn recorded() -> Tuned {
     let stencil = |stride| Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride };
     let least_squares = |degree, window| Embedding::LeastSquares { degree, window };
+    let (ideal, estimator) = (ObservationPrecision::Ideal, ObservationPrecision::Estimator);
     let ai = [
-        (stencil(1), "19683/327680", "2657205/65536"),
-        (stencil(50), "1/4", "1/5"),
-        (stencil(50), "16/27", "9/40"),
-        (least_squares(3, 100), "8/25", "1/8"),
-        (least_squares(4, 400), "2/135", "9/400"),
-        (least_squares(5, 400), "2/125", "1/45"),
-        (least_squares(6, 400), "1/10", "1/50"),
-        (least_squares(7, 400), "2/125", "1/200"),
-        (stencil(50), "3/2560", "9/6400"),
+        (stencil(1), ideal, "19683/327680", "2657205/65536"),
+        (stencil(50), estimator, "2/9", "1/5"),
+        (stencil(50), ideal, "16/27", "9/40"),
+        (least_squares(3, 100), ideal, "8/25", "1/8"),
+        (least_squares(4, 100), estimator, "1", "2/15"),
+        (least_squares(5, 200), estimator, "9/40", "9/160"),
+        (least_squares(6, 400), estimator, "4/225", "1/50"),
+        (least_squares(7, 400), estimator, "1/50", "1/50"),
+        (least_squares(8, 400), estimator, "1/5", "1/800"),
     ];
     Tuned {
         pid: PidGains { proportional: 4.0, integral: 4.0, derivative: 0.05333333333333334, filter_time: 0.001 },
@@ -111,8 +113,14 @@ fn recorded() -> Tuned {
         ai: ai
             .iter()
             .enumerate()
-            .map(|(order, (embedding, perception, action))| {
-                Some(AiOptions { order, embedding: *embedding, perception: q(perception), action: q(action) })
+            .map(|(order, (embedding, precision, perception, action))| {
+                Some(AiOptions {
+                    order,
+                    embedding: *embedding,
+                    precision: *precision,
+                    perception: q(perception),
+                    action: q(action),
+                })
             })
             .collect(),
     }
@@ -127,6 +135,7 @@ fn q(text: &str) -> Rational {
 struct AiOptions {
     order: usize,
     embedding: Embedding,
+    precision: ObservationPrecision,
     perception: Rational,
     action: Rational,
 }
@@ -134,15 +143,23 @@ struct AiOptions {
 impl AiOptions {
     /// Table 5.1: backward differences, o = 1, consecutive samples, α_μ = 0.2, α_u = 0.1.
     fn table_5_1(order: usize) -> Self {
-        AiOptions { order, embedding: Embedding::stencil(Stencil::Backward, 1), perception: q("0.2"), action: q("0.1") }
+        AiOptions {
+            order,
+            embedding: Embedding::stencil(Stencil::Backward, 1),
+            precision: ObservationPrecision::Ideal,
+            perception: q("0.2"),
+            action: q("0.1"),
+        }
     }
 
     fn config(&self) -> AgentConfig {
-        AgentConfig {
+        let mut config = AgentConfig {
             embedding: self.embedding,
             rates: LearningRates { perception: to_f64(&self.perception), action: to_f64(&self.action) },
             ..AgentConfig::table_5_1(self.order)
-        }
+        };
+        config.model.observation_precision = self.precision;
+        config
     }
 
     /// The spectral radius of the noise-free loop once the window is full.
@@ -164,7 +181,11 @@ impl AiOptions {
         };
         let embedding = if self.order == 0 { "none (p = 0)".to_string() } else { embedding };
         let rate = |r: &Rational| format!("{} ≈ {:.5}", format_rational(r), to_f64(r));
-        format!("{embedding}, α_μ = {}, α_u = {}", rate(&self.perception), rate(&self.action))
+        let precision = match self.precision {
+            ObservationPrecision::Ideal => "",
+            ObservationPrecision::Estimator => ", estimator precision",
+        };
+        format!("{embedding}{precision}, α_μ = {}, α_u = {}", rate(&self.perception), rate(&self.action))
     }
 }
 
@@ -457,12 +478,20 @@ fn tune_ai(p: usize, noise: &Noise, log: &mut String) -> Option<AiOptions> {
     let perception = decimals(&["0.02", "0.2", "1"]);
     let action = decimals(&["0.001", "0.002", "0.005", "0.01", "0.02", "0.05", "0.1", "0.2", "0.5", "1", "2"]);
     let mut grid = Vec::new();
+    // At p = 0 ỹ is the sample itself, so the two precisions coincide.
+    let precisions: &[ObservationPrecision] = if p == 0 {
+        &[ObservationPrecision::Ideal]
+    } else {
+        &[ObservationPrecision::Ideal, ObservationPrecision::Estimator]
+    };
     for embedding in embeddings(p) {
-        for a_mu in &perception {
-            for a_u in &action {
-                let o = AiOptions { order: p, embedding, perception: a_mu.clone(), action: a_u.clone() };
-                let rho = o.spectral_radius();
-                grid.push((o, rho));
+        for &precision in precisions {
+            for a_mu in &perception {
+                for a_u in &action {
+                    let o = AiOptions { order: p, embedding, precision, perception: a_mu.clone(), action: a_u.clone() };
+                    let rho = o.spectral_radius();
+                    grid.push((o, rho));
+                }
             }
         }
     }

@@ -45,7 +45,7 @@ activeinf::activeinf! {
 
 activeinf::activeinf! {
     /// Embedding order 5: tuned observation precision and a strided stencil.
-    pub StableP5 {
+    pub Strided5 {
         plant: { A: [[-1]], B: [[1]], C: [[1]] },
         embedding_order: 5,
         stride: 40,
@@ -57,15 +57,49 @@ activeinf::activeinf! {
 }
 
 activeinf::activeinf! {
-    /// Embedding order 6: strided stencil, precision of the estimator's own output.
-    pub StableP6 {
+    /// Embedding order 5, the best settings of BASELINES.md's search: a
+    /// least-squares fit over 200 samples with the precision of its own output.
+    pub StableP5 {
         plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 6,
-        stride: 60,
+        embedding_order: 5,
+        stencil: least_squares,
+        window: 200,
+        degree: 5,
         sample_time: 0.001,
         process_noise: { sigma: [0.05], smoothness: 0.1 },
         observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
-        learning_rate: { perception: 0.2, action: 0.1 },
+        learning_rate: { perception: 9/40, action: 9/160 },
+    }
+}
+
+activeinf::activeinf! {
+    /// Embedding order 6, the best settings of BASELINES.md's search.
+    pub StableP6 {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 6,
+        stencil: least_squares,
+        window: 400,
+        degree: 6,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
+        learning_rate: { perception: 4/225, action: 1/50 },
+    }
+}
+
+activeinf::activeinf! {
+    /// Embedding order 8: the one stable setting the search found, which
+    /// hardly acts (α_u = 1/800).
+    pub StableP8 {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 8,
+        stencil: least_squares,
+        window: 400,
+        degree: 8,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
+        learning_rate: { perception: 1/5, action: 1/800 },
     }
 }
 
@@ -141,23 +175,28 @@ fn main() {
         }
     }
     let held = ActionDelivery::ZeroOrder;
-    let (thesis, thesis_sd, thesis_div) = rmse_over_seeds(&|| Box::new(Thesis::new([2.0])), held);
-    let (p5, p5_sd, p5_div) = rmse_over_seeds(&|| Box::new(StableP5::new([2.0])), held);
-    let (p6, p6_sd, p6_div) = rmse_over_seeds(&|| Box::new(StableP6::new([2.0])), held);
-    let taylor = ActionDelivery::Taylor;
-    let (thesis_t, thesis_t_sd, thesis_t_div) = rmse_over_seeds(&|| Box::new(Thesis::new([2.0])), taylor);
-    let (p5_t, p5_t_sd, p5_t_div) = rmse_over_seeds(&|| Box::new(StableP5::new([2.0])), taylor);
+    let agents: [(&str, &dyn Fn() -> Box<dyn Agent>); 5] = [
+        ("thesis p = 3", &|| Box::new(Thesis::new([2.0]))),
+        ("p = 5, stride 40, s_z 0.01", &|| Box::new(Strided5::new([2.0]))),
+        ("p = 5, least squares 200, estimator", &|| Box::new(StableP5::new([2.0]))),
+        ("p = 6, least squares 400, estimator", &|| Box::new(StableP6::new([2.0]))),
+        ("p = 8, least squares 400, estimator", &|| Box::new(StableP8::new([2.0]))),
+    ];
     println!("RMSE of x against 2 m/s over t in [1, 5] s, {SEEDS} noise seeds (σ = 0.05, s = 0.1):");
-    println!("  thesis p = 3:                  {thesis:.4} ± {thesis_sd:.4}  (diverged: {thesis_div})");
-    println!("  p = 5, stride 40, s_z 0.01:    {p5:.4} ± {p5_sd:.4}  (diverged: {p5_div})");
-    println!("  p = 6, stride 60, estimator:   {p6:.4} ± {p6_sd:.4}  (diverged: {p6_div})");
+    for (name, make) in agents {
+        let (mean, sd, diverged) = rmse_over_seeds(make, held);
+        println!("  {name:38} {mean:.4} ± {sd:.4}  (diverged: {diverged})");
+    }
     println!("  with ũ delivered as its Taylor expansion over each period:");
-    println!("  thesis p = 3:                  {thesis_t:.4} ± {thesis_t_sd:.4}  (diverged: {thesis_t_div})");
-    println!("  p = 5, stride 40, s_z 0.01:    {p5_t:.4} ± {p5_t_sd:.4}  (diverged: {p5_t_div})");
+    for (name, make) in [agents[0], agents[2]] {
+        let (mean, sd, diverged) = rmse_over_seeds(make, ActionDelivery::Taylor);
+        println!("  {name:38} {mean:.4} ± {sd:.4}  (diverged: {diverged})");
+    }
     for (name, window, mads) in [
         ("p = 5", StableP5::WINDOW_LEN, StableP5::MULTIPLY_ADDS),
         ("p = 6", StableP6::WINDOW_LEN, StableP6::MULTIPLY_ADDS),
+        ("p = 8", StableP8::WINDOW_LEN, StableP8::MULTIPLY_ADDS),
     ] {
-        println!("window of the {name} stencil: {window} samples; {mads} multiply-adds per step");
+        println!("window of the {name} least-squares fit: {window} samples; {mads} multiply-adds per step");
     }
 }

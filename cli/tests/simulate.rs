@@ -117,6 +117,8 @@ fn every_example_config_runs() {
         ("online_p4.toml", 0, 4, 3),
         ("stable-p5.toml", 0, 5, 0),
         ("stable-p6.toml", 0, 6, 0),
+        ("stable-p8.toml", 0, 8, 0),
+        ("estimator-precision.toml", 0, 3, 0),
     ];
     let mut found: Vec<String> = fs::read_dir(configs())
         .unwrap()
@@ -137,7 +139,13 @@ fn every_example_config_runs() {
         if status == 0 {
             assert_eq!(s["diverged"], Value::Bool(false), "{name}");
             assert_eq!(s["steps"], 5001, "{name}");
-            assert!((final_x(&s) - 2.0).abs() < 0.5, "{name}: {s}");
+            if name == "stable-p8.toml" {
+                // Stable only with an action rate 80 times table 5.1's: it
+                // is still on its way to the set point after 5 s.
+                assert!(final_x(&s) > 0.3 && final_x(&s) < 2.0, "{name}: {s}");
+            } else {
+                assert!((final_x(&s) - 2.0).abs() < 0.5, "{name}: {s}");
+            }
         }
     }
 }
