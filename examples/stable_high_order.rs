@@ -104,9 +104,12 @@ activeinf::activeinf! {
 }
 
 const STEPS: usize = 5001;
+
+/// Builds a fresh agent for one run.
+type MakeAgent = dyn Fn() -> Box<dyn Agent>;
 const SEEDS: u64 = 20;
 
-fn rmse_over_seeds(make: &dyn Fn() -> Box<dyn Agent>, action_delivery: ActionDelivery) -> (f64, f64, usize) {
+fn rmse_over_seeds(make: &MakeAgent, action_delivery: ActionDelivery) -> (f64, f64, usize) {
     let plant =
         LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).expect("valid plant");
     let settings = RunSettings {
@@ -175,7 +178,7 @@ fn main() {
         }
     }
     let held = ActionDelivery::ZeroOrder;
-    let agents: [(&str, &dyn Fn() -> Box<dyn Agent>); 5] = [
+    let agents: [(&str, &MakeAgent); 5] = [
         ("thesis p = 3", &|| Box::new(Thesis::new([2.0]))),
         ("p = 5, stride 40, s_z 0.01", &|| Box::new(Strided5::new([2.0]))),
         ("p = 5, least squares 200, estimator", &|| Box::new(StableP5::new([2.0]))),
