@@ -139,13 +139,7 @@ fn every_example_config_runs() {
         if status == 0 {
             assert_eq!(s["diverged"], Value::Bool(false), "{name}");
             assert_eq!(s["steps"], 5001, "{name}");
-            if name == "stable-p8.toml" {
-                // Stable only with an action rate 80 times table 5.1's: it
-                // is still on its way to the set point after 5 s.
-                assert!(final_x(&s) > 0.3 && final_x(&s) < 2.0, "{name}: {s}");
-            } else {
-                assert!((final_x(&s) - 2.0).abs() < 0.5, "{name}: {s}");
-            }
+            assert!((final_x(&s) - 2.0).abs() < 0.5, "{name}: {s}");
         }
     }
 }
