@@ -42,7 +42,7 @@ fn float_literal(value: f64) -> syn::LitFloat {
 }
 
 /// `Σ c_i · x_i` with zero terms dropped and unit coefficients unmultiplied.
-fn linear(terms: impl IntoIterator<Item = (Rational, TokenStream)>) -> (TokenStream, usize) {
+fn linear(terms: impl IntoIterator<Item = (Rational, TokenStream)>) -> TokenStream {
     let mut out = TokenStream::new();
     let mut count = 0;
     for (coefficient, operand) in terms {
@@ -68,7 +68,7 @@ fn linear(terms: impl IntoIterator<Item = (Rational, TokenStream)>) -> (TokenStr
     if count == 0 {
         out = quote!(0.0);
     }
-    (out, count)
+    out
 }
 
 /// The terms `sign · M[r][j] · operands[j]` of row `r`.
@@ -95,6 +95,12 @@ fn column_terms<'a>(
 fn elements(var: &str, len: usize) -> Vec<TokenStream> {
     let array = format_ident!("{}", var);
     (0..len).map(index).map(|i| quote!(#array[#i])).collect()
+}
+
+/// `let var = Σ terms;`
+fn let_sum(var: &TokenStream, terms: impl IntoIterator<Item = (Rational, TokenStream)>) -> TokenStream {
+    let expr = linear(terms);
+    quote!(let #var = #expr;)
 }
 
 /// `prefix_0`, `prefix_1`, …
@@ -210,6 +216,8 @@ pub fn emit(d: &Derived) -> TokenStream {
     let private = quote!(::activeinf::__private);
 
     let [n_, q_, l_, p_, w_, np_, qp_, lp_, qw_] = [n, q, l, p, w, np, qp, lp, qw].map(index);
+    // The table-driven update's scratch, sized by the runtime's own rule.
+    let scratch_len = quote!(#private::OrderTables::scratch_len(#n_, #q_, #l_, #p_));
     let orders_ = index(p + 1);
     let (stencil_name, accuracy_value, description) = match model.embedding {
         Embedding::Stencil { stencil, accuracy, stride: 1 } => {
@@ -232,7 +240,6 @@ pub fn emit(d: &Derived) -> TokenStream {
     let window_lens = d.orders.iter().map(|o| index(o.stencil.window_len()));
     let mads_count = multiply_adds(d);
     let multiply_adds_lit = index(mads_count);
-    let scratch_len = index((3 * n + 2 * q + l) * (p + 1));
     let mut factorial = Rational::one();
     let inverse_factorials: Vec<TokenStream> = (0..=p)
         .map(|k| {
@@ -300,40 +307,37 @@ pub fn emit(d: &Derived) -> TokenStream {
     let minus_one = -Rational::one();
     let window = elements("window", qw);
     let differentiate = (0..qp).map(|r| {
-        let (expr, _) = linear(row_terms(&full.difference, r, &window, &one));
+        let expr = linear(row_terms(&full.difference, r, &window, &one));
         let r = index(r);
         quote!(self.output[#r] = #expr;)
     });
     let (mu, y, prior) = (elements("mu", np), elements("y", qp), elements("prior", np));
     let (eps_mu, eps_y) = (scalars("eps_mu", np), scalars("eps_y", qp));
     let (pi_eps_mu, pi_eps_y) = (scalars("pi_eps_mu", np), scalars("pi_eps_y", qp));
-    let let_sum = |var: &TokenStream, terms: Vec<(Rational, TokenStream)>| {
-        let (expr, _) = linear(terms);
-        quote!(let #var = #expr;)
-    };
+    let (grad_mu, grad_u) = (scalars("grad_mu", np), scalars("grad_u", lp));
     let model_errors = (0..np).map(|r| {
         let terms = row_terms(&f.model_error, r, &mu, &one).chain([(minus_one.clone(), prior[r].clone())]);
-        let_sum(&eps_mu[r], terms.collect())
+        let_sum(&eps_mu[r], terms)
     });
     let output_errors = (0..qp).map(|r| {
         let terms = std::iter::once((one.clone(), y[r].clone())).chain(row_terms(&f.output, r, &mu, &minus_one));
-        let_sum(&eps_y[r], terms.collect())
+        let_sum(&eps_y[r], terms)
     });
     let weighted_model_errors =
-        (0..np).map(|r| let_sum(&pi_eps_mu[r], row_terms(&f.process_precision, r, &eps_mu, &one).collect()));
+        (0..np).map(|r| let_sum(&pi_eps_mu[r], row_terms(&f.process_precision, r, &eps_mu, &one)));
     let weighted_output_errors =
-        (0..qp).map(|r| let_sum(&pi_eps_y[r], row_terms(&f.observation_precision, r, &eps_y, &one).collect()));
+        (0..qp).map(|r| let_sum(&pi_eps_y[r], row_terms(&f.observation_precision, r, &eps_y, &one)));
     let perception_gradient = (0..np).map(|r| {
         let terms =
             column_terms(&f.model_error, r, &pi_eps_mu, &one).chain(column_terms(&f.output, r, &pi_eps_y, &minus_one));
-        let_sum(&quote::ToTokens::to_token_stream(&format_ident!("grad_mu_{}", r)), terms.collect())
+        let_sum(&grad_mu[r], terms)
     });
     let action_gradient = (0..lp).map(|r| {
         let terms = column_terms(&f.forward.matrix, r, &pi_eps_y, &one);
-        let_sum(&quote::ToTokens::to_token_stream(&format_ident!("grad_u_{}", r)), terms.collect())
+        let_sum(&grad_u[r], terms)
     });
     let belief_euler = (0..np).map(|r| {
-        let grad = format_ident!("grad_mu_{}", r);
+        let grad = &grad_mu[r];
         let ri = index(r);
         if r + n < np {
             let next = index(r + n);
@@ -343,7 +347,7 @@ pub fn emit(d: &Derived) -> TokenStream {
         }
     });
     let action_euler = (0..lp).map(|r| {
-        let grad = format_ident!("grad_u_{}", r);
+        let grad = &grad_u[r];
         let ri = index(r);
         quote!(self.action[#ri] -= dt_alpha_u * #grad;)
     });
