@@ -1,6 +1,6 @@
 //! Latency of one full-order `step` of a generated agent against the same
 //! update written with nalgebra, dense `DMatrix` and stack `SMatrix`, each in
-//! two forms of eq. 5.4–5.5 (ỹ = E w first, w the window of the last samples):
+//! three forms of eq. 5.4–5.5 (ỹ = E w first, w the window of the last samples):
 //!
 //! ```text
 //! factored (what the generated code runs, and listing B.11's form):
@@ -10,6 +10,9 @@
 //!   r = K μ̃ − b − H ỹ,  g = G_z ỹ − G_zC μ̃
 //!   (K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃, b = (D̃−Ã)ᵀΠ_w ξ̃, H = C̃ᵀΠ_z, G_z = G̃ᵀΠ_z, G_zC = G_z C̃)
 //! then μ̃ ← μ̃ + h (D̃ μ̃ − α_μ r),  ũ ← ũ − h α_u g
+//! transition (the learning rate and Euler folded into T = I + hD̃ − hα_μK,
+//! what the generated code runs for models as small as the thesis's):
+//!   μ̃ ← T μ̃ + h α_μ (b + H ỹ),  ũ ← ũ − h α_u g
 //! ```
 //!
 //! Every version uses the generated constants (the folded products are
@@ -84,6 +87,8 @@ struct Constants {
     action_belief_gain: DMatrix<f64>,
     /// b = (D̃−Ã)ᵀ Π_w ξ̃.
     prior_force: DVector<f64>,
+    /// T = I + hD̃ − hα_μ K.
+    transition: DMatrix<f64>,
 }
 
 fn dmatrix<const R: usize, const C: usize>(m: &[[f64; C]; R]) -> DMatrix<f64> {
@@ -99,15 +104,24 @@ macro_rules! constants {
         let (pw, pz, g) =
             (dmatrix(&$t::PROCESS_PRECISION), dmatrix(&$t::OBSERVATION_PRECISION), dmatrix(&$t::FORWARD_MODEL));
         let prior = &me * &reference;
+        let belief_gain = me.transpose() * &pw * &me + c.transpose() * &pz * &c;
+        let (n, np) = ($t::STATES, me.nrows());
+        let dt_alpha_mu = $t::SAMPLE_TIME * rates.perception;
+        let transition = DMatrix::from_fn(np, np, |r, col| {
+            let identity = if r == col { 1.0 } else { 0.0 };
+            let shift = if col == r + n { $t::SAMPLE_TIME } else { 0.0 };
+            identity + shift - dt_alpha_mu * belief_gain[(r, col)]
+        });
         Constants {
             n: $t::STATES,
             q: $t::OUTPUTS,
             l: $t::INPUTS,
             dt: $t::SAMPLE_TIME,
-            dt_alpha_mu: $t::SAMPLE_TIME * rates.perception,
+            dt_alpha_mu,
             dt_alpha_u: $t::SAMPLE_TIME * rates.action,
             difference: dmatrix(&$t::DIFFERENCE),
-            belief_gain: me.transpose() * &pw * &me + c.transpose() * &pz * &c,
+            belief_gain,
+            transition,
             output_gain: c.transpose() * &pz,
             action_output_gain: g.transpose() * &pz,
             action_belief_gain: g.transpose() * &pz * &c,
@@ -127,7 +141,10 @@ macro_rules! constants {
 enum Form {
     Folded,
     Factored,
+    Transition,
 }
+
+const FORMS: [Form; 3] = [Form::Folded, Form::Factored, Form::Transition];
 
 /// Heap matrices with preallocated vectors (`gemv`), or with operators.
 struct Dense {
@@ -143,6 +160,7 @@ struct Dense {
     pi_eps_y: DVector<f64>,
     r: DVector<f64>,
     g: DVector<f64>,
+    next_mu: DVector<f64>,
 }
 
 impl Dense {
@@ -161,6 +179,7 @@ impl Dense {
             pi_eps_y: DVector::zeros(qp),
             r: DVector::zeros(np),
             g: DVector::zeros(lp),
+            next_mu: DVector::zeros(np),
         }
     }
 
@@ -206,6 +225,17 @@ impl Dense {
                 self.r.gemv_tr(-1.0, &k.output, &self.pi_eps_y, 1.0);
                 self.g.gemv_tr(1.0, &k.forward_model, &self.pi_eps_y, 0.0);
             }
+            Form::Transition => {
+                self.r.copy_from(&k.prior_force);
+                self.r.gemv(1.0, &k.output_gain, &self.y, 1.0);
+                self.next_mu.gemv(1.0, &k.transition, &self.mu, 0.0);
+                self.next_mu.axpy(k.dt_alpha_mu, &self.r, 1.0);
+                self.g.gemv(1.0, &k.action_output_gain, &self.y, 0.0);
+                self.g.gemv(-1.0, &k.action_belief_gain, &self.mu, 1.0);
+                std::mem::swap(&mut self.mu, &mut self.next_mu);
+                self.u.axpy(-k.dt_alpha_u, &self.g, 1.0);
+                return self.u[0];
+            }
         }
         self.euler();
         self.u[0]
@@ -217,6 +247,12 @@ impl Dense {
         self.push(sample);
         let k = &self.k;
         let y = &k.difference * &self.window;
+        if self.form == Form::Transition {
+            let g = &k.action_output_gain * &y - &k.action_belief_gain * &self.mu;
+            self.mu = &k.transition * &self.mu + k.dt_alpha_mu * (&k.prior_force + &k.output_gain * &y);
+            self.u -= k.dt_alpha_u * g;
+            return self.u[0];
+        }
         let (r, g) = match self.form {
             Form::Folded => (
                 &k.belief_gain * &self.mu - &k.prior_force - &k.output_gain * &y,
@@ -227,6 +263,7 @@ impl Dense {
                 let pi_eps_y = &k.observation_precision * (y - &k.output * &self.mu);
                 (k.model_error.tr_mul(&pi_eps_mu) - k.output.tr_mul(&pi_eps_y), k.forward_model.tr_mul(&pi_eps_y))
             }
+            Form::Transition => unreachable!("handled above"),
         };
         let (n, np) = (k.n, self.mu.len());
         let mut shifted = DVector::zeros(np);
@@ -263,6 +300,7 @@ struct Static<
     action_output_gain: SMatrix<f64, LP, QP>,
     action_belief_gain: SMatrix<f64, LP, NP>,
     prior_force: SVector<f64, NP>,
+    transition: SMatrix<f64, NP, NP>,
     window: SVector<f64, QW>,
     mu: SVector<f64, NP>,
     u: SVector<f64, LP>,
@@ -303,6 +341,7 @@ impl<
             action_output_gain: fixed(&k.action_output_gain),
             action_belief_gain: fixed(&k.action_belief_gain),
             prior_force: SVector::from_fn(|r, _| k.prior_force[r]),
+            transition: fixed(&k.transition),
             window: SVector::zeros(),
             mu: SVector::zeros(),
             u: SVector::zeros(),
@@ -314,6 +353,14 @@ impl<
         window.copy_within(Q.., 0);
         window[QW - Q..].copy_from_slice(sample);
         let y = self.e * self.window;
+        let mut out = [0.0; L];
+        if self.form == Form::Transition {
+            let g = self.action_output_gain * y - self.action_belief_gain * self.mu;
+            self.mu = self.transition * self.mu + self.dt_alpha_mu * (self.prior_force + self.output_gain * y);
+            self.u -= self.dt_alpha_u * g;
+            out.copy_from_slice(&self.u.as_slice()[..L]);
+            return out;
+        }
         let (r, g) = match self.form {
             Form::Folded => (
                 self.belief_gain * self.mu - self.prior_force - self.output_gain * y,
@@ -327,12 +374,12 @@ impl<
                     self.forward_model.tr_mul(&pi_eps_y),
                 )
             }
+            Form::Transition => unreachable!("handled above"),
         };
         let mut shifted = SVector::<f64, NP>::zeros();
         shifted.as_mut_slice()[..NP - N].copy_from_slice(&self.mu.as_slice()[N..]);
         self.mu += self.dt * shifted - self.dt_alpha_mu * r;
         self.u -= self.dt_alpha_u * g;
-        let mut out = [0.0; L];
         out.copy_from_slice(&self.u.as_slice()[..L]);
         out
     }
@@ -403,7 +450,7 @@ fn interleaved(name: &str, runs: &mut [Run<'_>]) {
     }
 }
 
-/// Prepares the generated agent and the six nalgebra versions on the same
+/// Prepares the generated agent and the nine nalgebra versions on the same
 /// outputs, checks that they agree, then times them interleaved and with
 /// criterion.
 macro_rules! compare {
@@ -420,9 +467,9 @@ macro_rules! compare {
             { $q * $t::WINDOW_LEN },
         >;
         let mut agent = $t::new($set_point);
-        let mut dense = [Form::Folded, Form::Factored].map(|f| Dense::new(&constants, f));
-        let mut allocating = [Form::Folded, Form::Factored].map(|f| Dense::new(&constants, f));
-        let mut stack = [Form::Folded, Form::Factored].map(|f| Stack::new(&constants, f));
+        let mut dense = FORMS.map(|f| Dense::new(&constants, f));
+        let mut allocating = FORMS.map(|f| Dense::new(&constants, f));
+        let mut stack = FORMS.map(|f| Stack::new(&constants, f));
         // The nalgebra versions run at full order from the first sample on,
         // so their states are copied over once the windows are full (and the
         // generated agent runs at full order); from then on all must agree.
@@ -454,9 +501,9 @@ macro_rules! compare {
             }
         }
         eprintln!("{}: MULTIPLY_ADDS = {}", $label, $t::MULTIPLY_ADDS);
-        let [dense_folded, dense_factored] = &mut dense;
-        let [allocating_folded, allocating_factored] = &mut allocating;
-        let [stack_folded, stack_factored] = &mut stack;
+        let [dense_folded, dense_factored, dense_transition] = &mut dense;
+        let [allocating_folded, allocating_factored, allocating_transition] = &mut allocating;
+        let [stack_folded, stack_factored, stack_transition] = &mut stack;
         let mut runs: Vec<Run> = Vec::new();
         macro_rules! run {
             ($name:literal, $call:expr) => {{
@@ -474,10 +521,13 @@ macro_rules! compare {
         run!("generated", |y: &[f64; $q]| agent.step(*y));
         run!("DMatrix gemv, folded", |y: &[f64; $q]| dense_folded.step(y));
         run!("DMatrix gemv, factored", |y: &[f64; $q]| dense_factored.step(y));
+        run!("DMatrix gemv, transition", |y: &[f64; $q]| dense_transition.step(y));
         run!("DMatrix operators, folded", |y: &[f64; $q]| allocating_folded.step_allocating(y));
         run!("DMatrix operators, factored", |y: &[f64; $q]| allocating_factored.step_allocating(y));
+        run!("DMatrix operators, transition", |y: &[f64; $q]| allocating_transition.step_allocating(y));
         run!("SMatrix, folded", |y: &[f64; $q]| stack_folded.step(y));
         run!("SMatrix, factored", |y: &[f64; $q]| stack_factored.step(y));
+        run!("SMatrix, transition", |y: &[f64; $q]| stack_transition.step(y));
         interleaved($label, &mut runs);
         let mut group = $c.benchmark_group(concat!("step/", $label));
         for (name, run) in runs.iter_mut() {

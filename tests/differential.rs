@@ -177,7 +177,8 @@ trait Controller {
 
 /// A generated type seen through its inherent (array) API, the one users call.
 trait Generated: Controller {
-    fn create(set_point: &[f64]) -> Self;
+    /// An agent for `set_point` with the learning rates `(α_μ, α_u)`.
+    fn create(set_point: &[f64], rates: (f64, f64)) -> Self;
     fn observe(&mut self, y: &[f64]);
     fn update(&mut self);
     fn free_energy(&self) -> f64;
@@ -185,6 +186,7 @@ trait Generated: Controller {
     fn learning_rates() -> (f64, f64);
     fn window_lens() -> Vec<usize>;
     fn multiply_adds() -> usize;
+    fn update_form() -> &'static str;
     fn constants() -> Vec<Constant>;
     fn tables_exact() -> Vec<Vec<Vec<&'static str>>>;
     fn table_names() -> Vec<&'static str>;
@@ -198,7 +200,10 @@ fn rows<T: Copy, const C: usize>(m: &[[T; C]]) -> Vec<Vec<T>> {
 }
 
 macro_rules! generated {
-    ($t:ident) => {
+    ($t:ident, transition) => {
+        generated!($t, ("BELIEF_GAIN", rows(&$t::BELIEF_GAIN), rows(&$t::BELIEF_GAIN_EXACT)));
+    };
+    ($t:ident $(, $extra:expr)?) => {
         impl Controller for $t {
             fn step(&mut self, y: &[f64]) -> Vec<f64> {
                 $t::step(self, y.try_into().expect("one sample has q entries")).to_vec()
@@ -217,8 +222,9 @@ macro_rules! generated {
             }
         }
         impl Generated for $t {
-            fn create(set_point: &[f64]) -> Self {
-                $t::new(set_point.try_into().expect("one set point per state"))
+            fn create(set_point: &[f64], (perception, action): (f64, f64)) -> Self {
+                let rates = activeinf::runtime::agent::LearningRates { perception, action };
+                $t::new(set_point.try_into().expect("one set point per state")).with_learning_rates(rates)
             }
             fn observe(&mut self, y: &[f64]) {
                 $t::observe(self, y.try_into().expect("one sample has q entries"))
@@ -242,6 +248,9 @@ macro_rules! generated {
             fn multiply_adds() -> usize {
                 $t::MULTIPLY_ADDS
             }
+            fn update_form() -> &'static str {
+                $t::UPDATE_FORM
+            }
             fn constants() -> Vec<Constant> {
                 vec![
                     ("A", rows(&$t::A), rows(&$t::A_EXACT)),
@@ -253,6 +262,7 @@ macro_rules! generated {
                     ("MODEL_ERROR", rows(&$t::MODEL_ERROR), rows(&$t::MODEL_ERROR_EXACT)),
                     ("OUTPUT_MATRIX", rows(&$t::OUTPUT_MATRIX), rows(&$t::OUTPUT_MATRIX_EXACT)),
                     ("FORWARD_MODEL", rows(&$t::FORWARD_MODEL), rows(&$t::FORWARD_MODEL_EXACT)),
+                    $($extra,)?
                 ]
             }
             fn tables_exact() -> Vec<Vec<Vec<&'static str>>> {
@@ -265,13 +275,13 @@ macro_rules! generated {
     };
 }
 
-generated!(Thesis);
-generated!(TwoByTwo);
+generated!(Thesis, transition);
+generated!(TwoByTwo, transition);
 generated!(ThreeState);
 generated!(SixthOrder);
 generated!(FourState);
-generated!(LongWindow);
-generated!(Static);
+generated!(LongWindow, transition);
+generated!(Static, transition);
 
 // ---------------------------------------------------------------------------
 // The models as plain numbers for the reference.
@@ -595,6 +605,9 @@ impl Order {
         let (output, output_m) = plain(c);
         let (pi_w, pi_w_m) = plain(&self.pi_w);
         let (pi_z, pi_z_m) = plain(&self.pi_z);
+        // K = (D−Ã)ᵀ Π_w (D−Ã) + C̃ᵀ Π_z C̃, the Hessian of F in μ̃.
+        let belief_gain = x.transpose() * &self.pi_w * x + c.transpose() * &self.pi_z * c;
+        let belief_gain_m = x_m_t(&model_error_m, &pi_w_m) + x_m_t(&output_m, &pi_z_m);
         vec![
             ("DIFFERENCE", difference, difference_m),
             ("MODEL_ERROR", model_error, model_error_m),
@@ -602,8 +615,14 @@ impl Order {
             ("PROCESS_PRECISION", pi_w, pi_w_m),
             ("OBSERVATION_PRECISION", pi_z, pi_z_m),
             ("FORWARD_MODEL", g.clone(), self.forward_magnitude.clone()),
+            ("BELIEF_GAIN", belief_gain, belief_gain_m),
         ]
     }
+}
+
+/// `Xᵀ P X`.
+fn x_m_t(x: &DMatrix<f64>, p: &DMatrix<f64>) -> DMatrix<f64> {
+    x.transpose() * p * x
 }
 
 /// Entrywise absolute value.
@@ -936,28 +955,55 @@ fn compare_constants<T: Generated>(model: &Model) {
         }
     }
     // MULTIPLY_ADDS as documented: one per non-zero of every product the
-    // straight-line step forms (E; D̃−Ã and C̃ forward and transposed; Π_w;
-    // Π_z; G̃ᵀ), plus forward Euler (two per belief entry that has a higher
-    // derivative, one otherwise, one per action entry).
+    // straight-line step forms, plus forward Euler. Factored: E; D̃−Ã and C̃
+    // forward and transposed; Π_w; Π_z; G̃ᵀ; two per belief entry that has a
+    // higher derivative, one otherwise, one per action entry. Transition: E;
+    // C̃ forward and transposed; Π_z twice; G̃ᵀ; T; one per belief and one per
+    // action entry. The transition form is used when even a dense T costs
+    // no more than the factored step.
     let nonzeros = |name: &str| {
         consts.iter().find(|(n, _, _)| *n == name).unwrap().2.iter().flatten().filter(|s| **s != "0").count()
     };
-    let (np, lp) = (model.n() * (p + 1), model.l() * (p + 1));
-    let expected = nonzeros("DIFFERENCE")
+    let (n, np, lp) = (model.n(), model.n() * (p + 1), model.l() * (p + 1));
+    let factored = nonzeros("DIFFERENCE")
         + 2 * nonzeros("MODEL_ERROR")
         + 2 * nonzeros("OUTPUT_MATRIX")
         + nonzeros("PROCESS_PRECISION")
         + nonzeros("OBSERVATION_PRECISION")
         + nonzeros("FORWARD_MODEL")
-        + 2 * (np - model.n())
-        + model.n()
+        + 2 * (np - n)
+        + n
         + lp;
+    let transition = |entries: usize| {
+        nonzeros("DIFFERENCE")
+            + 2 * nonzeros("OUTPUT_MATRIX")
+            + 2 * nonzeros("OBSERVATION_PRECISION")
+            + nonzeros("FORWARD_MODEL")
+            + entries
+            + np
+            + lp
+    };
+    let has_gain = consts.iter().any(|(n, _, _)| *n == "BELIEF_GAIN");
+    let expected = if transition(np * np) <= factored {
+        assert_eq!(T::update_form(), "transition", "UPDATE_FORM");
+        assert!(has_gain, "a transition-form agent's BELIEF_GAIN is compared too: use generated!(T, transition)");
+        let gain = &consts.iter().find(|(n, _, _)| *n == "BELIEF_GAIN").unwrap().2;
+        let entries = (0..np)
+            .flat_map(|r| (0..np).map(move |c| (r, c)))
+            .filter(|&(r, c)| r == c || c == r + n || gain[r][c] != "0")
+            .count();
+        transition(entries)
+    } else {
+        assert_eq!(T::update_form(), "factored", "UPDATE_FORM");
+        assert!(!has_gain, "a factored agent has no BELIEF_GAIN");
+        factored
+    };
     assert_eq!(T::multiply_adds(), expected, "MULTIPLY_ADDS");
     assert_eq!(T::sample_time(), model.h);
     assert_eq!(T::learning_rates(), (model.alpha_mu, model.alpha_u));
     assert_eq!(T::window_lens(), reference.orders.iter().map(|o| o.window_len).collect::<Vec<_>>());
     let tolerance = constant_tolerance(model);
-    for (name, m, magnitude) in &expected_constants {
+    for (name, m, magnitude) in expected_constants.iter().filter(|(name, _, _)| has_gain || *name != "BELIEF_GAIN") {
         let generated = lookup(name);
         let (err, r, c) = matrix_error(&generated, m, magnitude);
         assert!(
@@ -1147,7 +1193,7 @@ fn to_f64_reference(q: &BigRational) -> f64 {
 /// matrices (`constant_tolerance`). The warm-up orders are smaller, so the
 /// same bound holds there. Free energy is compared the same way.
 fn lockstep<T: Generated>(model: &Model, reference: &mut Reference) -> f64 {
-    let mut agent = T::create(&model.set_point);
+    let mut agent = T::create(&model.set_point, (model.alpha_mu, model.alpha_u));
     let mut plant = Plant::new(model);
     let allowed = lockstep_bound(model);
     let mut worst_ratio = 0.0f64;
@@ -1262,7 +1308,7 @@ struct ClosedLoop {
 /// Closed loop: each implementation in its own loop, plus the jittered
 /// reference that calibrates the tolerance.
 fn closed_loop<T: Generated>(model: &Model, reference: Reference) -> ClosedLoop {
-    let mut agent = T::create(&model.set_point);
+    let mut agent = T::create(&model.set_point, (model.alpha_mu, model.alpha_u));
     let generated = simulate(model, &mut agent);
     let (ours, scales) = simulate_reference(model, &mut reference.clone());
     let (jittered, _) = simulate_reference(model, &mut Reference::new(model).with_jitter(JITTER));
@@ -1294,6 +1340,11 @@ const KINDS: [&str; 3] = ["belief", "action", "generalised output"];
 
 fn run<T: Generated>(name: &str, model: Model) {
     compare_constants::<T>(&model);
+    run_dynamics::<T>(name, model);
+}
+
+/// The lockstep and closed-loop comparisons (the agent gets the model's learning rates).
+fn run_dynamics<T: Generated>(name: &str, model: Model) {
     let ratio = lockstep::<T>(&model, &mut Reference::new(&model));
     let result = closed_loop::<T>(&model, Reference::new(&model));
     eprintln!("{name}: lockstep largest |Δ|/bound {ratio:.1e}");
@@ -1338,6 +1389,19 @@ fn embedding_order_zero() {
 #[test]
 fn three_states_window_of_five() {
     run::<LongWindow>("3x1x2 p=1 o=4", long_window());
+}
+
+/// The learning rates are run-time values: agents given other rates than
+/// their macro's (the transition form re-forms T = I + hD̃ − hα_μK from
+/// them) follow the reference run with those rates, in both update forms.
+#[test]
+fn learning_rates_changed_at_run_time() {
+    let mut model = thesis();
+    (model.alpha_mu, model.alpha_u) = (0.4, 0.05);
+    run_dynamics::<Thesis>("thesis, rates (0.4, 0.05)", model);
+    let mut model = four_state();
+    (model.alpha_mu, model.alpha_u) = (2.0 * model.alpha_mu, 0.5 * model.alpha_u);
+    run_dynamics::<FourState>("4x2x2 p=5 o=2, other rates", model);
 }
 
 /// The comparisons can fail: a reference whose Π_z[0][0] (full order) is

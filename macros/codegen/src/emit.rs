@@ -179,12 +179,54 @@ fn sparse_exact(m: &Matrix) -> TokenStream {
     quote!(&[#(#values),*])
 }
 
-/// Multiply-adds of one full-order step: the terms of every constant-matrix
-/// product (E; (D̃−Ã) and C̃ forward and transposed; Π_w; Π_z; G̃ᵀ) plus
-/// forward Euler (two per belief entry with a higher order, one otherwise,
-/// one per action entry). Products by ±1, which the emitted code writes as
-/// additions, are counted too.
-pub fn multiply_adds(d: &Derived) -> usize {
+/// How the emitted full-order step evaluates eq. 5.4.
+///
+/// Both forms compute the same update. The factored one multiplies by the
+/// sparse factors in turn, so its chain from μ̃_k to μ̃_{k+1} runs through
+/// three products; the transition form folds the learning rate and the Euler
+/// step into a run-time matrix `T = I + hD̃ − hα_μK` and that chain is a
+/// single product. It is used whenever even a dense T costs no more
+/// multiply-adds than the factored step: small models, whose step time is
+/// the chain's latency, gain; large ones, whose step time is the arithmetic,
+/// stay factored.
+enum BeliefUpdate {
+    Factored,
+    /// `K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`.
+    Transition {
+        belief_gain: Matrix,
+    },
+}
+
+impl BeliefUpdate {
+    fn choose(d: &Derived) -> BeliefUpdate {
+        let np = d.full().factors.model_error.rows();
+        if transition_multiply_adds(d, np * np) <= factored_multiply_adds(d) {
+            let belief_gain = d.full().fold(&d.model.agent).belief_gain;
+            BeliefUpdate::Transition { belief_gain }
+        } else {
+            BeliefUpdate::Factored
+        }
+    }
+
+    fn name(&self) -> &'static str {
+        match self {
+            BeliefUpdate::Factored => "factored",
+            BeliefUpdate::Transition { .. } => "transition",
+        }
+    }
+}
+
+/// Whether `T = I + hD̃ − hα_μK` can be non-zero at `(r, c)` for some α_μ.
+fn transition_entry(belief_gain: &Matrix, n: usize, r: usize, c: usize) -> bool {
+    r == c || c == r + n || !belief_gain[(r, c)].is_zero()
+}
+
+/// Multiply-adds of one factored full-order step: the terms of every
+/// constant-matrix product (E; (D̃−Ã) and C̃ forward and transposed; Π_w;
+/// Π_z; G̃ᵀ) plus forward Euler (two per belief entry with a higher order,
+/// one otherwise, one per action entry). Products by ±1, which the emitted
+/// code writes as additions, are counted too.
+fn factored_multiply_adds(d: &Derived) -> usize {
     let full = d.full();
     let f = &full.factors;
     let n = d.model.agent.states();
@@ -199,6 +241,56 @@ pub fn multiply_adds(d: &Derived) -> usize {
         + 2 * (np - n)
         + n
         + lp
+}
+
+/// Multiply-adds of one transition-form step whose T has
+/// `transition_entries` entries: E; Π_z twice (on ỹ and on ε_y); C̃ forward
+/// and transposed; G̃ᵀ; T; one per belief entry for the scaled drive and one
+/// per action entry.
+fn transition_multiply_adds(d: &Derived, transition_entries: usize) -> usize {
+    let full = d.full();
+    let f = &full.factors;
+    let np = f.model_error.rows();
+    let lp = f.forward.matrix.cols();
+    full.difference.nonzeros()
+        + 2 * f.output.nonzeros()
+        + 2 * f.observation_precision.nonzeros()
+        + f.forward.matrix.nonzeros()
+        + transition_entries
+        + np
+        + lp
+}
+
+/// Multiply-adds of the full-order step the emitter writes for `d`.
+fn multiply_adds(d: &Derived, update: &BeliefUpdate) -> usize {
+    match update {
+        BeliefUpdate::Factored => factored_multiply_adds(d),
+        BeliefUpdate::Transition { belief_gain } => {
+            let (n, np) = (d.model.agent.states(), belief_gain.rows());
+            let entries = (0..np).flat_map(|r| (0..np).map(move |c| (r, c)));
+            transition_multiply_adds(d, entries.filter(|&(r, c)| transition_entry(belief_gain, n, r, c)).count())
+        }
+    }
+}
+
+/// `((a + b) + (c + d)) + …`: a sum whose dependency chain is logarithmic
+/// in the number of terms.
+fn balanced_sum(mut terms: Vec<TokenStream>) -> TokenStream {
+    if terms.is_empty() {
+        return quote!(0.0);
+    }
+    while terms.len() > 1 {
+        let mut paired = Vec::with_capacity(terms.len().div_ceil(2));
+        let mut it = terms.into_iter();
+        while let Some(a) = it.next() {
+            paired.push(match it.next() {
+                Some(b) => quote!((#a + #b)),
+                None => a,
+            });
+        }
+        terms = paired;
+    }
+    terms.pop().expect("one term is left")
 }
 
 /// Emits the agent type.
@@ -238,7 +330,9 @@ pub fn emit(d: &Derived) -> TokenStream {
     let perception = float(&model.perception_rate);
     let action = float(&model.action_rate);
     let window_lens = d.orders.iter().map(|o| index(o.stencil.window_len()));
-    let mads_count = multiply_adds(d);
+    let update = BeliefUpdate::choose(d);
+    let update_form = update.name();
+    let mads_count = multiply_adds(d, &update);
     let multiply_adds_lit = index(mads_count);
     let mut factorial = Rational::one();
     let inverse_factorials: Vec<TokenStream> = (0..=p)
@@ -285,6 +379,14 @@ pub fn emit(d: &Derived) -> TokenStream {
         const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
         const_matrix("FORWARD_MODEL", "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).", &f.forward.matrix),
     ]);
+    if let BeliefUpdate::Transition { belief_gain } = &update {
+        matrices.push(const_matrix(
+            "BELIEF_GAIN",
+            "`K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`: the Hessian of the free energy in μ̃, from which \
+             the perception update's transition matrix `I + hD̃ − hα_μK` is formed at run time.",
+            belief_gain,
+        ));
+    }
 
     let field_idents: Vec<_> = TABLE_NAMES.iter().map(|n| format_ident!("{}", n)).collect();
     let tables = d.orders.iter().map(|o| {
@@ -312,45 +414,150 @@ pub fn emit(d: &Derived) -> TokenStream {
         quote!(self.output[#r] = #expr;)
     });
     let (mu, y, prior) = (elements("mu", np), elements("y", qp), elements("prior", np));
-    let (eps_mu, eps_y) = (scalars("eps_mu", np), scalars("eps_y", qp));
-    let (pi_eps_mu, pi_eps_y) = (scalars("pi_eps_mu", np), scalars("pi_eps_y", qp));
-    let (grad_mu, grad_u) = (scalars("grad_mu", np), scalars("grad_u", lp));
-    let model_errors = (0..np).map(|r| {
-        let terms = row_terms(&f.model_error, r, &mu, &one).chain([(minus_one.clone(), prior[r].clone())]);
-        let_sum(&eps_mu[r], terms)
-    });
+    let (eps_y, pi_eps_y, grad_u) = (scalars("eps_y", qp), scalars("pi_eps_y", qp), scalars("grad_u", lp));
+    // The action's half of the step is the same in both forms.
     let output_errors = (0..qp).map(|r| {
         let terms = std::iter::once((one.clone(), y[r].clone())).chain(row_terms(&f.output, r, &mu, &minus_one));
         let_sum(&eps_y[r], terms)
     });
-    let weighted_model_errors =
-        (0..np).map(|r| let_sum(&pi_eps_mu[r], row_terms(&f.process_precision, r, &eps_mu, &one)));
     let weighted_output_errors =
         (0..qp).map(|r| let_sum(&pi_eps_y[r], row_terms(&f.observation_precision, r, &eps_y, &one)));
-    let perception_gradient = (0..np).map(|r| {
-        let terms =
-            column_terms(&f.model_error, r, &pi_eps_mu, &one).chain(column_terms(&f.output, r, &pi_eps_y, &minus_one));
-        let_sum(&grad_mu[r], terms)
-    });
-    let action_gradient = (0..lp).map(|r| {
-        let terms = column_terms(&f.forward.matrix, r, &pi_eps_y, &one);
-        let_sum(&grad_u[r], terms)
-    });
-    let belief_euler = (0..np).map(|r| {
-        let grad = &grad_mu[r];
-        let ri = index(r);
-        if r + n < np {
-            let next = index(r + n);
-            quote!(self.belief[#ri] = mu[#ri] + dt * mu[#next] - dt_alpha_mu * #grad;)
-        } else {
-            quote!(self.belief[#ri] = mu[#ri] - dt_alpha_mu * #grad;)
-        }
-    });
+    let action_gradient = (0..lp).map(|r| let_sum(&grad_u[r], column_terms(&f.forward.matrix, r, &pi_eps_y, &one)));
     let action_euler = (0..lp).map(|r| {
         let grad = &grad_u[r];
         let ri = index(r);
         quote!(self.action[#ri] -= dt_alpha_u * #grad;)
     });
+    let action_half = quote! {
+        #(#output_errors)*
+        #(#weighted_output_errors)*
+        #(#action_gradient)*
+    };
+
+    let belief_update = match &update {
+        BeliefUpdate::Factored => {
+            let (eps_mu, pi_eps_mu, grad_mu) =
+                (scalars("eps_mu", np), scalars("pi_eps_mu", np), scalars("grad_mu", np));
+            let model_errors = (0..np).map(|r| {
+                let terms = row_terms(&f.model_error, r, &mu, &one).chain([(minus_one.clone(), prior[r].clone())]);
+                let_sum(&eps_mu[r], terms)
+            });
+            let weighted_model_errors =
+                (0..np).map(|r| let_sum(&pi_eps_mu[r], row_terms(&f.process_precision, r, &eps_mu, &one)));
+            let perception_gradient = (0..np).map(|r| {
+                let terms = column_terms(&f.model_error, r, &pi_eps_mu, &one)
+                    .chain(column_terms(&f.output, r, &pi_eps_y, &minus_one));
+                let_sum(&grad_mu[r], terms)
+            });
+            let belief_euler = (0..np).map(|r| {
+                let grad = &grad_mu[r];
+                let ri = index(r);
+                if r + n < np {
+                    let next = index(r + n);
+                    quote!(self.belief[#ri] = mu[#ri] + dt * mu[#next] - dt_alpha_mu * #grad;)
+                } else {
+                    quote!(self.belief[#ri] = mu[#ri] - dt_alpha_mu * #grad;)
+                }
+            });
+            quote! {
+                let prior = &self.prior;
+                #(#model_errors)*
+                #action_half
+                #(#weighted_model_errors)*
+                #(#perception_gradient)*
+                #(#belief_euler)*
+            }
+        }
+        BeliefUpdate::Transition { belief_gain } => {
+            let (pi_y, drive) = (scalars("pi_y", qp), scalars("drive", np));
+            let force = elements("force", np);
+            let weighted_outputs = (0..qp).map(|r| let_sum(&pi_y[r], row_terms(&f.observation_precision, r, &y, &one)));
+            let drives = (0..np).map(|r| {
+                let terms =
+                    std::iter::once((one.clone(), force[r].clone())).chain(column_terms(&f.output, r, &pi_y, &one));
+                let_sum(&drive[r], terms)
+            });
+            let transitions = (0..np).map(|r| {
+                let products = (0..np).filter(|&c| transition_entry(belief_gain, n, r, c)).map(|c| {
+                    let (ri, ci) = (index(r), index(c));
+                    quote!(t[#ri][#ci] * mu[#ci])
+                });
+                let sum = balanced_sum(products.collect());
+                let (ri, drive) = (index(r), &drive[r]);
+                quote!(self.belief[#ri] = #sum + dt_alpha_mu * #drive;)
+            });
+            quote! {
+                let force = &self.prior_force;
+                let t = &self.transition;
+                #(#weighted_outputs)*
+                #(#drives)*
+                #action_half
+                #(#transitions)*
+            }
+        }
+    };
+    let update_doc = match &update {
+        BeliefUpdate::Factored => {
+            "Full-order perception and action, unrolled: the prediction errors \
+             `eps_mu = (D̃−Ã)μ̃ − ξ̃` and `eps_y = ỹ − C̃μ̃` (eq. 5.2), their precision-weighted forms \
+             `pi_eps_mu = Π_w eps_mu` and `pi_eps_y = Π_z eps_y`, the gradients of eq. 5.4 \
+             (`grad_mu = (D̃−Ã)ᵀ pi_eps_mu − C̃ᵀ pi_eps_y`) and eq. 5.5 (`grad_u = G̃ᵀ pi_eps_y`), then \
+             forward Euler."
+        }
+        BeliefUpdate::Transition { .. } => {
+            "Full-order perception and action, unrolled. Perception (eq. 5.4 with forward Euler) is \
+             `μ̃ ← T μ̃ + hα_μ drive` with the transition matrix `t = I + hD̃ − hα_μ BELIEF_GAIN` and \
+             `drive = b + C̃ᵀ pi_y`, `pi_y = Π_z ỹ`, `b = (D̃−Ã)ᵀ Π_w ξ̃`: the chain from μ̃ to the next \
+             μ̃ is one product. Action (eq. 5.5): `eps_y = ỹ − C̃μ̃`, `pi_eps_y = Π_z eps_y`, \
+             `grad_u = G̃ᵀ pi_eps_y`, then forward Euler."
+        }
+    };
+
+    // Run-time state of the transition form, kept in step with the
+    // learning rates and the reference.
+    let transition_state = matches!(update, BeliefUpdate::Transition { .. });
+    let (transition_fields, transition_init, refresh_transition, refresh_force, transition_items) = if transition_state
+    {
+        (
+            quote! {
+                /// `T = I + hD̃ − hα_μ K` for the current perception rate.
+                transition: [[f64; #np_]; #np_],
+                /// `b = (D̃−Ã)ᵀ Π_w ξ̃` for the current reference.
+                prior_force: [f64; #np_],
+            },
+            quote! {
+                transition: Self::transition_matrix(Self::DEFAULT_LEARNING_RATES),
+                prior_force: [0.0; #np_],
+            },
+            quote!(self.transition = Self::transition_matrix(rates);),
+            quote! {
+                let mut weighted = [0.0; #np_];
+                Self::TABLES[#p_].process_precision.mul_into(&self.prior, &mut weighted);
+                self.prior_force = [0.0; #np_];
+                Self::TABLES[#p_].model_error.transpose_mul_add(&weighted, &mut self.prior_force);
+            },
+            quote! {
+                /// The transition matrix `T = I + hD̃ − hα_μ K` of the perception update
+                /// for the perception rate in `rates`, formed in f64 from
+                /// [`Self::BELIEF_GAIN`] (entries that are zero for every rate stay zero).
+                pub fn transition_matrix(rates: #private::LearningRates) -> [[f64; #np_]; #np_] {
+                    let dt = Self::SAMPLE_TIME;
+                    let dt_alpha_mu = dt * rates.perception;
+                    let mut t = [[0.0; #np_]; #np_];
+                    for (r, row) in t.iter_mut().enumerate() {
+                        for (c, entry) in row.iter_mut().enumerate() {
+                            let identity = if r == c { 1.0 } else { 0.0 };
+                            let shift = if c == r + #n_ { dt } else { 0.0 };
+                            *entry = identity + shift - dt_alpha_mu * Self::BELIEF_GAIN[r][c];
+                        }
+                    }
+                    t
+                }
+            },
+        )
+    } else {
+        Default::default()
+    };
 
     let generated_doc = format!(
         "\n\nGenerated by `activeinf!`: an Active Inference agent in generalised coordinates for the plant \
@@ -377,6 +584,7 @@ pub fn emit(d: &Derived) -> TokenStream {
             reference: [f64; #np_],
             prior: [f64; #np_],
             rates: #private::LearningRates,
+            #transition_fields
         }
 
         #[allow(clippy::excessive_precision, clippy::unreadable_literal, clippy::approx_constant)]
@@ -404,6 +612,11 @@ pub fn emit(d: &Derived) -> TokenStream {
             /// Multiply-adds of one full-order step (difference matrix, prediction errors, precision
             /// weighting, both gradients, forward Euler; terms with a coefficient ±1 included).
             pub const MULTIPLY_ADDS: usize = #multiply_adds_lit;
+            /// How the full-order step evaluates perception: `"factored"` (the
+            /// sparse factors in turn) or `"transition"` (one product with the
+            /// run-time matrix `I + hD̃ − hα_μK`, chosen for models small enough
+            /// that it costs no more multiply-adds).
+            pub const UPDATE_FORM: &'static str = #update_form;
             /// `1/k!` for `k = 0..=p` (correctly rounded): the Taylor coefficients of [`Self::action_at`].
             pub const INVERSE_FACTORIALS: [f64; #orders_] = [#(#inverse_factorials),*];
             /// Learning rates given in the macro input.
@@ -439,6 +652,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                     reference,
                     prior: [0.0; #np_],
                     rates: Self::DEFAULT_LEARNING_RATES,
+                    #transition_init
                 };
                 agent.set_reference(reference);
                 agent
@@ -447,6 +661,7 @@ pub fn emit(d: &Derived) -> TokenStream {
             /// Changes the generalised reference `μ̃_ref` (and so the prior ξ̃).
             pub fn set_reference(&mut self, reference: [f64; #np_]) {
                 Self::TABLES[#p_].model_error.mul_into(&reference, &mut self.prior);
+                #refresh_force
                 self.reference = reference;
             }
 
@@ -464,7 +679,7 @@ pub fn emit(d: &Derived) -> TokenStream {
 
             /// Uses `rates` instead of [`Self::DEFAULT_LEARNING_RATES`].
             pub fn with_learning_rates(mut self, rates: #private::LearningRates) -> Self {
-                self.rates = rates;
+                self.set_learning_rates(rates);
                 self
             }
 
@@ -567,7 +782,10 @@ pub fn emit(d: &Derived) -> TokenStream {
             /// Changes the learning rates from the next update on.
             pub fn set_learning_rates(&mut self, rates: #private::LearningRates) {
                 self.rates = rates;
+                #refresh_transition
             }
+
+            #transition_items
 
             /// ỹ = DIFFERENCE · window, unrolled.
             #[inline]
@@ -576,28 +794,16 @@ pub fn emit(d: &Derived) -> TokenStream {
                 #(#differentiate)*
             }
 
-            /// Full-order perception and action, unrolled: the prediction errors
-            /// `eps_mu = (D̃−Ã)μ̃ − ξ̃` and `eps_y = ỹ − C̃μ̃` (eq. 5.2), their
-            /// precision-weighted forms `pi_eps_mu = Π_w eps_mu` and
-            /// `pi_eps_y = Π_z eps_y`, the gradients of eq. 5.4
-            /// (`grad_mu = (D̃−Ã)ᵀ pi_eps_mu − C̃ᵀ pi_eps_y`) and eq. 5.5
-            /// (`grad_u = G̃ᵀ pi_eps_y`), then forward Euler.
+            #[doc = #update_doc]
             #[inline]
             #[allow(clippy::neg_multiply, clippy::double_neg, unused_variables)]
             fn update_full(&mut self) {
                 let mu = self.belief;
                 let y = self.output;
-                let prior = &self.prior;
                 let dt = Self::SAMPLE_TIME;
                 let dt_alpha_mu = dt * self.rates.perception;
                 let dt_alpha_u = dt * self.rates.action;
-                #(#model_errors)*
-                #(#output_errors)*
-                #(#weighted_model_errors)*
-                #(#weighted_output_errors)*
-                #(#perception_gradient)*
-                #(#action_gradient)*
-                #(#belief_euler)*
+                #belief_update
                 #(#action_euler)*
             }
         }
@@ -638,7 +844,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                 self.rates
             }
             fn set_learning_rates(&mut self, rates: #private::LearningRates) {
-                self.rates = rates;
+                #name::set_learning_rates(self, rates);
             }
         }
     }
