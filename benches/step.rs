@@ -385,6 +385,65 @@ impl<
     }
 }
 
+/// What no implementation of the step can beat on this machine, measured in
+/// the same rounds as the implementations.
+///
+/// The *chain* floor (models with a 4-entry belief) is the part of a step
+/// that every later step waits for: the belief product μ̃ ← T μ̃ + v with T
+/// dense and summed in pairs, μ̃ in memory between steps, and nothing else.
+/// The *peak* is the machine's rate of independent, SIMD-packed
+/// multiply-adds (`PEAK_LANES` accumulators in registers, `PEAK_ROUNDS`
+/// rounds): a step of m multiply-adds cannot take less than m / rate however
+/// well it is vectorised (less for terms with a coefficient ±1, which have no
+/// multiplication).
+struct Chain {
+    mu: [f64; 4],
+    t: [[f64; 4]; 4],
+    v: [f64; 4],
+}
+
+impl Chain {
+    fn new(k: &Constants) -> Self {
+        Chain {
+            mu: [0.0; 4],
+            t: std::array::from_fn(|r| std::array::from_fn(|c| k.transition[(r, c)])),
+            v: std::array::from_fn(|r| k.dt_alpha_mu * k.output_gain[(r, 0)]),
+        }
+    }
+
+    fn step(&mut self, y: f64) -> f64 {
+        let (m, t) = (self.mu, &self.t);
+        for (r, v) in self.v.iter().enumerate() {
+            self.mu[r] = ((t[r][0] * m[0] + t[r][1] * m[1]) + (t[r][2] * m[2] + t[r][3] * m[3])) + v * y;
+        }
+        self.mu[0]
+    }
+}
+
+const PEAK_LANES: usize = 24;
+const PEAK_ROUNDS: usize = 16;
+/// Multiply-adds of one [`Peak::step`].
+const PEAK_MULTIPLY_ADDS: usize = PEAK_LANES * PEAK_ROUNDS;
+
+struct Peak {
+    acc: [f64; PEAK_LANES],
+}
+
+impl Peak {
+    fn step(&mut self, y: f64) -> f64 {
+        // |x| < 1 keeps the accumulators bounded; the lanes are independent.
+        let x = 0.999 + 1e-6 * y;
+        let mut acc = self.acc;
+        for _ in 0..PEAK_ROUNDS {
+            for a in acc.iter_mut() {
+                *a = *a * x + 1e-3;
+            }
+        }
+        self.acc = acc;
+        acc[0]
+    }
+}
+
 /// A bounded, smooth output sequence: a cycle of `LEN` samples per channel.
 const LEN: usize = 1024;
 
@@ -427,7 +486,8 @@ impl<F: FnMut()> Timed for F {
 /// One timed implementation: its label and its steps.
 type Run<'a> = (&'static str, Box<dyn Timed + 'a>);
 
-fn interleaved(name: &str, runs: &mut [Run<'_>]) {
+/// Times `runs` interleaved and prints them; returns each one's fastest round.
+fn interleaved(name: &str, runs: &mut [Run<'_>]) -> Vec<f64> {
     let mut times = vec![[0.0f64; ROUNDS]; runs.len()];
     for round in 0..ROUNDS {
         for ((_, run), series) in runs.iter_mut().zip(times.iter_mut()) {
@@ -448,13 +508,14 @@ fn interleaved(name: &str, runs: &mut [Run<'_>]) {
             fastest / stats[0].0
         );
     }
+    stats.into_iter().map(|(fastest, _)| fastest).collect()
 }
 
 /// Prepares the generated agent and the nine nalgebra versions on the same
 /// outputs, checks that they agree, then times them interleaved and with
 /// criterion.
 macro_rules! compare {
-    ($c:expr, $t:ident, $label:literal, $set_point:expr, $n:literal, $q:literal, $l:literal) => {{
+    ($c:expr, $t:ident, $label:literal, $set_point:expr, $n:literal, $q:literal, $l:literal $(, $chain:ident)?) => {{
         let ys = outputs::<$q>();
         let constants = constants!($t, $set_point);
         type Stack = Static<
@@ -528,9 +589,22 @@ macro_rules! compare {
         run!("SMatrix, folded", |y: &[f64; $q]| stack_folded.step(y));
         run!("SMatrix, factored", |y: &[f64; $q]| stack_factored.step(y));
         run!("SMatrix, transition", |y: &[f64; $q]| stack_transition.step(y));
-        interleaved($label, &mut runs);
+        $(
+            let mut $chain = Chain::new(&constants);
+            run!("floor: chain (T μ̃ + v only)", |y: &[f64; $q]| $chain.step(y[0]));
+        )?
+        let mut peak = Peak { acc: [1.0; PEAK_LANES] };
+        run!("floor: peak (384 multiply-adds)", |y: &[f64; $q]| peak.step(y[0]));
+        let fastest = interleaved($label, &mut runs);
+        let rate = PEAK_MULTIPLY_ADDS as f64 / fastest[fastest.len() - 1];
+        eprintln!(
+            "{}: peak {rate:.2} multiply-adds/ns: {} multiply-adds take at least {:.2} ns",
+            $label,
+            $t::MULTIPLY_ADDS,
+            $t::MULTIPLY_ADDS as f64 / rate,
+        );
         let mut group = $c.benchmark_group(concat!("step/", $label));
-        for (name, run) in runs.iter_mut() {
+        for (name, run) in runs.iter_mut().filter(|(name, _)| !name.starts_with("floor")) {
             group.bench_function(BenchmarkId::from_parameter(*name), |b| b.iter(|| run.once()));
         }
         group.finish();
@@ -538,7 +612,7 @@ macro_rules! compare {
 }
 
 fn step(c: &mut Criterion) {
-    compare!(c, Thesis, "thesis n=q=l=1 p=3 o=1", [2.0], 1, 1, 1);
+    compare!(c, Thesis, "thesis n=q=l=1 p=3 o=1", [2.0], 1, 1, 1, chain);
     compare!(c, Mimo, "mimo n=4 q=2 l=2 p=5 o=2", [0.5, -0.5, 1.0, 0.0], 4, 2, 2);
 }
 
