@@ -2,26 +2,10 @@
 //! independent of the exact algebra: binomials, textbook stencils, closed
 //! forms from the thesis.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
+use common::{activeinf, assert_usage_error, json, stderr, success_stdout, Scratch};
 use serde_json::Value;
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_activeinf")).args(args).output().expect("the binary runs")
-}
-
-/// Runs a command that must succeed and returns its stdout.
-fn stdout(args: &[&str]) -> String {
-    let out = run(args);
-    assert!(out.status.success(), "{args:?} failed: {}", String::from_utf8_lossy(&out.stderr));
-    String::from_utf8(out.stdout).expect("UTF-8 output")
-}
-
-fn json(args: &[&str]) -> Value {
-    let text = stdout(args);
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{args:?} printed invalid JSON ({e}): {text}"))
-}
 
 /// A JSON matrix of exact strings as plain strings.
 fn strings(value: &Value) -> Vec<Vec<String>> {
@@ -43,27 +27,9 @@ fn binomial(n: i64, k: i64) -> i64 {
     (0..k).fold(1, |acc, i| acc * (n - i) / (i + 1))
 }
 
-/// A fresh file under the test target's scratch directory.
-fn scratch_file(name: &str, contents: &str) -> PathBuf {
-    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    std::fs::write(&path, contents).expect("scratch file is writable");
-    path
-}
-
-/// Asserts exit status 2 and a single line on stderr beginning `error:`.
-fn assert_usage_error(args: &[&str], needle: &str) {
-    let out = run(args);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
-    assert_eq!(stderr.lines().count(), 1, "{args:?}: not one line: {stderr}");
-    assert!(stderr.starts_with("error: "), "{args:?}: {stderr}");
-    assert!(stderr.contains(needle), "{args:?}: expected `{needle}` in {stderr}");
-    assert!(out.stdout.is_empty(), "{args:?} printed to stdout");
-}
-
 #[test]
 fn backward_first_order_rows_are_signed_binomials() {
-    let v = json(&["coefficients", "--stencil", "backward", "-p", "3", "-o", "1", "--json"]);
+    let v = json(&activeinf(&["coefficients", "--stencil", "backward", "-p", "3", "-o", "1", "--json"]));
     assert_eq!(v["stencil"], "backward");
     assert_eq!(v["order"], 3);
     assert_eq!(v["accuracy"], 1);
@@ -86,7 +52,7 @@ fn backward_first_order_rows_are_signed_binomials() {
 
 #[test]
 fn central_first_order_rows() {
-    let v = json(&["coefficients", "--stencil", "central", "-p", "2", "-o", "1", "--json"]);
+    let v = json(&activeinf(&["coefficients", "--stencil", "central", "-p", "2", "-o", "1", "--json"]));
     assert_eq!(v["offsets"], serde_json::json!([-1, 0, 1]));
     // y_k; (y_{k+1} − y_{k−1})/2; y_{k−1} − 2y_k + y_{k+1}.
     let expected = vec![vec!["0", "1", "0"], vec!["-1/2", "0", "1/2"], vec!["1", "-2", "1"]];
@@ -95,7 +61,7 @@ fn central_first_order_rows() {
 
 #[test]
 fn equation_4_5_row() {
-    let v = json(&["coefficients", "--stencil", "backward", "-p", "3", "-o", "2", "--json"]);
+    let v = json(&activeinf(&["coefficients", "--stencil", "backward", "-p", "3", "-o", "2", "--json"]));
     assert_eq!(v["offsets"], serde_json::json!([-4, -3, -2, -1, 0]));
     // h³y''' ≈ 3/2 y_{k−4} − 7 y_{k−3} + 12 y_{k−2} − 9 y_{k−1} + 5/2 y_k.
     assert_eq!(strings(&v["rows"])[3], vec!["3/2", "-7", "12", "-9", "5/2"]);
@@ -103,7 +69,7 @@ fn equation_4_5_row() {
 
 #[test]
 fn coefficients_table_is_aligned() {
-    let text = stdout(&["coefficients", "--stencil", "backward", "-p", "2", "-o", "1"]);
+    let text = success_stdout(&activeinf(&["coefficients", "--stencil", "backward", "-p", "2", "-o", "1"]));
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[0].contains("backward") && lines[0].contains("p = 2") && lines[0].contains("o = 1"), "{text}");
     assert!(lines[0].contains("h^d·y^(d)"), "{text}");
@@ -114,7 +80,7 @@ fn coefficients_table_is_aligned() {
 fn precision_first_order() {
     // s = 1/10, σ = 1/20: S = diag(1, 1/(2s²)) = diag(1, 50), so S⁻¹ = diag(1, 1/50)
     // and Π = S⁻¹/σ² = diag(400, 8).
-    let v = json(&["precision", "--smoothness", "0.1", "--sigma", "0.05", "-p", "1", "--json"]);
+    let v = json(&activeinf(&["precision", "--smoothness", "0.1", "--sigma", "0.05", "-p", "1", "--json"]));
     assert_eq!(strings(&v["temporal_covariance"]), ints(&[&[1, 0], &[0, 50]]));
     assert_eq!(strings(&v["temporal_precision"]), vec![vec!["1", "0"], vec!["0", "1/50"]]);
     assert_eq!(strings(&v["precision"]), ints(&[&[400, 0], &[0, 8]]));
@@ -123,9 +89,9 @@ fn precision_first_order() {
 #[test]
 fn precision_with_two_channels_and_fractions() {
     // p = 0: S = [1], so Π = diag(1/σ²) = diag(9, 1/4) for σ = (1/3, 2).
-    let v = json(&["precision", "--smoothness", "1/3", "--sigma", "1/3, 2", "-p", "0", "--json"]);
+    let v = json(&activeinf(&["precision", "--smoothness", "1/3", "--sigma", "1/3, 2", "-p", "0", "--json"]));
     assert_eq!(strings(&v["precision"]), vec![vec!["9", "0"], vec!["0", "1/4"]]);
-    let text = stdout(&["precision", "--smoothness", "0.1", "--sigma", "0.05", "-p", "1"]);
+    let text = success_stdout(&activeinf(&["precision", "--smoothness", "0.1", "--sigma", "0.05", "-p", "1"]));
     assert!(text.contains("temporal covariance S"), "{text}");
     assert!(text.contains("  1     0\n  0  1/50\n"), "{text}");
     assert!(text.contains("  400  0\n    0  8\n"), "{text}");
@@ -133,17 +99,30 @@ fn precision_with_two_channels_and_fractions() {
 
 #[test]
 fn forward_model_of_the_damped_point_mass() {
-    let v = json(&["forward-model", "--a", "[[-1]]", "--b", "[[1]]", "--c", "[[1]]", "-p", "2", "--json"]);
+    let v = json(&activeinf(&["forward-model", "--a", "[[-1]]", "--b", "[[1]]", "--c", "[[1]]", "-p", "2", "--json"]));
     assert_eq!(strings(&v["forward_model"]), ints(&[&[1, -1, 1], &[0, 1, -1], &[0, 0, 1]]));
-    let text = stdout(&["forward-model", "--a", "[[-1]]", "--b", "[[1]]", "--c", "[[1]]", "-p", "2"]);
+    let text =
+        success_stdout(&activeinf(&["forward-model", "--a", "[[-1]]", "--b", "[[1]]", "--c", "[[1]]", "-p", "2"]));
     assert!(text.ends_with("  1  -1   1\n  0   1  -1\n  0   0   1\n"), "{text}");
 }
 
 #[test]
 fn forward_model_feedthrough_is_on_the_diagonal() {
     // A = −2, B = C = 1: block (d, k) is −A^{−(k−d+1)} = (−1)^{k−d} / 2^{k−d+1}; D = 5 adds to the diagonal.
-    let v =
-        json(&["forward-model", "--a", "[[-2]]", "--b", "[[1]]", "--c", "[[1]]", "--d", "[[5]]", "-p", "1", "--json"]);
+    let v = json(&activeinf(&[
+        "forward-model",
+        "--a",
+        "[[-2]]",
+        "--b",
+        "[[1]]",
+        "--c",
+        "[[1]]",
+        "--d",
+        "[[5]]",
+        "-p",
+        "1",
+        "--json",
+    ]));
     assert_eq!(strings(&v["forward_model"]), vec![vec!["11/2", "-1/4"], vec!["0", "11/2"]]);
 }
 
@@ -205,37 +184,39 @@ fn bad_input_exits_2_with_one_line() {
     ];
     for (args, needle) in cases {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();
-        assert_usage_error(&args, needle);
+        assert_usage_error(&args, &[needle]);
     }
 }
 
 #[test]
 fn help_and_version_succeed() {
-    assert!(stdout(&["--help"]).contains("coefficients"));
-    assert!(stdout(&["--version"]).starts_with("activeinf "));
+    assert!(success_stdout(&activeinf(&["--help"])).contains("coefficients"));
+    assert!(success_stdout(&activeinf(&["--version"])).starts_with("activeinf "));
 }
 
 #[test]
 fn expand_without_invocation_exits_1() {
-    let path = scratch_file("no_invocation.rs", "fn main() { println!(\"activeinf\"); }\n");
-    let out = run(&["expand", path.to_str().expect("UTF-8 path")]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(1), "{stderr}");
-    assert!(stderr.contains("no activeinf! invocation"), "{stderr}");
+    let scratch = Scratch::new("no-invocation");
+    let path = scratch.write("no_invocation.rs", "fn main() { println!(\"activeinf\"); }\n");
+    let out = activeinf(&["expand", &path]);
+    let err = stderr(&out);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("no activeinf! invocation"), "{err}");
 }
 
 #[test]
 fn expand_of_a_syntax_error_exits_2_naming_file_and_line() {
-    let path = scratch_file("syntax_error.rs", "fn main() {\n    let x = ;\n}\n");
-    let name = path.to_str().expect("UTF-8 path");
-    assert_usage_error(&["expand", name], &format!("{name}:2:"));
-    let missing = path.with_file_name("does_not_exist.rs");
-    assert_usage_error(&["expand", missing.to_str().expect("UTF-8 path")], "cannot read");
+    let scratch = Scratch::new("syntax-error");
+    let name = scratch.write("syntax_error.rs", "fn main() {\n    let x = ;\n}\n");
+    assert_usage_error(&["expand", &name], &[&format!("{name}:2:")]);
+    let missing = scratch.path("does_not_exist.rs");
+    assert_usage_error(&["expand", missing.to_str().expect("UTF-8 path")], &["cannot read"]);
 }
 
 #[test]
 fn expand_point_mass() {
-    let path = scratch_file(
+    let scratch = Scratch::new("point-mass");
+    let name = scratch.write(
         "point_mass.rs",
         r#"
 fn main() {}
@@ -255,8 +236,7 @@ activeinf::activeinf! {
 }
 "#,
     );
-    let name = path.to_str().expect("UTF-8 path");
-    let text = stdout(&["expand", name]);
+    let text = success_stdout(&activeinf(&["expand", &name]));
     assert!(text.starts_with(&format!("// activeinf! at {name}:4\n")), "{text}");
     assert!(text.contains("impl"), "{text}");
 }

@@ -1,29 +1,9 @@
 //! `activeinf finite-differences`, run as a user runs it.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
+use common::{activeinf, assert_success, assert_usage_error, file_names, json, stderr, success_stdout, Scratch};
 use serde_json::Value;
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_activeinf")).args(args).output().expect("the binary runs")
-}
-
-/// A fresh, empty directory under the test target's scratch directory.
-fn scratch_dir(name: &str) -> PathBuf {
-    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&path);
-    path
-}
-
-fn file_names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .expect("the output directory exists")
-        .map(|entry| entry.expect("a directory entry").file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
 
 fn check_cases(value: &Value) {
     let cases = value["cases"].as_array().expect("`cases` is an array");
@@ -51,17 +31,12 @@ fn check_cases(value: &Value) {
 
 #[test]
 fn json_has_three_cases_of_six_positive_numbers() {
-    let out = run(&["finite-differences", "--json"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let value: Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
-    check_cases(&value);
+    check_cases(&json(&activeinf(&["finite-differences", "--json"])));
 }
 
 #[test]
 fn text_shows_our_values_next_to_the_thesis() {
-    let out = run(&["finite-differences"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = success_stdout(&activeinf(&["finite-differences"]));
     for needle in ["Table 4.2", "Table 4.3", "Table 4.4", "backward ×1e-3", "central ×1e-8", "thesis", "8975.8"] {
         assert!(text.contains(needle), "missing {needle:?} in\n{text}");
     }
@@ -72,10 +47,12 @@ fn text_shows_our_values_next_to_the_thesis() {
 
 #[test]
 fn out_writes_every_file_and_no_temporary_one() {
-    let dir = scratch_dir("fd-out").join("nested");
-    let out = run(&["finite-differences", "--json", "--out", dir.to_str().unwrap()]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{stderr}");
+    let scratch = Scratch::new("out");
+    // Two levels that do not exist yet.
+    let dir = scratch.path("fd-out").join("nested");
+    let out = activeinf(&["finite-differences", "--json", "--out", dir.to_str().unwrap()]);
+    assert_success(&out);
+    let err = stderr(&out);
     let stems = [
         "fig4_1_h1e-2_o1",
         "fig4_2_h1e-2_o2",
@@ -87,7 +64,7 @@ fn out_writes_every_file_and_no_temporary_one() {
         "fig4_5b_sigma5e-3_s0.5",
     ];
     // PNG files need a font; without one the command warns and writes SVG only.
-    let png = !stderr.contains("warning:");
+    let png = !err.contains("warning:");
     let mut expected = vec!["finite_differences.json".to_string()];
     for stem in stems {
         expected.push(format!("{stem}.svg"));
@@ -99,7 +76,7 @@ fn out_writes_every_file_and_no_temporary_one() {
     assert_eq!(file_names(&dir), expected);
 
     let saved: Value = serde_json::from_slice(&std::fs::read(dir.join("finite_differences.json")).unwrap()).unwrap();
-    let printed: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let printed = json(&out);
     assert_eq!(saved, printed);
     check_cases(&saved);
     for stem in stems {
@@ -117,16 +94,9 @@ fn out_writes_every_file_and_no_temporary_one() {
 
 #[test]
 fn out_pointing_at_a_file_is_a_usage_error() {
-    let dir = scratch_dir("fd-file");
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("not-a-dir");
-    std::fs::write(&file, "x").unwrap();
-    let out = run(&["finite-differences", "--out", file.to_str().unwrap()]);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert_eq!(stderr.lines().count(), 1, "not one line: {stderr}");
-    assert!(stderr.starts_with("error: ") && stderr.contains("not a directory"), "{stderr}");
-    assert!(out.stdout.is_empty());
+    let scratch = Scratch::new("file");
+    let file = scratch.write("not-a-dir", "x");
+    assert_usage_error(&["finite-differences", "--out", &file], &["not a directory"]);
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
-    assert_eq!(file_names(&dir), ["not-a-dir"]);
+    assert_eq!(file_names(scratch.dir()), ["not-a-dir"]);
 }

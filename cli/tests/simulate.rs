@@ -1,59 +1,15 @@
 //! `activeinf simulate`, run as a user would: the thesis's scenarios, the
 //! files it writes, and one case per kind of bad input.
 
+mod common;
+
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
 
+use common::{
+    activeinf, assert_usage_error, configs, file_names, json, json_ignoring_status, stderr, success_stdout, Scratch,
+};
 use serde_json::Value;
-
-fn activeinf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_activeinf")).args(args).output().expect("the binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn json(o: &Output) -> Value {
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
-}
-
-/// A fresh, empty folder for one test; removed again by [`Scratch`]'s drop.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Scratch {
-        let dir = std::env::temp_dir().join(format!("activeinf-simulate-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-
-    fn write(&self, name: &str, text: &str) -> String {
-        let path = self.path(name);
-        fs::write(&path, text).unwrap();
-        path.display().to_string()
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
-
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/configs")
-}
 
 fn final_x(summary: &Value) -> f64 {
     summary["final"]["x"][0].as_f64().expect("final x")
@@ -80,9 +36,7 @@ fn default_run_is_table_5_1_and_tracks_the_set_point() {
 
 #[test]
 fn human_summary_names_the_run() {
-    let o = activeinf(&["simulate"]);
-    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let text = stdout(&o);
+    let text = success_stdout(&activeinf(&["simulate"]));
     for needle in ["scenario:", "p = 3", "steps:         5001", "RMSE x:", "MSE μ − x:", "final x:", "run time:"] {
         assert!(text.contains(needle), "{needle} missing from:\n{text}");
     }
@@ -96,7 +50,7 @@ fn embedding_order_four_diverges_on_line() {
     assert!(err.starts_with("diverged at step "), "{err}");
     assert!(err.contains(" s): "), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
-    let s = json(&o);
+    let s = json_ignoring_status(&o);
     assert_eq!(s["diverged"], Value::Bool(true));
     let step = s["diverged_at_step"].as_u64().expect("a step");
     assert!(err.starts_with(&format!("diverged at step {step} ")), "{err}");
@@ -120,12 +74,7 @@ fn every_example_config_runs() {
         ("stable-p8.toml", 0, 8, 0),
         ("estimator-precision.toml", 0, 3, 0),
     ];
-    let mut found: Vec<String> = fs::read_dir(configs())
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.ends_with(".toml"))
-        .collect();
-    found.sort();
+    let found: Vec<String> = file_names(&configs()).into_iter().filter(|n| n.ends_with(".toml")).collect();
     let mut names: Vec<String> = expected.iter().map(|e| e.0.to_string()).collect();
     names.sort();
     assert_eq!(found, names, "every example is listed here");
@@ -133,7 +82,7 @@ fn every_example_config_runs() {
         let path = configs().join(name);
         let o = activeinf(&["simulate", path.to_str().unwrap(), "--no-plots", "--json"]);
         assert_eq!(o.status.code(), Some(status), "{name}: {}", stderr(&o));
-        let s = json(&o);
+        let s = json_ignoring_status(&o);
         assert_eq!(s["scenario"], gp, "{name}");
         assert_eq!(s["embedding_order"], p, "{name}");
         if status == 0 {
@@ -177,10 +126,7 @@ fn out_writes_the_documented_csv_and_the_summary() {
     assert!(text.lines().nth(2).unwrap().starts_with("0.001,"));
     let summary: Value = serde_json::from_str(&fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary, json(&o), "summary.json is what --json prints");
-    let mut names: Vec<String> =
-        fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-    names.sort();
-    assert_eq!(names, ["summary.json", "trajectory.csv"], "no plots, no temporary files");
+    assert_eq!(file_names(&dir), ["summary.json", "trajectory.csv"], "no plots, no temporary files");
 }
 
 #[test]
@@ -215,11 +161,7 @@ fn out_draws_the_figures() {
             assert_eq!(&bytes[1..4], b"PNG", "{stem}.png");
         }
     }
-    let leftovers: Vec<String> = fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n.starts_with('.'))
-        .collect();
+    let leftovers: Vec<String> = file_names(&dir).into_iter().filter(|n| n.starts_with('.')).collect();
     assert!(leftovers.is_empty(), "{leftovers:?}");
 }
 
@@ -282,22 +224,14 @@ fn noise_can_come_from_csv_files() {
     assert_eq!(json(&o)["final"], quiet["final"]);
 }
 
-/// Runs a bad input with `--out` and checks the status, the single line
-/// and that no output folder or file appeared.
+/// Runs a bad input with `--out` and checks that it is a usage error and
+/// that no output folder or file appeared.
 fn refuses(scratch: &Scratch, args: &[&str], needles: &[&str]) {
     let out = scratch.path("never");
     let mut all = vec!["simulate"];
     all.extend_from_slice(args);
     all.extend_from_slice(&["--out", out.to_str().unwrap(), "--json"]);
-    let o = activeinf(&all);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.lines().count(), 1, "{args:?}: one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    for needle in needles {
-        assert!(err.contains(needle), "{args:?}: {needle:?} missing from {err}");
-    }
-    assert!(o.stdout.is_empty(), "{args:?}: {}", stdout(&o));
+    assert_usage_error(&all, needles);
     assert!(!out.exists(), "{args:?}: {} was created", out.display());
 }
 

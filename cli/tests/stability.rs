@@ -2,65 +2,13 @@
 //! the thesis's verdicts for p = 3 and p = 4, the map's files, the map's
 //! agreement with single analyses, and one case per kind of bad input.
 
+mod common;
+
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-use serde_json::Value;
-
-fn activeinf(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_activeinf")).args(args).output().expect("the binary runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn json(o: &Output) -> Value {
-    assert!(o.status.success(), "status {:?}: {}", o.status, stderr(o));
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
-}
-
-/// A fresh, empty folder for one test, removed again on drop.
-struct Scratch(PathBuf);
-
-impl Scratch {
-    fn new(name: &str) -> Scratch {
-        let dir = std::env::temp_dir().join(format!("activeinf-stability-{name}-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        Scratch(dir)
-    }
-
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
-
-fn configs() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/configs")
-}
-
-/// Asserts exit status 2 and exactly one line on stderr containing `expected`.
-fn refused(args: &[&str], expected: &str) {
-    let o = activeinf(args);
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.lines().count(), 1, "{args:?}: one line expected: {err}");
-    assert!(err.starts_with("error: "), "{args:?}: {err}");
-    assert!(err.contains(expected), "{args:?}: expected '{expected}' in: {err}");
-    assert!(o.stdout.is_empty(), "{args:?}: nothing on stdout: {}", stdout(&o));
-}
+use common::{
+    activeinf, assert_success, assert_usage_error, configs, file_names, json, stderr, success_stdout, Scratch,
+};
 
 #[test]
 fn table_5_1_is_stable() {
@@ -98,9 +46,7 @@ fn order_four_is_unstable_and_its_modes_are_reported() {
     }
     assert_eq!(v["marginal_unread"], 4);
 
-    let o = activeinf(&["stability", "--embedding-order", "4"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = stdout(&o);
+    let text = success_stdout(&activeinf(&["stability", "--embedding-order", "4"]));
     assert!(text.contains("UNSTABLE"), "{text}");
     assert!(text.contains("lives mostly in"), "{text}");
     assert!(text.contains("The 4 exact eigenvalues 1 of ũ's orders 1 to 4"), "{text}");
@@ -108,9 +54,7 @@ fn order_four_is_unstable_and_its_modes_are_reported() {
 
 #[test]
 fn human_output_names_the_verdict_and_the_excluded_eigenvalues() {
-    let o = activeinf(&["stability"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = stdout(&o);
+    let text = success_stdout(&activeinf(&["stability"]));
     assert!(text.contains("spectral radius: ρ = 0.99998"), "{text}");
     assert!(text.contains("stable: every mode decays"), "{text}");
     assert!(
@@ -139,24 +83,27 @@ fn flags_change_the_embedding() {
 fn bad_input_is_one_line_and_status_2() {
     let gp1 = configs().join("table5_3_gp1.toml");
     let gp1 = gp1.to_str().unwrap();
-    refused(&["stability", gp1], "scenario 0");
-    refused(&["stability-map", gp1], "scenario 0");
-    refused(&["stability", "--perception-rate", "abc"], "--perception-rate");
-    refused(&["stability", "--embedding-order", "13"], "--embedding-order");
-    refused(&["stability", "--stride", "2", "--least-squares-window", "8"], "cannot be used with");
-    refused(&["stability", "no/such/file.toml"], "cannot read the file");
-    refused(&["stability-map", "--x", "perception-rate"], "expected PARAM=START:STOP:COUNT[:log]");
-    refused(&["stability-map", "--x", "perception-rate=1:2"], "got 2 fields");
-    refused(&["stability-map", "--x", "perception-rate=1:2:3:cubic"], "'log' or 'lin'");
-    refused(&["stability-map", "--x", "perceptoin-rate=1:2:3"], "did you mean 'perception-rate'");
-    refused(&["stability-map", "--y", "temperature=1:2:3"], "unknown parameter 'temperature'");
-    refused(&["stability-map", "--x", "action-rate=0.1:1:0"], "COUNT 0");
-    refused(&["stability-map", "--x", "sigma=0:1:5:log"], "a log grid needs START and STOP above 0");
-    refused(&["stability-map", "--x", "sigma=-1:1:5:log"], "a log grid needs START and STOP above 0");
-    refused(&["stability-map", "--x", "perception-rate=-1:1:3"], "must not be negative");
-    refused(&["stability-map", "--x", "embedding-order=1.5:3:2"], "whole numbers");
-    refused(&["stability-map", "--x", "sigma=0.01:1:3", "--y", "process-sigma=0.1:1:2"], "both axes");
-    refused(&["stability-map", "--x", "embedding-order=1:3:3", "--embedding-order", "3"], "conflicts with");
+    assert_usage_error(&["stability", gp1], &["scenario 0"]);
+    assert_usage_error(&["stability-map", gp1], &["scenario 0"]);
+    assert_usage_error(&["stability", "--perception-rate", "abc"], &["--perception-rate"]);
+    assert_usage_error(&["stability", "--embedding-order", "13"], &["--embedding-order"]);
+    assert_usage_error(&["stability", "--stride", "2", "--least-squares-window", "8"], &["cannot be used with"]);
+    assert_usage_error(&["stability", "no/such/file.toml"], &["cannot read the file"]);
+    assert_usage_error(&["stability-map", "--x", "perception-rate"], &["expected PARAM=START:STOP:COUNT[:log]"]);
+    assert_usage_error(&["stability-map", "--x", "perception-rate=1:2"], &["got 2 fields"]);
+    assert_usage_error(&["stability-map", "--x", "perception-rate=1:2:3:cubic"], &["'log' or 'lin'"]);
+    assert_usage_error(&["stability-map", "--x", "perceptoin-rate=1:2:3"], &["did you mean 'perception-rate'"]);
+    assert_usage_error(&["stability-map", "--y", "temperature=1:2:3"], &["unknown parameter 'temperature'"]);
+    assert_usage_error(&["stability-map", "--x", "action-rate=0.1:1:0"], &["COUNT 0"]);
+    assert_usage_error(&["stability-map", "--x", "sigma=0:1:5:log"], &["a log grid needs START and STOP above 0"]);
+    assert_usage_error(&["stability-map", "--x", "sigma=-1:1:5:log"], &["a log grid needs START and STOP above 0"]);
+    assert_usage_error(&["stability-map", "--x", "perception-rate=-1:1:3"], &["must not be negative"]);
+    assert_usage_error(&["stability-map", "--x", "embedding-order=1.5:3:2"], &["whole numbers"]);
+    assert_usage_error(&["stability-map", "--x", "sigma=0.01:1:3", "--y", "process-sigma=0.1:1:2"], &["both axes"]);
+    assert_usage_error(
+        &["stability-map", "--x", "embedding-order=1:3:3", "--embedding-order", "3"],
+        &["conflicts with"],
+    );
 }
 
 /// The fields of a CSV data line.
@@ -177,7 +124,7 @@ fn a_small_map_writes_its_files_and_agrees_with_single_runs() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert_success(&o);
     assert!(stderr(&o).contains("configurations per second"), "{}", stderr(&o));
     let csv = fs::read_to_string(out.join("stability_map.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
@@ -192,8 +139,7 @@ fn a_small_map_writes_its_files_and_agrees_with_single_runs() {
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     }
     // No temporary file is left behind.
-    let names: Vec<String> =
-        fs::read_dir(&out).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let names = file_names(&out);
     assert!(names.iter().all(|n| !n.starts_with('.')), "{names:?}");
 
     // Table 5.1's rates are a grid point: (0.2, 0.1) is stable, (20, 10) is not.

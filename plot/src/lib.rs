@@ -537,78 +537,134 @@ struct EstimatedText<B>(B);
 /// lower case about 0.58).
 const ADVANCE_EM: f64 = 0.6;
 
+/// Definitions of the `DrawingBackend` methods that pass the call unchanged
+/// to the wrapped backend `self.0`, for the wrappers below: each names the
+/// methods it does not change.
+macro_rules! forward_to_inner {
+    (@get_size) => {
+        fn get_size(&self) -> (u32, u32) {
+            self.0.get_size()
+        }
+    };
+    (@ensure_prepared) => {
+        fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.ensure_prepared()
+        }
+    };
+    (@present) => {
+        fn present(&mut self) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.present()
+        }
+    };
+    (@draw_pixel) => {
+        fn draw_pixel(
+            &mut self,
+            point: BackendCoord,
+            color: BackendColor,
+        ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.draw_pixel(point, color)
+        }
+    };
+    (@draw_line) => {
+        fn draw_line<S: BackendStyle>(
+            &mut self,
+            from: BackendCoord,
+            to: BackendCoord,
+            style: &S,
+        ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.draw_line(from, to, style)
+        }
+    };
+    (@draw_rect) => {
+        fn draw_rect<S: BackendStyle>(
+            &mut self,
+            upper_left: BackendCoord,
+            bottom_right: BackendCoord,
+            style: &S,
+            fill: bool,
+        ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.draw_rect(upper_left, bottom_right, style, fill)
+        }
+    };
+    (@draw_path) => {
+        fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+            &mut self,
+            path: I,
+            style: &S,
+        ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.draw_path(path, style)
+        }
+    };
+    (@draw_circle) => {
+        fn draw_circle<S: BackendStyle>(
+            &mut self,
+            center: BackendCoord,
+            radius: u32,
+            style: &S,
+            fill: bool,
+        ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.draw_circle(center, radius, style, fill)
+        }
+    };
+    (@fill_polygon) => {
+        fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+            &mut self,
+            vert: I,
+            style: &S,
+        ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.fill_polygon(vert, style)
+        }
+    };
+    (@draw_text) => {
+        fn draw_text<T: BackendTextStyle>(
+            &mut self,
+            text: &str,
+            style: &T,
+            pos: BackendCoord,
+        ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.draw_text(text, style, pos)
+        }
+    };
+    (@estimate_text_size) => {
+        fn estimate_text_size<T: BackendTextStyle>(
+            &self,
+            text: &str,
+            style: &T,
+        ) -> Result<(u32, u32), DrawingErrorKind<Self::ErrorType>> {
+            self.0.estimate_text_size(text, style)
+        }
+    };
+    (@blit_bitmap) => {
+        fn blit_bitmap(
+            &mut self,
+            pos: BackendCoord,
+            size: (u32, u32),
+            src: &[u8],
+        ) -> Result<(), DrawingErrorKind<Self::ErrorType>> {
+            self.0.blit_bitmap(pos, size, src)
+        }
+    };
+    ($($method:ident),+ $(,)?) => {
+        $(forward_to_inner!(@$method);)+
+    };
+}
+
 impl<B: DrawingBackend> DrawingBackend for EstimatedText<B> {
     type ErrorType = B::ErrorType;
 
-    fn get_size(&self) -> (u32, u32) {
-        self.0.get_size()
-    }
-
-    fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.ensure_prepared()
-    }
-
-    fn present(&mut self) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.present()
-    }
-
-    fn draw_pixel(&mut self, point: BackendCoord, color: BackendColor) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_pixel(point, color)
-    }
-
-    fn draw_line<S: BackendStyle>(
-        &mut self,
-        from: BackendCoord,
-        to: BackendCoord,
-        style: &S,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_line(from, to, style)
-    }
-
-    fn draw_rect<S: BackendStyle>(
-        &mut self,
-        upper_left: BackendCoord,
-        bottom_right: BackendCoord,
-        style: &S,
-        fill: bool,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_rect(upper_left, bottom_right, style, fill)
-    }
-
-    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
-        &mut self,
-        path: I,
-        style: &S,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_path(path, style)
-    }
-
-    fn draw_circle<S: BackendStyle>(
-        &mut self,
-        center: BackendCoord,
-        radius: u32,
-        style: &S,
-        fill: bool,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_circle(center, radius, style, fill)
-    }
-
-    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
-        &mut self,
-        vert: I,
-        style: &S,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.fill_polygon(vert, style)
-    }
-
-    fn draw_text<T: BackendTextStyle>(
-        &mut self,
-        text: &str,
-        style: &T,
-        pos: BackendCoord,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_text(text, style, pos)
-    }
+    forward_to_inner!(
+        get_size,
+        ensure_prepared,
+        present,
+        draw_pixel,
+        draw_line,
+        draw_rect,
+        draw_path,
+        draw_circle,
+        fill_polygon,
+        draw_text,
+        blit_bitmap,
+    );
 
     fn estimate_text_size<T: BackendTextStyle>(
         &self,
@@ -620,15 +676,6 @@ impl<B: DrawingBackend> DrawingBackend for EstimatedText<B> {
         // A combining mark sits on the letter before it and takes no room.
         let width = text.chars().filter(|&c| !is_combining(c)).count() as f64 * ADVANCE_EM * em;
         Ok((width.ceil() as u32, em.ceil() as u32))
-    }
-
-    fn blit_bitmap(
-        &mut self,
-        pos: BackendCoord,
-        size: (u32, u32),
-        src: &[u8],
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.blit_bitmap(pos, size, src)
     }
 }
 
@@ -699,40 +746,18 @@ where
 impl<B: DrawingBackend> DrawingBackend for Raster<B> {
     type ErrorType = B::ErrorType;
 
-    fn get_size(&self) -> (u32, u32) {
-        self.0.get_size()
-    }
-
-    fn ensure_prepared(&mut self) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.ensure_prepared()
-    }
-
-    fn present(&mut self) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.present()
-    }
-
-    fn draw_pixel(&mut self, point: BackendCoord, color: BackendColor) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_pixel(point, color)
-    }
-
-    fn draw_line<S: BackendStyle>(
-        &mut self,
-        from: BackendCoord,
-        to: BackendCoord,
-        style: &S,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_line(from, to, style)
-    }
-
-    fn draw_rect<S: BackendStyle>(
-        &mut self,
-        upper_left: BackendCoord,
-        bottom_right: BackendCoord,
-        style: &S,
-        fill: bool,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_rect(upper_left, bottom_right, style, fill)
-    }
+    forward_to_inner!(
+        get_size,
+        ensure_prepared,
+        present,
+        draw_pixel,
+        draw_line,
+        draw_rect,
+        draw_circle,
+        fill_polygon,
+        estimate_text_size,
+        blit_bitmap,
+    );
 
     /// A wide path as one rectangle per segment: plotters' polygon of the
     /// whole path mitres every joint, and at a sharp reversal the mitre
@@ -760,24 +785,6 @@ impl<B: DrawingBackend> DrawingBackend for Raster<B> {
             }
         }
         Ok(())
-    }
-
-    fn draw_circle<S: BackendStyle>(
-        &mut self,
-        center: BackendCoord,
-        radius: u32,
-        style: &S,
-        fill: bool,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.draw_circle(center, radius, style, fill)
-    }
-
-    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
-        &mut self,
-        vert: I,
-        style: &S,
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.fill_polygon(vert, style)
     }
 
     /// Text as plotters draws it, except that each combining mark is drawn
@@ -832,23 +839,6 @@ impl<B: DrawingBackend> DrawingBackend for Raster<B> {
             }
         }
         Ok(())
-    }
-
-    fn estimate_text_size<T: BackendTextStyle>(
-        &self,
-        text: &str,
-        style: &T,
-    ) -> Result<(u32, u32), DrawingErrorKind<B::ErrorType>> {
-        self.0.estimate_text_size(text, style)
-    }
-
-    fn blit_bitmap(
-        &mut self,
-        pos: BackendCoord,
-        size: (u32, u32),
-        src: &[u8],
-    ) -> Result<(), DrawingErrorKind<B::ErrorType>> {
-        self.0.blit_bitmap(pos, size, src)
     }
 }
 
