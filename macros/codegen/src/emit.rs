@@ -697,14 +697,12 @@ pub fn emit(d: &Derived) -> TokenStream {
             /// highest embedding order the samples so far support.
             pub fn observe(&mut self, y: [f64; #q_]) {
                 #private::push_sample(&mut self.window, &y);
-                if self.filled < #w_ {
-                    self.filled += 1;
-                    self.order = #private::active_order(&Self::WINDOW_LENS, self.filled);
-                }
+                // The full order needs the whole window, so once it is
+                // reached the window stays full.
                 if self.order == #p_ {
                     self.differentiate_full();
                 } else {
-                    Self::TABLES[self.order].differentiate(&self.window, #q_, &mut self.output);
+                    self.observe_warm_up();
                 }
             }
 
@@ -713,17 +711,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                 if self.order == #p_ {
                     self.update_full();
                 } else {
-                    let mut scratch = [0.0; #scratch_len];
-                    let state = #private::AgentState {
-                        states: #n_,
-                        inputs: #l_,
-                        belief: &mut self.belief,
-                        action: &mut self.action,
-                        output: &self.output,
-                        reference: &self.reference,
-                        scratch: &mut scratch,
-                    };
-                    Self::TABLES[self.order].update(state, self.rates, Self::SAMPLE_TIME);
+                    self.update_warm_up();
                 }
             }
 
@@ -786,6 +774,43 @@ pub fn emit(d: &Derived) -> TokenStream {
             }
 
             #transition_items
+
+            /// Counts the sample while the window fills, raises the order, and forms
+            /// ỹ at it (from the order's sparse table below the full order). Out of
+            /// line and cold: it runs for the first few samples only, and keeping
+            /// its code and stack frame out of [`step`](Self::step) keeps the
+            /// full-order path lean.
+            #[cold]
+            #[inline(never)]
+            fn observe_warm_up(&mut self) {
+                if self.filled < #w_ {
+                    self.filled += 1;
+                    self.order = #private::active_order(&Self::WINDOW_LENS, self.filled);
+                }
+                if self.order == #p_ {
+                    self.differentiate_full();
+                } else {
+                    Self::TABLES[self.order].differentiate(&self.window, #q_, &mut self.output);
+                }
+            }
+
+            /// Perception and action at a warm-up order, from its sparse tables
+            /// (out of line and cold, as [`Self::observe_warm_up`]).
+            #[cold]
+            #[inline(never)]
+            fn update_warm_up(&mut self) {
+                let mut scratch = [0.0; #scratch_len];
+                let state = #private::AgentState {
+                    states: #n_,
+                    inputs: #l_,
+                    belief: &mut self.belief,
+                    action: &mut self.action,
+                    output: &self.output,
+                    reference: &self.reference,
+                    scratch: &mut scratch,
+                };
+                Self::TABLES[self.order].update(state, self.rates, Self::SAMPLE_TIME);
+            }
 
             /// ỹ = DIFFERENCE · window, unrolled.
             #[inline]
