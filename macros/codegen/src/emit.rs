@@ -3,8 +3,9 @@
 //! Every f64 literal is `to_f64` of an exact rational (correctly rounded),
 //! and every matrix constant has an `_EXACT` twin holding the rationals as
 //! strings. The full-order update is straight-line code in which products by
-//! exact zeros are absent and products by ±1 are plain additions; the
-//! warm-up orders (while the window fills) run from sparse tables.
+//! exact zeros are absent and products by ±1 are plain additions (perception
+//! in one of two forms, see [`BeliefUpdate`]); the warm-up orders (while the
+//! window fills) run from sparse tables, out of line.
 
 use activeinf_runtime::exact::{format_rational, to_f64, Matrix, Rational};
 use num_traits::{One, Signed, Zero};
@@ -403,8 +404,8 @@ pub fn emit(d: &Derived) -> TokenStream {
     let table_names = TABLE_NAMES;
     let table_count = index(TABLE_NAMES.len());
 
-    // Straight-line full-order code, in the factored form of
-    // `activeinf_runtime::exact::folding`.
+    // Straight-line full-order code: the action in the factored form of
+    // `activeinf_runtime::exact::folding`, perception in the form chosen above.
     let one = Rational::one();
     let minus_one = -Rational::one();
     let window = elements("window", qw);

@@ -18,7 +18,9 @@
 //! ```
 //!
 //! ([`FoldedAgent`]) is what the closed-loop analysis builds its transition
-//! matrix from; the learning rates stay free in both. The products are
+//! matrix from; the learning rates stay free in both. Generated agents small
+//! enough use K for perception too, as the run-time matrix
+//! `I + hD̃ − hα_μK` of one forward-Euler step (`UPDATE_FORM = "transition"`). The products are
 //! formed through the Kronecker structure (`D̃ = D ⊗ I_n`, `Ã = I ⊗ A`,
 //! `C̃ = I ⊗ C`, `Π = S⁻¹ ⊗ Σ⁻¹`) and the block-Toeplitz structure of G̃,
 //! never as dense products of the big matrices.
