@@ -4,7 +4,7 @@
 //! and every matrix constant has an `_EXACT` twin holding the rationals as
 //! strings. The full-order update is straight-line code in which products by
 //! exact zeros are absent and products by ±1 are plain additions (perception
-//! in one of two forms, see [`BeliefUpdate`]); the warm-up orders (while the
+//! in one of two forms, `BeliefUpdate` says which); the warm-up orders (while the
 //! window fills) run from sparse tables, out of line.
 
 use activeinf_runtime::exact::{format_rational, to_f64, Matrix, Rational};
