@@ -137,7 +137,7 @@ pub struct StabilityArgs {
     pub json: bool,
 }
 
-/// A configuration's agent in exact numbers, ready for [`transition`].
+/// A configuration's agent in exact numbers, ready for [`exact_transition`].
 #[derive(Debug, Clone)]
 pub struct ExactAgent {
     /// The agent (its `rates` rounded).
