@@ -38,6 +38,7 @@
 //!         observation_noise: { sigma: [0.05], smoothness: 0.1 },  // σ per output, s > 0;
 //!                                                      // optional `precision: ideal | estimator`
 //!         learning_rate: { perception: 0.2, action: 0.1 },        // defaults of α_μ, α_u
+//!         // optional `update_form: factored | transition` (default: fewer multiply-adds)
 //!     }
 //! }
 //!

@@ -129,6 +129,42 @@ activeinf! {
     }
 }
 
+// The same two models with the other form of the perception update forced.
+
+activeinf! {
+    /// `Thesis` in the factored form.
+    ThesisFactored {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 3,
+        accuracy: 1,
+        stencil: backward,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+        update_form: factored,
+    }
+}
+
+activeinf! {
+    /// `FourState` in the transition form.
+    FourStateTransition {
+        plant: {
+            A: [[-3.0, 0.4, 0.5, 0.5], [-0.4, -1.5, -0.1, 0.1], [-0.1, 0.1, -1.0, 0.2], [-0.3, -0.2, 0.1, -1.5]],
+            B: [[0.9, 0.3], [0.8, 0.8], [0.9, -0.8], [-0.2, -0.7]],
+            C: [[-0.9, 0.4, -0.2, -0.4], [0.5, 0.5, -1.0, 0.8]],
+        },
+        embedding_order: 5,
+        accuracy: 2,
+        stencil: backward,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.1, 0.1, 0.1, 0.1], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05, 0.05], smoothness: 0.02 },
+        learning_rate: { perception: 0.05, action: 0.001 },
+        update_form: transition,
+    }
+}
+
 activeinf! {
     /// n = 3, q = 1, l = 2, p = 1, o = 4: a long window for a short embedding.
     LongWindow {
@@ -187,6 +223,10 @@ trait Generated: Controller {
     fn window_lens() -> Vec<usize>;
     fn multiply_adds() -> usize;
     fn update_form() -> &'static str;
+    /// New learning rates `(α_μ, α_u)`, through the `Agent` trait.
+    fn set_rates(&mut self, rates: (f64, f64));
+    /// A new generalised reference μ̃_ref.
+    fn set_reference(&mut self, reference: &[f64]);
     fn constants() -> Vec<Constant>;
     fn tables_exact() -> Vec<Vec<Vec<&'static str>>>;
     fn table_names() -> Vec<&'static str>;
@@ -251,6 +291,13 @@ macro_rules! generated {
             fn update_form() -> &'static str {
                 $t::UPDATE_FORM
             }
+            fn set_rates(&mut self, (perception, action): (f64, f64)) {
+                let rates = activeinf::runtime::agent::LearningRates { perception, action };
+                activeinf::runtime::agent::Agent::set_learning_rates(self, rates);
+            }
+            fn set_reference(&mut self, reference: &[f64]) {
+                $t::set_reference(self, reference.try_into().expect("n(p+1) entries"));
+            }
             fn constants() -> Vec<Constant> {
                 vec![
                     ("A", rows(&$t::A), rows(&$t::A_EXACT)),
@@ -280,6 +327,8 @@ generated!(TwoByTwo, transition);
 generated!(ThreeState);
 generated!(SixthOrder);
 generated!(FourState);
+generated!(ThesisFactored);
+generated!(FourStateTransition, transition);
 generated!(LongWindow, transition);
 generated!(Static, transition);
 
@@ -914,7 +963,8 @@ fn simulate_reference(model: &Model, reference: &mut Reference) -> (Trajectory, 
 
 const EPS: f64 = f64::EPSILON / 2.0; // unit roundoff u = 2^-53
 
-fn compare_constants<T: Generated>(model: &Model) {
+/// `form`: the `update_form` the macro input forces, if any.
+fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
     let reference = Reference::new(model);
     let p = model.p;
     let full = &reference.orders[p];
@@ -959,8 +1009,8 @@ fn compare_constants<T: Generated>(model: &Model) {
     // forward and transposed; Π_w; Π_z; G̃ᵀ; two per belief entry that has a
     // higher derivative, one otherwise, one per action entry. Transition: E;
     // C̃ forward and transposed; Π_z twice; G̃ᵀ; T; one per belief and one per
-    // action entry. The transition form is used when even a dense T costs
-    // no more than the factored step.
+    // action entry. Unless the input forces a form, the transition form is
+    // used when even a dense T costs no more than the factored step.
     let nonzeros = |name: &str| {
         consts.iter().find(|(n, _, _)| *n == name).unwrap().2.iter().flatten().filter(|s| **s != "0").count()
     };
@@ -984,7 +1034,7 @@ fn compare_constants<T: Generated>(model: &Model) {
             + lp
     };
     let has_gain = consts.iter().any(|(n, _, _)| *n == "BELIEF_GAIN");
-    let expected = if transition(np * np) <= factored {
+    let expected = if form.map_or(transition(np * np) <= factored, |form| form == "transition") {
         assert_eq!(T::update_form(), "transition", "UPDATE_FORM");
         assert!(has_gain, "a transition-form agent's BELIEF_GAIN is compared too: use generated!(T, transition)");
         let gain = &consts.iter().find(|(n, _, _)| *n == "BELIEF_GAIN").unwrap().2;
@@ -1192,7 +1242,15 @@ fn to_f64_reference(q: &BigRational) -> f64 {
 /// (`max(n, q, l)(p+1)`) and `δ_c` the relative error of the reference's
 /// matrices (`constant_tolerance`). The warm-up orders are smaller, so the
 /// same bound holds there. Free energy is compared the same way.
-fn lockstep<T: Generated>(model: &Model, reference: &mut Reference) -> f64 {
+/// A change made to the agent and the reference before sample `.0`.
+enum Change {
+    /// New learning rates `(α_μ, α_u)`.
+    Rates(usize, (f64, f64)),
+    /// A new generalised reference μ̃_ref.
+    Reference(usize, Vec<f64>),
+}
+
+fn lockstep<T: Generated>(model: &Model, reference: &mut Reference, changes: &[Change]) -> f64 {
     let mut agent = T::create(&model.set_point, (model.alpha_mu, model.alpha_u));
     let mut plant = Plant::new(model);
     let allowed = lockstep_bound(model);
@@ -1213,6 +1271,19 @@ fn lockstep<T: Generated>(model: &Model, reference: &mut Reference) -> f64 {
         }
     };
     for k in 0..model.steps {
+        for change in changes {
+            match change {
+                Change::Rates(at, rates) if *at == k => {
+                    agent.set_rates(*rates);
+                    (reference.model.alpha_mu, reference.model.alpha_u) = *rates;
+                }
+                Change::Reference(at, mu_ref) if *at == k => {
+                    agent.set_reference(mu_ref);
+                    reference.mu_ref.copy_from_slice(mu_ref);
+                }
+                _ => {}
+            }
+        }
         reference.mu.copy_from_slice(&agent.belief());
         reference.u.copy_from_slice(&agent.action());
         let y = plant.output();
@@ -1339,13 +1410,18 @@ fn closed_loop<T: Generated>(model: &Model, reference: Reference) -> ClosedLoop 
 const KINDS: [&str; 3] = ["belief", "action", "generalised output"];
 
 fn run<T: Generated>(name: &str, model: Model) {
-    compare_constants::<T>(&model);
+    run_with_form::<T>(name, model, None);
+}
+
+/// `run` for an agent whose macro input forces `update_form: form`.
+fn run_with_form<T: Generated>(name: &str, model: Model, form: Option<&str>) {
+    compare_constants::<T>(&model, form);
     run_dynamics::<T>(name, model);
 }
 
 /// The lockstep and closed-loop comparisons (the agent gets the model's learning rates).
 fn run_dynamics<T: Generated>(name: &str, model: Model) {
-    let ratio = lockstep::<T>(&model, &mut Reference::new(&model));
+    let ratio = lockstep::<T>(&model, &mut Reference::new(&model), &[]);
     let result = closed_loop::<T>(&model, Reference::new(&model));
     eprintln!("{name}: lockstep largest |Δ|/bound {ratio:.1e}");
     for ((what, (err, i, k)), tolerance) in KINDS.iter().zip(result.errors).zip(result.tolerance) {
@@ -1404,6 +1480,37 @@ fn learning_rates_changed_at_run_time() {
     run_dynamics::<FourState>("4x2x2 p=5 o=2, other rates", model);
 }
 
+#[test]
+fn thesis_in_the_factored_form() {
+    run_with_form::<ThesisFactored>("thesis, factored", thesis(), Some("factored"));
+}
+
+#[test]
+fn four_states_fifth_order_in_the_transition_form() {
+    run_with_form::<FourStateTransition>("4x2x2 p=5 o=2, transition", four_state(), Some("transition"));
+}
+
+/// Learning rates changed mid-run through the `Agent` trait, and the
+/// reference through `set_reference`, in both forms: the agents follow a
+/// reference that changes at the same samples (the transition form must
+/// re-form T and b).
+#[test]
+fn rates_and_reference_changed_mid_run() {
+    fn check<T: Generated>(name: &str, model: Model, rates: (f64, f64), set_point: &[f64]) {
+        let mut mu_ref = vec![0.0; model.n() * (model.p + 1)];
+        mu_ref[..model.n()].copy_from_slice(set_point);
+        let changes = [Change::Rates(model.steps / 4, rates), Change::Reference(model.steps / 2, mu_ref)];
+        let ratio = lockstep::<T>(&model, &mut Reference::new(&model), &changes);
+        eprintln!("{name}: lockstep with rates and reference changed mid-run, largest |Δ|/bound {ratio:.1e}");
+    }
+    check::<Thesis>("thesis", thesis(), (0.4, 0.05), &[1.5]);
+    check::<ThesisFactored>("thesis, factored", thesis(), (0.4, 0.05), &[1.5]);
+    let four = four_state();
+    let rates = (2.0 * four.alpha_mu, 0.5 * four.alpha_u);
+    check::<FourState>("4x2x2 p=5 o=2", four.clone(), rates, &[0.2, -0.1, 0.3, 0.0]);
+    check::<FourStateTransition>("4x2x2 p=5 o=2, transition", four, rates, &[0.2, -0.1, 0.3, 0.0]);
+}
+
 /// The comparisons can fail: a reference whose Π_z[0][0] (full order) is
 /// off by 1e-6 relative is rejected by both the lockstep and the closed-loop
 /// comparison.
@@ -1411,7 +1518,7 @@ fn negative_control<T: Generated>(name: &str, model: Model) {
     let mut perturbed = Reference::new(&model);
     perturbed.orders[model.p].pi_z[(0, 0)] *= 1.0 + 1e-6;
     let mut lock = perturbed.clone();
-    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| lockstep::<T>(&model, &mut lock)));
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| lockstep::<T>(&model, &mut lock, &[])));
     assert!(caught.is_err(), "{name}: lockstep accepted a perturbed reference");
     let result = closed_loop::<T>(&model, perturbed);
     let excess = result.errors.iter().zip(result.tolerance).map(|(e, t)| e.0 / t).fold(0.0, f64::max);

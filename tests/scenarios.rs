@@ -75,14 +75,17 @@ fn orders_above_three_diverge_on_line() {
     assert!(simulate(&mut agent, (4, 6)).divergence.is_none());
 }
 
-/// The run-time agent and the generated one share every f64 constant (both
-/// are the correctly rounded exact values) and the warm-up code; at full
-/// order they differ only in the order of summation inside each dot
-/// product. One reordering changes a sum of m terms by at most
-/// m·ε·Σ|terms| ≈ 1e-13 relative here; the loop feeds that back through
-/// gains up to 1/h³ = 1e9 on the output derivative but the belief and
-/// action integrate with dt, so over 5000 steps the differences stay near
-/// 1e-10 relative. We allow 1e-8.
+/// The run-time agent and the generated one share every f64 factor (both
+/// are the correctly rounded exact values) and the warm-up code. At full
+/// order the generated one runs perception in the transition form (T formed
+/// in f64 from the correctly rounded K, a few roundings per entry, then one
+/// product) where the run-time agent multiplies by the factors in turn, so
+/// the two round differently: each step's belief differs by a few ε times
+/// the magnitudes of its terms, ≈ 1e-13 relative here. The loop feeds that
+/// back through gains up to 1/h³ = 1e9 on the output derivative, but the
+/// belief and action integrate with dt, so over 5000 steps the differences
+/// stay below 1e-10 relative (measured: 3e-11 for the belief, 4e-11 for the
+/// action). We allow 1e-8.
 #[test]
 fn runtime_agent_matches_generated_agent() {
     let generated = simulate(&mut Table51::new([2.0]), (4, 6));

@@ -16,6 +16,7 @@ use activeinf_runtime::exact::orders::TABLE_NAMES;
 use activeinf_runtime::exact::stencil::Embedding;
 
 use crate::derive::Derived;
+use crate::validate::UpdateForm;
 
 fn index(i: usize) -> Literal {
     Literal::usize_unsuffixed(i)
@@ -186,10 +187,12 @@ fn sparse_exact(m: &Matrix) -> TokenStream {
 /// sparse factors in turn, so its chain from μ̃_k to μ̃_{k+1} runs through
 /// three products; the transition form folds the learning rate and the Euler
 /// step into a run-time matrix `T = I + hD̃ − hα_μK` and that chain is a
-/// single product. It is used whenever even a dense T costs no more
-/// multiply-adds than the factored step: small models, whose step time is
-/// the chain's latency, gain; large ones, whose step time is the arithmetic,
-/// stay factored.
+/// single product, at the price of a dense T. The input's `update_form`
+/// decides; without it the rule is a count: the transition form whenever
+/// even a dense T costs no more multiply-adds than the factored step. That
+/// keeps large models, whose step time is the arithmetic, factored; for a
+/// small model whose count is a little higher in transition form the
+/// shorter chain may still be faster, which is what `update_form` is for.
 enum BeliefUpdate {
     Factored,
     /// `K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`.
@@ -201,7 +204,11 @@ enum BeliefUpdate {
 impl BeliefUpdate {
     fn choose(d: &Derived) -> BeliefUpdate {
         let np = d.full().factors.model_error.rows();
-        if transition_multiply_adds(d, np * np) <= factored_multiply_adds(d) {
+        let transition = match d.model.update_form {
+            Some(form) => form == UpdateForm::Transition,
+            None => transition_multiply_adds(d, np * np) <= factored_multiply_adds(d),
+        };
+        if transition {
             let belief_gain = d.full().fold(&d.model.agent).belief_gain;
             BeliefUpdate::Transition { belief_gain }
         } else {
@@ -211,8 +218,8 @@ impl BeliefUpdate {
 
     fn name(&self) -> &'static str {
         match self {
-            BeliefUpdate::Factored => "factored",
-            BeliefUpdate::Transition { .. } => "transition",
+            BeliefUpdate::Factored => UpdateForm::Factored.name(),
+            BeliefUpdate::Transition { .. } => UpdateForm::Transition.name(),
         }
     }
 }
@@ -610,13 +617,15 @@ pub fn emit(d: &Derived) -> TokenStream {
             pub const SAMPLE_TIME: f64 = #sample_time;
             /// Sample time h in seconds, exact.
             pub const SAMPLE_TIME_EXACT: &'static str = #sample_time_exact;
-            /// Multiply-adds of one full-order step (difference matrix, prediction errors, precision
-            /// weighting, both gradients, forward Euler; terms with a coefficient ±1 included).
+            /// Multiply-adds of one full-order step in its [`Self::UPDATE_FORM`]: every term of
+            /// every product the straight-line step forms (terms with a coefficient ±1, which are
+            /// plain additions, included) plus forward Euler.
             pub const MULTIPLY_ADDS: usize = #multiply_adds_lit;
             /// How the full-order step evaluates perception: `"factored"` (the
             /// sparse factors in turn) or `"transition"` (one product with the
-            /// run-time matrix `I + hD̃ − hα_μK`, chosen for models small enough
-            /// that it costs no more multiply-adds).
+            /// run-time matrix `I + hD̃ − hα_μK`), as the input's `update_form`
+            /// says or, without it, whichever costs fewer multiply-adds (ties go
+            /// to the transition form, whose dependency chain is shorter).
             pub const UPDATE_FORM: &'static str = #update_form;
             /// `1/k!` for `k = 0..=p` (correctly rounded): the Taylor coefficients of [`Self::action_at`].
             pub const INVERSE_FACTORIALS: [f64; #orders_] = [#(#inverse_factorials),*];

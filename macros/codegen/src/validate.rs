@@ -52,8 +52,30 @@ pub struct Model {
     pub perception_rate: Rational,
     /// Default α_u.
     pub action_rate: Rational,
+    /// How the full-order step evaluates perception, if the input says;
+    /// otherwise the emitter chooses.
+    pub update_form: Option<UpdateForm>,
     /// Where the invocation is, for errors found later.
     pub span: Span,
+}
+
+/// The two forms of the full-order perception update (`update_form`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UpdateForm {
+    /// Multiply by the sparse factors (D̃−Ã), Π_w, (D̃−Ã)ᵀ, C̃ᵀ in turn.
+    Factored,
+    /// One product with the run-time matrix `I + hD̃ − hα_μK`.
+    Transition,
+}
+
+impl UpdateForm {
+    /// The name used in the macro input and in `UPDATE_FORM`.
+    pub fn name(self) -> &'static str {
+        match self {
+            UpdateForm::Factored => "factored",
+            UpdateForm::Transition => "transition",
+        }
+    }
 }
 
 const TOP_KEYS: &[&str] = &[
@@ -68,6 +90,7 @@ const TOP_KEYS: &[&str] = &[
     "process_noise",
     "observation_noise",
     "learning_rate",
+    "update_form",
 ];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
@@ -162,6 +185,19 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
     };
     let perception_rate = rate("perception", &mut errors);
     let action_rate = rate("action", &mut errors);
+    // None: not given (the emitter chooses); Some(None): invalid (reported).
+    let update_form = top.get("update_form").map(|value| match value {
+        Value::Ident(ident) if ident == "factored" => Some(UpdateForm::Factored),
+        Value::Ident(ident) if ident == "transition" => Some(UpdateForm::Transition),
+        other => {
+            errors.push(
+                other,
+                "unknown update_form: expected `factored` (the sparse factors in turn) or `transition` (one product \
+                 with the run-time matrix I + hD̃ − hα_μK); leave it out to let the generator choose",
+            );
+            None
+        }
+    });
 
     check_shapes(a.as_ref(), b.as_ref(), c.as_ref(), d.as_ref(), &mut errors);
     if let (Some(p), Some(order_value)) = (order, top.get("embedding_order")) {
@@ -212,6 +248,10 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
             sample_time: sample_time?,
             perception_rate: perception_rate?,
             action_rate: action_rate?,
+            update_form: match update_form {
+                Some(form) => Some(form?),
+                None => None,
+            },
         })
     })();
     match (errors.0, model) {
