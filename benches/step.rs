@@ -385,17 +385,19 @@ impl<
     }
 }
 
-/// What no implementation of the step can beat on this machine, measured in
-/// the same rounds as the implementations.
+/// Floors for a step that takes one sample at a time, measured in the same
+/// rounds as the implementations and for the target the benchmark is built
+/// for (by default x86-64 with SSE2: two f64 lanes, no fused multiply-add).
 ///
 /// The *chain* floor (models with a 4-entry belief) is the part of a step
 /// that every later step waits for: the belief product μ̃ ← T μ̃ + v with T
 /// dense and summed in pairs, μ̃ in memory between steps, and nothing else.
-/// The *peak* is the machine's rate of independent, SIMD-packed
-/// multiply-adds (`PEAK_LANES` accumulators in registers, `PEAK_ROUNDS`
-/// rounds): a step of m multiply-adds cannot take less than m / rate however
-/// well it is vectorised (less for terms with a coefficient ±1, which have no
-/// multiplication).
+/// The *peak* is the rate of independent, SIMD-packed multiply-adds
+/// (`PEAK_LANES` accumulators in registers, `PEAK_ROUNDS` rounds): a step of
+/// m multiply-adds cannot take less than m / rate however well it is
+/// vectorised (less for terms with a coefficient ±1, which have no
+/// multiplication). With wider registers the peak loop would need more
+/// accumulators to stay throughput-bound.
 struct Chain {
     mu: [f64; 4],
     t: [[f64; 4]; 4],
@@ -404,6 +406,7 @@ struct Chain {
 
 impl Chain {
     fn new(k: &Constants) -> Self {
+        assert_eq!(k.transition.nrows(), 4, "the chain floor is written for a 4-entry belief");
         Chain {
             mu: [0.0; 4],
             t: std::array::from_fn(|r| std::array::from_fn(|c| k.transition[(r, c)])),
@@ -559,6 +562,12 @@ macro_rules! compare {
             let others: Vec<f64> = others.chain(stack.iter_mut().map(|s| s.step(y)[0])).collect();
             for b in &others {
                 assert!((a - b).abs() <= 1e-9 * scale(a), "implementations disagree: {a} vs {others:?}");
+            }
+            let beliefs = dense.iter().chain(allocating.iter()).map(|d| d.mu.as_slice()).chain(stack.iter().map(|s| s.mu.as_slice()));
+            for belief in beliefs {
+                for (g, b) in agent.belief().iter().zip(belief) {
+                    assert!((g - b).abs() <= 1e-9 * scale(*g), "beliefs disagree: {:?} vs {belief:?}", agent.belief());
+                }
             }
         }
         eprintln!("{}: MULTIPLY_ADDS = {}", $label, $t::MULTIPLY_ADDS);
