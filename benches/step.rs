@@ -46,6 +46,21 @@ activeinf! {
 }
 
 activeinf! {
+    /// `Thesis` with the perception update in the factored form.
+    ThesisFactored {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 3,
+        accuracy: 1,
+        stencil: backward,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+        update_form: factored,
+    }
+}
+
+activeinf! {
     /// MIMO: n = 4, q = 2, l = 2, p = 5, o = 2 (the `FourState` model of tests/differential.rs).
     Mimo {
         plant: {
@@ -486,8 +501,35 @@ impl<F: FnMut()> Timed for F {
     }
 }
 
+/// A generated agent stepped as a local variable: each block steps a clone
+/// of the warmed-up agent that nothing else can see, so the compiler may
+/// keep its state in registers between steps (inputs and results still go
+/// through `black_box`, by value). The other runs keep their state where
+/// the closure owns it, in memory, as an agent stored in a struct is.
+struct Local<'a, A, F, const Q: usize> {
+    agent: A,
+    /// The agent's `step`: a function item, so each block calls it directly.
+    step: F,
+    ys: &'a [[f64; Q]],
+}
+
+impl<A: Clone, F: Fn(&mut A, [f64; Q]) -> [f64; L], const Q: usize, const L: usize> Timed for Local<'_, A, F, Q> {
+    fn once(&mut self) {
+        black_box((self.step)(&mut self.agent, black_box(self.ys[0])));
+    }
+
+    fn block(&mut self) -> f64 {
+        let mut agent = self.agent.clone();
+        let start = std::time::Instant::now();
+        for i in 0..BLOCK {
+            black_box((self.step)(&mut agent, black_box(self.ys[i % LEN])));
+        }
+        start.elapsed().as_secs_f64() * 1e9 / BLOCK as f64
+    }
+}
+
 /// One timed implementation: its label and its steps.
-type Run<'a> = (&'static str, Box<dyn Timed + 'a>);
+type Run<'a> = (String, Box<dyn Timed + 'a>);
 
 /// Times `runs` interleaved and prints them; returns each one's fastest round.
 fn interleaved(name: &str, runs: &mut [Run<'_>]) -> Vec<f64> {
@@ -518,7 +560,7 @@ fn interleaved(name: &str, runs: &mut [Run<'_>]) -> Vec<f64> {
 /// outputs, checks that they agree, then times them interleaved and with
 /// criterion.
 macro_rules! compare {
-    ($c:expr, $t:ident, $label:literal, $set_point:expr, $n:literal, $q:literal, $l:literal $(, $chain:ident)?) => {{
+    ($c:expr, $t:ident $(/ $other:ident)?, $label:literal, $set_point:expr, $n:literal, $q:literal, $l:literal $(, $chain:ident)?) => {{
         let ys = outputs::<$q>();
         let constants = constants!($t, $set_point);
         type Stack = Static<
@@ -531,6 +573,7 @@ macro_rules! compare {
             { $q * $t::WINDOW_LEN },
         >;
         let mut agent = $t::new($set_point);
+        $(let mut other = $other::new($set_point);)?
         let mut dense = FORMS.map(|f| Dense::new(&constants, f));
         let mut allocating = FORMS.map(|f| Dense::new(&constants, f));
         let mut stack = FORMS.map(|f| Stack::new(&constants, f));
@@ -539,6 +582,7 @@ macro_rules! compare {
         // generated agent runs at full order); from then on all must agree.
         for y in ys.iter().take($t::WINDOW_LEN) {
             agent.step(*y);
+            $($other::step(&mut other, *y);)?
             dense.iter_mut().chain(allocating.iter_mut()).for_each(|d| {
                 d.push(y);
             });
@@ -558,6 +602,10 @@ macro_rules! compare {
         let scale = |v: f64| v.abs().max(1e-3);
         for y in ys.iter().cycle().skip($t::WINDOW_LEN).take(3 * LEN) {
             let a = agent.step(*y)[0];
+            $(
+                let b = $other::step(&mut other, *y)[0];
+                assert!((a - b).abs() <= 1e-9 * scale(a), "the two forms disagree: {a} vs {b}");
+            )?
             let others = dense.iter_mut().map(|d| d.step(y)).chain(allocating.iter_mut().map(|d| d.step_allocating(y)));
             let others: Vec<f64> = others.chain(stack.iter_mut().map(|s| s.step(y)[0])).collect();
             for b in &others {
@@ -576,11 +624,11 @@ macro_rules! compare {
         let [stack_folded, stack_factored, stack_transition] = &mut stack;
         let mut runs: Vec<Run> = Vec::new();
         macro_rules! run {
-            ($name:literal, $call:expr) => {{
+            ($name:expr, $call:expr) => {{
                 let mut i = 0;
                 let ys = &ys;
                 runs.push((
-                    $name,
+                    $name.to_string(),
                     Box::new(move || {
                         i = (i + 1) % LEN;
                         black_box($call(black_box(&ys[i])));
@@ -588,7 +636,18 @@ macro_rules! compare {
                 ));
             }};
         }
-        run!("generated", |y: &[f64; $q]| agent.step(*y));
+        let local_agent = agent.clone();
+        $(let local_other: $other = other.clone();)?
+        run!(format!("generated ({})", $t::UPDATE_FORM), |y: &[f64; $q]| agent.step(*y));
+        $(run!(format!("generated ({})", $other::UPDATE_FORM), |y: &[f64; $q]| $other::step(&mut other, *y));)?
+        runs.push((
+            format!("generated ({}), local", $t::UPDATE_FORM),
+            Box::new(Local { agent: local_agent, step: $t::step, ys: &ys }),
+        ));
+        $(runs.push((
+            format!("generated ({}), local", $other::UPDATE_FORM),
+            Box::new(Local { agent: local_other, step: $other::step, ys: &ys }),
+        ));)?
         run!("DMatrix gemv, folded", |y: &[f64; $q]| dense_folded.step(y));
         run!("DMatrix gemv, factored", |y: &[f64; $q]| dense_factored.step(y));
         run!("DMatrix gemv, transition", |y: &[f64; $q]| dense_transition.step(y));
@@ -613,15 +672,15 @@ macro_rules! compare {
             $t::MULTIPLY_ADDS as f64 / rate,
         );
         let mut group = $c.benchmark_group(concat!("step/", $label));
-        for (name, run) in runs.iter_mut().filter(|(name, _)| !name.starts_with("floor")) {
-            group.bench_function(BenchmarkId::from_parameter(*name), |b| b.iter(|| run.once()));
+        for (name, run) in runs.iter_mut().filter(|(name, _)| !name.starts_with("floor") && !name.ends_with("local")) {
+            group.bench_function(BenchmarkId::from_parameter(&*name), |b| b.iter(|| run.once()));
         }
         group.finish();
     }};
 }
 
 fn step(c: &mut Criterion) {
-    compare!(c, Thesis, "thesis n=q=l=1 p=3 o=1", [2.0], 1, 1, 1, chain);
+    compare!(c, Thesis / ThesisFactored, "thesis n=q=l=1 p=3 o=1", [2.0], 1, 1, 1, chain);
     compare!(c, Mimo, "mimo n=4 q=2 l=2 p=5 o=2", [0.5, -0.5, 1.0, 0.0], 4, 2, 2);
 }
 

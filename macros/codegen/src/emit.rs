@@ -416,11 +416,7 @@ pub fn emit(d: &Derived) -> TokenStream {
     let one = Rational::one();
     let minus_one = -Rational::one();
     let window = elements("window", qw);
-    let differentiate = (0..qp).map(|r| {
-        let expr = linear(row_terms(&full.difference, r, &window, &one));
-        let r = index(r);
-        quote!(self.output[#r] = #expr;)
-    });
+    let differentiate = (0..qp).map(|r| linear(row_terms(&full.difference, r, &window, &one)));
     let (mu, y, prior) = (elements("mu", np), elements("y", qp), elements("prior", np));
     let (eps_y, pi_eps_y, grad_u) = (scalars("eps_y", qp), scalars("pi_eps_y", qp), scalars("grad_u", lp));
     // The action's half of the step is the same in both forms.
@@ -710,7 +706,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                 // The full order needs the whole window, so once it is
                 // reached the window stays full.
                 if self.order == #p_ {
-                    self.differentiate_full();
+                    self.output = self.differentiate_full();
                 } else {
                     self.observe_warm_up();
                 }
@@ -798,7 +794,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                     self.order = #private::active_order(&Self::WINDOW_LENS, self.filled);
                 }
                 if self.order == #p_ {
-                    self.differentiate_full();
+                    self.output = self.differentiate_full();
                 } else {
                     Self::TABLES[self.order].differentiate(&self.window, #q_, &mut self.output);
                 }
@@ -824,9 +820,9 @@ pub fn emit(d: &Derived) -> TokenStream {
 
             /// ỹ = DIFFERENCE · window, unrolled.
             #[inline]
-            fn differentiate_full(&mut self) {
+            fn differentiate_full(&self) -> [f64; #qp_] {
                 let window = &self.window;
-                #(#differentiate)*
+                [#(#differentiate),*]
             }
 
             #[doc = #update_doc]
