@@ -31,33 +31,35 @@ use activeinf::activeinf;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
-activeinf! {
-    /// Thesis table 5.1: n = q = l = 1, p = 3, o = 1.
-    Thesis {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        accuracy: 1,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
+/// Thesis table 5.1 (n = q = l = 1, p = 3, o = 1) as `$name`, with `$extra`
+/// keys after the model's own.
+macro_rules! thesis {
+    ($(#[$attr:meta])* $name:ident $($extra:tt)*) => {
+        activeinf! {
+            $(#[$attr])*
+            $name {
+                plant: { A: [[-1]], B: [[1]], C: [[1]] },
+                embedding_order: 3,
+                accuracy: 1,
+                stencil: backward,
+                sample_time: 0.001,
+                process_noise: { sigma: [0.05], smoothness: 0.1 },
+                observation_noise: { sigma: [0.05], smoothness: 0.1 },
+                learning_rate: { perception: 0.2, action: 0.1 },
+                $($extra)*
+            }
+        }
+    };
 }
 
-activeinf! {
+thesis! {
+    /// Thesis table 5.1: n = q = l = 1, p = 3, o = 1.
+    Thesis
+}
+
+thesis! {
     /// `Thesis` with the perception update in the factored form.
-    ThesisFactored {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        accuracy: 1,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-        update_form: factored,
-    }
+    ThesisFactored update_form: factored,
 }
 
 activeinf! {
@@ -262,12 +264,6 @@ impl Dense {
         self.push(sample);
         let k = &self.k;
         let y = &k.difference * &self.window;
-        if self.form == Form::Transition {
-            let g = &k.action_output_gain * &y - &k.action_belief_gain * &self.mu;
-            self.mu = &k.transition * &self.mu + k.dt_alpha_mu * (&k.prior_force + &k.output_gain * &y);
-            self.u -= k.dt_alpha_u * g;
-            return self.u[0];
-        }
         let (r, g) = match self.form {
             Form::Folded => (
                 &k.belief_gain * &self.mu - &k.prior_force - &k.output_gain * &y,
@@ -278,7 +274,12 @@ impl Dense {
                 let pi_eps_y = &k.observation_precision * (y - &k.output * &self.mu);
                 (k.model_error.tr_mul(&pi_eps_mu) - k.output.tr_mul(&pi_eps_y), k.forward_model.tr_mul(&pi_eps_y))
             }
-            Form::Transition => unreachable!("handled above"),
+            Form::Transition => {
+                let g = &k.action_output_gain * &y - &k.action_belief_gain * &self.mu;
+                self.mu = &k.transition * &self.mu + k.dt_alpha_mu * (&k.prior_force + &k.output_gain * &y);
+                self.u -= k.dt_alpha_u * g;
+                return self.u[0];
+            }
         };
         let (n, np) = (k.n, self.mu.len());
         let mut shifted = DVector::zeros(np);
@@ -368,14 +369,6 @@ impl<
         window.copy_within(Q.., 0);
         window[QW - Q..].copy_from_slice(sample);
         let y = self.e * self.window;
-        let mut out = [0.0; L];
-        if self.form == Form::Transition {
-            let g = self.action_output_gain * y - self.action_belief_gain * self.mu;
-            self.mu = self.transition * self.mu + self.dt_alpha_mu * (self.prior_force + self.output_gain * y);
-            self.u -= self.dt_alpha_u * g;
-            out.copy_from_slice(&self.u.as_slice()[..L]);
-            return out;
-        }
         let (r, g) = match self.form {
             Form::Folded => (
                 self.belief_gain * self.mu - self.prior_force - self.output_gain * y,
@@ -389,12 +382,23 @@ impl<
                     self.forward_model.tr_mul(&pi_eps_y),
                 )
             }
-            Form::Transition => unreachable!("handled above"),
+            Form::Transition => {
+                let g = self.action_output_gain * y - self.action_belief_gain * self.mu;
+                self.mu = self.transition * self.mu + self.dt_alpha_mu * (self.prior_force + self.output_gain * y);
+                self.u -= self.dt_alpha_u * g;
+                return self.applied();
+            }
         };
         let mut shifted = SVector::<f64, NP>::zeros();
         shifted.as_mut_slice()[..NP - N].copy_from_slice(&self.mu.as_slice()[N..]);
         self.mu += self.dt * shifted - self.dt_alpha_mu * r;
         self.u -= self.dt_alpha_u * g;
+        self.applied()
+    }
+
+    /// The action the plant receives: the first l entries of ũ.
+    fn applied(&self) -> [f64; L] {
+        let mut out = [0.0; L];
         out.copy_from_slice(&self.u.as_slice()[..L]);
         out
     }
