@@ -7,11 +7,11 @@
 use std::hint::black_box;
 
 use activeinf::runtime::agent::Agent;
-use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf::runtime::exact::{parse_rational, Rational};
-use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
-use activeinf::runtime::plant::LtiPlant;
-use activeinf::runtime::simulation::{run, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_exact::{parse_rational, Rational};
+use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
+use activeinf_sim::plant::LtiPlant;
+use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
+use activeinf_sim::simulation::{run, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
 use criterion::{criterion_group, criterion_main, Criterion};
 
 activeinf::activeinf! {

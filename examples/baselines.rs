@@ -19,17 +19,17 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 
 use activeinf::runtime::agent::{Agent, LearningRates};
-use activeinf::runtime::baselines::{
+use activeinf_exact::folding::ObservationPrecision;
+use activeinf_exact::stencil::{Embedding, Stencil};
+use activeinf_exact::{format_rational, parse_rational, to_f64, Rational};
+use activeinf_sim::baselines::{
     run_metrics, EulerModel, Lqg, LqrWeights, Pid, PidGains, RunMetrics, WhiteNoiseModel, Windowed,
 };
-use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf::runtime::exact::folding::ObservationPrecision;
-use activeinf::runtime::exact::stencil::{Embedding, Stencil};
-use activeinf::runtime::exact::{format_rational, parse_rational, to_f64, Rational};
-use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
-use activeinf::runtime::plant::LtiPlant;
-use activeinf::runtime::simulation::{run, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
-use activeinf::runtime::stability::{analyse, transition};
+use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
+use activeinf_sim::plant::LtiPlant;
+use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
+use activeinf_sim::simulation::{run, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_sim::stability::{analyse, transition};
 use num_traits::Zero;
 
 /// Sample time h as text, so that the agent and the analysis read it exactly.

@@ -17,8 +17,8 @@ mod thesis;
 
 use std::error::Error;
 
-use activeinf::runtime::simulation::Scenario;
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, Series as Curve, PALETTE};
+use activeinf_sim::simulation::Scenario;
 
 use thesis::{Noise, Table51, SEEDS, START_UP, TABLE_5_1_NOISE};
 
@@ -51,7 +51,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     if let Some(d) = &t.divergence {
         println!("  diverged at step {} (t = {:.3} s): {} = {:e}", d.step, d.time, d.quantity, d.value);
     }
-    let rms = |s: &activeinf::runtime::simulation::Series| {
+    let rms = |s: &activeinf_sim::simulation::Series| {
         (s.column(0).map(|v| v * v).sum::<f64>() / s.len().max(1) as f64).sqrt()
     };
     println!(
@@ -116,7 +116,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             d.time,
             d.quantity,
             d.value,
-            activeinf::runtime::simulation::DEFAULT_DIVERGENCE_BOUND
+            activeinf_sim::simulation::DEFAULT_DIVERGENCE_BOUND
         ),
         None => println!("  did not diverge within 5 s: final x = {:.4}", t4.state.row(t4.state.len() - 1)[0]),
     }
@@ -141,10 +141,10 @@ fn order_name(d: usize) -> String {
 
 /// The p = 4 run up to its divergence: |x|, |μ|, |u| and |y⁽⁴⁾| on a log
 /// axis, where the growth shows over many decades.
-fn divergence_figure(t: &activeinf::runtime::simulation::Trajectory) -> Figure {
+fn divergence_figure(t: &activeinf_sim::simulation::Trajectory) -> Figure {
     let times = thesis::times(t);
     let p = t.dims.3;
-    let magnitude = |label: &str, style: LineStyle, s: &activeinf::runtime::simulation::Series, i: usize| {
+    let magnitude = |label: &str, style: LineStyle, s: &activeinf_sim::simulation::Series, i: usize| {
         let points: Vec<(f64, f64)> = times.iter().copied().zip(s.column(i).map(f64::abs)).collect();
         Curve::new(label, style, activeinf_plot::thin(&points, 1400))
     };

@@ -27,7 +27,7 @@ mod thesis;
 use std::error::Error;
 
 use activeinf::runtime::agent::Agent;
-use activeinf::runtime::simulation::Scenario;
+use activeinf_sim::simulation::Scenario;
 
 use thesis::{Metrics, Noise, TABLE_5_1_NOISE};
 

@@ -12,9 +12,9 @@
 //!
 //! `cargo run --release --example finite_differences [DIR]`
 
-use activeinf::runtime::exact::parse_rational;
-use activeinf::runtime::exact::stencil::Stencil;
-use activeinf::runtime::fd_study::mse_table;
+use activeinf_exact::parse_rational;
+use activeinf_exact::stencil::Stencil;
+use activeinf_sim::finite_difference_study::mse_table;
 
 fn main() {
     let dir = std::env::args().nth(1).unwrap_or_else(|| "out/finite_differences".into());
@@ -48,7 +48,7 @@ fn main() {
 fn write_figures(dir: &std::path::Path) {
     std::fs::create_dir_all(dir).expect("the output folder can be created");
     let font = activeinf_plot::find_font().ok();
-    for (stem, figure) in activeinf_plot::thesis::finite_difference_figures().expect("valid noise parameters") {
+    for (stem, figure) in activeinf_cli::thesis_figures::finite_difference_figures().expect("valid noise parameters") {
         std::fs::write(dir.join(format!("{stem}.svg")), figure.to_svg().expect("the figure draws")).expect("writable");
         if let Some(font) = font {
             figure.write_png(&dir.join(format!("{stem}.png")), font).expect("the figure draws");

@@ -23,9 +23,9 @@ mod thesis;
 
 use std::error::Error;
 
-use activeinf::runtime::exact::stencil::Stencil;
-use activeinf::runtime::simulation::{Scenario, Series, Trajectory};
+use activeinf_exact::stencil::Stencil;
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, PALETTE};
+use activeinf_sim::simulation::{Scenario, Series, Trajectory};
 
 use thesis::{Metrics, Table51, START_UP, TABLE_5_1_NOISE};
 

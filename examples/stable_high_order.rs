@@ -24,14 +24,14 @@
 //! `cargo run --release --example stable_high_order`
 
 use activeinf::runtime::agent::{Agent, LearningRates};
-use activeinf::runtime::dynamic::AgentConfig;
-use activeinf::runtime::exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf::runtime::exact::stencil::{Embedding, Stencil};
-use activeinf::runtime::exact::{parse_rational, Matrix};
-use activeinf::runtime::noise::ColouredNoise;
-use activeinf::runtime::plant::LtiPlant;
-use activeinf::runtime::simulation::{run, summarise, ActionDelivery, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
-use activeinf::runtime::stability::{analyse, transition};
+use activeinf_exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
+use activeinf_exact::stencil::{Embedding, Stencil};
+use activeinf_exact::{parse_rational, Matrix};
+use activeinf_sim::noise::ColouredNoise;
+use activeinf_sim::plant::LtiPlant;
+use activeinf_sim::runtime_agent::AgentConfig;
+use activeinf_sim::simulation::{run, summarise, ActionDelivery, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_sim::stability::{analyse, transition};
 
 activeinf::activeinf! {
     /// The thesis's table 5.1 agent (p = 3).
@@ -117,7 +117,7 @@ fn rmse_over_seeds(make: &MakeAgent, action_delivery: ActionDelivery) -> (f64, f
     let settings = RunSettings {
         scenario: Scenario::Online,
         steps: STEPS,
-        sample_time: activeinf::runtime::exact::parse_rational("0.001").expect("a number"),
+        sample_time: activeinf_exact::parse_rational("0.001").expect("a number"),
         accuracy: 1,
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
         action_delivery,

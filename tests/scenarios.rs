@@ -2,11 +2,11 @@
 //! and with the run-time agent, which must agree.
 
 use activeinf::runtime::agent::Agent;
-use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf::runtime::exact::{parse_rational, Rational};
-use activeinf::runtime::noise::{ColouredNoise, NoiseSignal};
-use activeinf::runtime::plant::LtiPlant;
-use activeinf::runtime::simulation::{run, summarise, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_exact::{parse_rational, Rational};
+use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
+use activeinf_sim::plant::LtiPlant;
+use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
+use activeinf_sim::simulation::{run, summarise, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
 
 activeinf::activeinf! {
     /// Table 5.1.
@@ -138,7 +138,7 @@ activeinf::activeinf! {
 /// run time (same bound as above, same reasoning).
 #[test]
 fn embedding_options_agree_between_macro_and_runtime() {
-    use activeinf::runtime::exact::stencil::{Embedding, Stencil};
+    use activeinf_exact::stencil::{Embedding, Stencil};
     let mut strided = AgentConfig::table_5_1(5);
     strided.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 40 };
     strided.model.observation.smoothness = q("0.01");
@@ -154,20 +154,20 @@ fn embedding_options_agree_between_macro_and_runtime() {
 
     let mut estimated = AgentConfig::table_5_1(4);
     estimated.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 40 };
-    estimated.model.observation_precision = activeinf::runtime::exact::folding::ObservationPrecision::Estimator;
+    estimated.model.observation_precision = activeinf_exact::folding::ObservationPrecision::Estimator;
     let generated = simulate(&mut Estimated::new([2.0]), (4, 6));
     assert!(generated.divergence.is_none());
     assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&estimated, &[2.0]).unwrap(), (4, 6)));
     // The estimator precision is not the ideal one: the constant differs.
     let ideal = RuntimeAgent::new(&AgentConfig::table_5_1(4), &[2.0]).unwrap();
     assert_eq!(ideal.dimensions().order, 4);
-    let ideal_precision = activeinf::runtime::exact::covariance::temporal_precision(4, &q("0.1")).unwrap();
-    let entry: activeinf::runtime::exact::Rational = Estimated::OBSERVATION_PRECISION_EXACT[4][4].parse().unwrap();
+    let ideal_precision = activeinf_exact::covariance::temporal_precision(4, &q("0.1")).unwrap();
+    let entry: activeinf_exact::Rational = Estimated::OBSERVATION_PRECISION_EXACT[4][4].parse().unwrap();
     assert_ne!(entry, &ideal_precision[(4, 4)] * q("400"), "Π_z[4][4] should be the estimator's, not S⁻¹/σ²");
 }
 
 fn assert_same_trajectories(generated: &Trajectory, dynamic: &Trajectory) {
-    let scale = |s: &activeinf::runtime::simulation::Series| {
+    let scale = |s: &activeinf_sim::simulation::Series| {
         (0..s.len()).flat_map(|k| s.row(k).iter().copied()).fold(0.0f64, |m, v| m.max(v.abs()))
     };
     for (name, a, b) in [
@@ -216,7 +216,7 @@ fn action_at_is_the_taylor_expansion_of_the_generalised_action() {
 /// the held action does (the stability analysis predicts both).
 #[test]
 fn taylor_delivered_action_runs() {
-    use activeinf::runtime::simulation::ActionDelivery;
+    use activeinf_sim::simulation::ActionDelivery;
     let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
     let settings = |scenario| RunSettings {
         scenario,

@@ -3,12 +3,12 @@
 //! those predicted stable do not.
 
 use activeinf::runtime::agent::LearningRates;
-use activeinf::runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf::runtime::exact::{parse_rational, to_f64, Rational};
-use activeinf::runtime::noise::NoiseSignal;
-use activeinf::runtime::plant::LtiPlant;
-use activeinf::runtime::simulation::{run, ActionDelivery, RunSettings, Scenario};
-use activeinf::runtime::stability::{analyse, transition, transition_with_delivery};
+use activeinf_exact::{parse_rational, to_f64, Rational};
+use activeinf_sim::noise::NoiseSignal;
+use activeinf_sim::plant::LtiPlant;
+use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
+use activeinf_sim::simulation::{run, ActionDelivery, RunSettings, Scenario};
+use activeinf_sim::stability::{analyse, transition, transition_with_delivery};
 
 fn q(text: &str) -> Rational {
     parse_rational(text).unwrap()

@@ -46,14 +46,14 @@
 
 use std::path::{Path, PathBuf};
 
+use activeinf_exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
+use activeinf_exact::stencil::{Embedding, Stencil};
+use activeinf_exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
 use activeinf_runtime::agent::LearningRates;
-use activeinf_runtime::dynamic::{AgentConfig, RuntimeAgent};
-use activeinf_runtime::exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_runtime::exact::stencil::{Embedding, Stencil};
-use activeinf_runtime::exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
-use activeinf_runtime::noise::{gaussian_kernel, KERNEL_CUTOFF};
-use activeinf_runtime::plant::LtiPlant;
-use activeinf_runtime::simulation::{ActionDelivery, RunSettings, Scenario};
+use activeinf_sim::noise::{gaussian_kernel, KERNEL_CUTOFF};
+use activeinf_sim::plant::LtiPlant;
+use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
+use activeinf_sim::simulation::{ActionDelivery, RunSettings, Scenario};
 use num_traits::{Signed, ToPrimitive, Zero};
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
@@ -93,7 +93,7 @@ impl<T> Setting<T> {
 pub enum NoiseSource {
     /// Coloured noise generated from this seed (thesis eq. 3.1).
     Seed(u64),
-    /// Samples read from a CSV file (`activeinf_runtime::disturbance`).
+    /// Samples read from a CSV file (`activeinf_sim::disturbance`).
     File(PathBuf),
 }
 

@@ -4,7 +4,7 @@
 //! 4.2–4.4) next to the values the thesis prints, and optionally figures
 //! 4.1–4.5 as SVG and PNG.
 //!
-//! The computation is `activeinf_runtime::fd_study`, which documents how it
+//! The computation is `activeinf_sim::finite_difference_study`, which documents how it
 //! follows listings B.4 and B.5 (each order with its own stencil; the first
 //! and last `p + o − 1` samples left out of every mean).
 
@@ -12,9 +12,9 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use activeinf_runtime::exact::stencil::Stencil;
-use activeinf_runtime::exact::{parse_rational, to_f64};
-use activeinf_runtime::fd_study::{mse_table, MseTable};
+use activeinf_exact::stencil::Stencil;
+use activeinf_exact::{parse_rational, to_f64};
+use activeinf_sim::finite_difference_study::{mse_table, MseTable};
 use clap::Args;
 use serde_json::Value;
 
@@ -366,7 +366,7 @@ fn stage_all(dir: &Path, json: &str, err: &mut impl Write, staged: &mut Vec<Stag
             None
         }
     };
-    let figures = activeinf_plot::thesis::finite_difference_figures()
+    let figures = activeinf_cli::thesis_figures::finite_difference_figures()
         .map_err(|e| Failure::Failed(format!("cannot generate the noise of the figures: {e}")))?;
     for (stem, figure) in figures {
         let svg = figure.to_svg().map_err(|e| Failure::Failed(format!("cannot draw {stem}: {e}")))?;

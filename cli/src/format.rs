@@ -3,7 +3,7 @@
 
 use std::fmt::Write as _;
 
-use activeinf_runtime::exact::{format_rational, Matrix};
+use activeinf_exact::{format_rational, Matrix};
 use serde_json::Value;
 
 /// Spaces before the first column and between columns.
@@ -99,7 +99,7 @@ fn spaced(value: &Value) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use activeinf_runtime::exact::Rational;
+    use activeinf_exact::Rational;
 
     fn r(n: i64, d: i64) -> Rational {
         Rational::new(n.into(), d.into())

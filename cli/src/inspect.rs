@@ -4,10 +4,10 @@
 
 use std::io::Write;
 
-use activeinf_runtime::exact::covariance::{channel_precision, temporal_covariance, temporal_precision};
-use activeinf_runtime::exact::forward::forward_model;
-use activeinf_runtime::exact::stencil::{DifferenceMatrix, Stencil};
-use activeinf_runtime::exact::{format_rational, Matrix};
+use activeinf_exact::covariance::{channel_precision, temporal_covariance, temporal_precision};
+use activeinf_exact::forward::forward_model;
+use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
+use activeinf_exact::{format_rational, Matrix};
 use clap::{Args, ValueEnum};
 use serde_json::Value;
 

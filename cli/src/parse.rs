@@ -4,7 +4,7 @@
 //! Every error names the option it came from and quotes the offending text,
 //! so a one-line message is enough to fix the command line.
 
-use activeinf_runtime::exact::{parse_rational, Matrix, Rational};
+use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::Signed;
 
 use crate::error::{usage, Failure};

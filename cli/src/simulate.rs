@@ -35,11 +35,11 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
+use activeinf_exact::Rational;
 use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
-use activeinf_runtime::disturbance::read_csv;
-use activeinf_runtime::exact::Rational;
-use activeinf_runtime::noise::{ColouredNoise, NoiseSignal};
-use activeinf_runtime::simulation::{run, summarise, Scenario, Summary, Trajectory};
+use activeinf_sim::disturbance::read_csv;
+use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
+use activeinf_sim::simulation::{run, summarise, Scenario, Summary, Trajectory};
 use clap::Args;
 use num_traits::ToPrimitive;
 use serde_json::{json, Value};
@@ -401,7 +401,7 @@ pub fn sample_times(h: &Rational, count: usize) -> Vec<f64> {
 
 /// `k·h`, correctly rounded.
 fn time_at(h: &Rational, k: usize) -> f64 {
-    activeinf_runtime::exact::to_f64(&(h * Rational::from_integer(k.into())))
+    activeinf_exact::to_f64(&(h * Rational::from_integer(k.into())))
 }
 
 /// The CSV header (module docs).
@@ -621,7 +621,7 @@ fn style(colour: usize, channel: usize) -> LineStyle {
 /// One curve per channel of columns `offset..offset + channels` of `series`.
 fn channels(
     times: &[f64],
-    series: &activeinf_runtime::simulation::Series,
+    series: &activeinf_sim::simulation::Series,
     offset: usize,
     channels: usize,
     name: &str,
@@ -680,7 +680,7 @@ fn write_plots(staging: &mut Staging, plan: &Plan, t: &Trajectory, err: &mut dyn
     // set point.
     .with_legend(tracking_legend);
 
-    let order_panels = |series: &activeinf_runtime::simulation::Series, width: usize, name: &str, colour: usize| {
+    let order_panels = |series: &activeinf_sim::simulation::Series, width: usize, name: &str, colour: usize| {
         (0..=p)
             .map(|d| {
                 let label = format!("{name}^({d})");
@@ -752,9 +752,9 @@ mod tests {
 
     #[test]
     fn times_are_correctly_rounded() {
-        let h = activeinf_runtime::exact::parse_rational("0.1").unwrap();
+        let h = activeinf_exact::parse_rational("0.1").unwrap();
         assert_eq!(sample_times(&h, 4), vec![0.0, 0.1, 0.2, 0.3]);
-        let h = activeinf_runtime::exact::parse_rational("1/3").unwrap();
+        let h = activeinf_exact::parse_rational("1/3").unwrap();
         assert_eq!(sample_times(&h, 4)[3], 1.0);
     }
 

@@ -2,7 +2,7 @@
 //! (scenario 0) stable once the stencil's window has filled?
 //!
 //! The answer comes from the exact transition matrix of one noise-free
-//! sample period ([`activeinf_runtime::stability`]): the loop converges iff
+//! sample period ([`activeinf_sim::stability`]): the loop converges iff
 //! every eigenvalue lies inside the unit circle. ũ's orders above zero are
 //! integrated but never read back (only u⁽⁰⁾ reaches the plant), so each is
 //! an exact eigenvalue 1; they are expected, counted (`marginal_unread`) and
@@ -31,10 +31,10 @@
 use std::io::Write;
 use std::path::PathBuf;
 
-use activeinf_runtime::dynamic::AgentConfig;
-use activeinf_runtime::exact::stencil::Embedding;
-use activeinf_runtime::exact::{format_rational, Rational};
-use activeinf_runtime::stability::{analyse, transition_with_delivery, ActionDelivery, Stability, Transition};
+use activeinf_exact::stencil::Embedding;
+use activeinf_exact::{format_rational, Rational};
+use activeinf_sim::runtime_agent::AgentConfig;
+use activeinf_sim::stability::{analyse, transition_with_delivery, ActionDelivery, Stability, Transition};
 use clap::Args;
 use serde_json::Value;
 
@@ -273,7 +273,7 @@ fn human(out: &mut dyn Write, config: &Config, a: &ExactAgent, t: &Transition, s
     let blocks: Vec<String> = t.blocks.iter().map(|b| format!("{} {}", block_label(b.name), b.len)).collect();
     writeln!(out, "transition:      {} × {} ({})", s.dimension, s.dimension, blocks.join(", "))?;
     writeln!(out, "spectral radius: ρ = {:.9}", s.spectral_radius)?;
-    let h = activeinf_runtime::exact::to_f64(&a.agent.sample_time);
+    let h = activeinf_exact::to_f64(&a.agent.sample_time);
     let rate = s.spectral_radius.ln();
     if s.stable {
         writeln!(out, "verdict:         stable: every mode decays (ρ < 1)")?;

@@ -45,8 +45,8 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use activeinf_runtime::exact::{parse_rational, to_f64, Matrix, Rational};
-use activeinf_runtime::stability::{analyse, Transition};
+use activeinf_exact::{parse_rational, to_f64, Matrix, Rational};
+use activeinf_sim::stability::{analyse, Transition};
 use clap::Args;
 use num_traits::Zero;
 use rayon::prelude::*;

@@ -7,13 +7,11 @@ use std::error::Error;
 use std::path::{Path, PathBuf};
 
 use activeinf::runtime::agent::Agent;
-use activeinf::runtime::exact::parse_rational;
-use activeinf::runtime::noise::ColouredNoise;
-use activeinf::runtime::plant::LtiPlant;
-use activeinf::runtime::simulation::{
-    run, summarise, RunSettings, Scenario, Series, Trajectory, DEFAULT_DIVERGENCE_BOUND,
-};
+use activeinf_exact::parse_rational;
 use activeinf_plot::{find_font, thin, Dash, Figure, Font, LineStyle, Panel, Series as Curve, BLACK_RGB, PALETTE};
+use activeinf_sim::noise::ColouredNoise;
+use activeinf_sim::plant::LtiPlant;
+use activeinf_sim::simulation::{run, summarise, RunSettings, Scenario, Series, Trajectory, DEFAULT_DIVERGENCE_BOUND};
 
 activeinf::activeinf! {
     /// Table 5.1: Δt = 1 ms, p = 3, o = 1, σ_{w,z} = 0.05 m/s,

@@ -62,8 +62,6 @@
 //! as the font's missing-glyph box.
 #![warn(missing_docs)]
 
-pub mod thesis;
-
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 

@@ -1,7 +1,7 @@
 //! [`Model`] → [`Derived`]: every matrix the agent uses, exactly, for the full
 //! embedding order and for each warm-up order below it.
 
-use activeinf_runtime::exact::orders::{derive_orders, ExactOrder};
+use activeinf_exact::orders::{derive_orders, ExactOrder};
 
 use crate::validate::Model;
 

@@ -7,13 +7,13 @@
 //! in one of two forms, `BeliefUpdate` says which); the warm-up orders (while the
 //! window fills) run from sparse tables, out of line.
 
-use activeinf_runtime::exact::{format_rational, to_f64, Matrix, Rational};
+use activeinf_exact::{format_rational, to_f64, Matrix, Rational};
 use num_traits::{One, Signed, Zero};
 use proc_macro2::{Literal, Span, TokenStream};
 use quote::{format_ident, quote};
 
-use activeinf_runtime::exact::orders::TABLE_NAMES;
-use activeinf_runtime::exact::stencil::Embedding;
+use activeinf_exact::orders::TABLE_NAMES;
+use activeinf_exact::stencil::Embedding;
 
 use crate::derive::Derived;
 use crate::validate::UpdateForm;
@@ -412,7 +412,7 @@ pub fn emit(d: &Derived) -> TokenStream {
     let table_count = index(TABLE_NAMES.len());
 
     // Straight-line full-order code: the action in the factored form of
-    // `activeinf_runtime::exact::folding`, perception in the form chosen above.
+    // `activeinf_exact::folding`, perception in the form chosen above.
     let one = Rational::one();
     let minus_one = -Rational::one();
     let window = elements("window", qw);

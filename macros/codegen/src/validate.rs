@@ -1,9 +1,9 @@
 //! [`Spec`] → [`Model`]: exact numbers, known keys, shapes and ranges. Every
 //! problem found is reported, each at the token it concerns.
 
-use activeinf_runtime::exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_runtime::exact::stencil::{Embedding, Stencil};
-use activeinf_runtime::exact::{parse_rational, Matrix, Rational};
+use activeinf_exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
+use activeinf_exact::stencil::{Embedding, Stencil};
+use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::{Signed, Zero};
 use proc_macro2::Span;
 use syn::{Attribute, Ident, Visibility};
@@ -597,11 +597,11 @@ fn exact_matrix(value: &Value, name: &str, errors: &mut Errors) -> Option<Matrix
 
 fn exact(n: &Number, errors: &mut Errors) -> Option<Rational> {
     match parse_rational(&n.text) {
-        Ok(q) if !activeinf_runtime::exact::to_f64(&q).is_finite() => {
+        Ok(q) if !activeinf_exact::to_f64(&q).is_finite() => {
             errors.push(n, format!("{} is beyond the range of f64 (about ±1.8e308)", n.text));
             None
         }
-        Ok(q) if !q.is_zero() && activeinf_runtime::exact::to_f64(&q) == 0.0 => {
+        Ok(q) if !q.is_zero() && activeinf_exact::to_f64(&q) == 0.0 => {
             errors.push(n, format!("{} is too small for f64 (it would round to zero); rescale the model", n.text));
             None
         }

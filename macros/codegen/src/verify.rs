@@ -1,15 +1,15 @@
 //! Exact proof obligations checked before anything is emitted. A failure is
 //! a compile error that names the obligation; nothing is generated.
 
-use activeinf_runtime::exact::covariance::temporal_covariance;
-use activeinf_runtime::exact::estimator::estimator_covariance;
-use activeinf_runtime::exact::folding::ObservationPrecision;
-use activeinf_runtime::exact::stencil::DifferenceMatrix;
-use activeinf_runtime::exact::{format_rational, to_f64, Matrix, Rational};
+use activeinf_exact::covariance::temporal_covariance;
+use activeinf_exact::estimator::estimator_covariance;
+use activeinf_exact::folding::ObservationPrecision;
+use activeinf_exact::stencil::DifferenceMatrix;
+use activeinf_exact::{format_rational, to_f64, Matrix, Rational};
 use num_bigint::BigInt;
 use num_traits::{One, Zero};
 
-use activeinf_runtime::exact::orders::{ExactOrder, TABLE_NAMES};
+use activeinf_exact::orders::{ExactOrder, TABLE_NAMES};
 
 use crate::derive::Derived;
 
@@ -34,7 +34,7 @@ pub fn verify(derived: &Derived) -> syn::Result<()> {
 
 fn verify_order(
     order: &ExactOrder,
-    model: &activeinf_runtime::exact::folding::AgentModel,
+    model: &activeinf_exact::folding::AgentModel,
     h: &Rational,
 ) -> Result<(), Violation> {
     moment_conditions(&order.stencil)?;
@@ -127,7 +127,7 @@ pub fn inverse_identity(which: &str, covariance: &Matrix, precision: &Matrix) ->
 /// above the diagonal and zero below it.
 pub fn steady_state_relations(
     order: &ExactOrder,
-    model: &activeinf_runtime::exact::folding::AgentModel,
+    model: &activeinf_exact::folding::AgentModel,
 ) -> Result<(), Violation> {
     let forward = &order.factors.forward;
     let gains = &forward.state_gains;
@@ -168,7 +168,7 @@ pub fn steady_state_relations(
 mod tests {
     use super::*;
     use crate::derive::derive;
-    use activeinf_runtime::exact::stencil::Stencil;
+    use activeinf_exact::stencil::Stencil;
     use quote::quote;
 
     fn r(n: i64, d: i64) -> Rational {

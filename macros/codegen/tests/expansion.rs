@@ -61,5 +61,5 @@ fn every_float_literal_rounds_its_exact_twin() {
     let code = try_expand(input("")).unwrap().to_string();
     // The sample time appears as the correctly rounded literal of 1/1000.
     assert!(code.contains("SAMPLE_TIME : f64 = 0.001"), "{}", &code[..200]);
-    assert_eq!(derived.model.sample_time, activeinf_runtime::exact::parse_rational("1/1000").unwrap());
+    assert_eq!(derived.model.sample_time, activeinf_exact::parse_rational("1/1000").unwrap());
 }

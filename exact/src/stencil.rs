@@ -573,7 +573,7 @@ mod tests {
             .iter()
             .zip(&alternating)
             .fold(Rational::zero(), |acc, (w, y)| acc + w * y);
-        assert!(crate::exact::to_f64(&gain).abs() < 0.01 * crate::exact::to_f64(&plain).abs(), "{gain} vs {plain}");
+        assert!(crate::to_f64(&gain).abs() < 0.01 * crate::to_f64(&plain).abs(), "{gain} vs {plain}");
     }
 
     #[test]

@@ -23,7 +23,6 @@ impl fmt::Display for ParseRationalError {
     }
 }
 
-#[cfg(feature = "std")]
 impl std::error::Error for ParseRationalError {}
 
 /// Reads a number exactly: an optional sign, decimal digits with an optional

@@ -25,10 +25,10 @@ use std::vec::Vec;
 use nalgebra::{Complex, DMatrix, DVector};
 use num_traits::{One, Signed, Zero};
 
-use crate::dynamic::AgentConfig;
-use crate::exact::orders::derive_order;
-use crate::exact::{to_f64, Matrix, Rational};
+use crate::runtime_agent::AgentConfig;
 pub use crate::simulation::ActionDelivery;
+use activeinf_exact::orders::derive_order;
+use activeinf_exact::{to_f64, Matrix, Rational};
 
 /// A block of the loop state.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -360,9 +360,9 @@ pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) ->
 mod tests {
     use super::*;
 
-    use crate::exact::folding::ObservationPrecision;
-    use crate::exact::parse_rational;
-    use crate::exact::stencil::{Embedding, Stencil};
+    use activeinf_exact::folding::ObservationPrecision;
+    use activeinf_exact::parse_rational;
+    use activeinf_exact::stencil::{Embedding, Stencil};
 
     fn q(s: &str) -> Rational {
         parse_rational(s).unwrap()

@@ -8,12 +8,12 @@
 
 use std::vec::Vec;
 
-use crate::agent::Agent;
-use crate::exact::stencil::{DifferenceMatrix, Stencil};
-use crate::exact::{to_f64, Rational};
 use crate::noise::NoiseSignal;
 use crate::plant::{LtiPlant, PlantError};
-use crate::sparse::active_order;
+use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
+use activeinf_exact::{to_f64, Rational};
+use activeinf_runtime::agent::Agent;
+use activeinf_runtime::sparse::active_order;
 
 /// How the agent gets its generalised output (listing B.8's `gp`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

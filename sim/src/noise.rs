@@ -10,7 +10,7 @@
 //!
 //! whose scale makes the coloured noise keep the variance `σ_i²` and gives it
 //! the autocorrelation `ρ(τ) = exp(−τ²/(4s²))` that
-//! `activeinf_runtime::exact::covariance` assumes for the generalised
+//! `activeinf_exact::covariance` assumes for the generalised
 //! precision.
 //! Channels are independent.
 //!
@@ -60,7 +60,7 @@
 //! samples of a shorter one.
 //!
 //! ```
-//! use activeinf_runtime::noise::{sample_count, ColouredNoise};
+//! use activeinf_sim::noise::{sample_count, ColouredNoise};
 //!
 //! let noise = ColouredNoise { sigma: vec![0.1, 0.02], smoothness: 0.01, seed: 7 };
 //! let dt = 1e-3;
@@ -70,7 +70,7 @@
 //! assert_eq!(first.len(), 2);
 //! let second_channel: Vec<f64> = w.channel(1).collect();
 //! assert_eq!(second_channel.len(), 2001);
-//! # Ok::<(), activeinf_runtime::noise::NoiseError>(())
+//! # Ok::<(), activeinf_sim::noise::NoiseError>(())
 //! ```
 
 use core::fmt;
@@ -111,13 +111,13 @@ impl ColouredNoise {
     /// positive and finite, or the signal or kernel would not fit in memory.
     ///
     /// ```
-    /// use activeinf_runtime::noise::ColouredNoise;
+    /// use activeinf_sim::noise::ColouredNoise;
     ///
     /// let noise = ColouredNoise { sigma: vec![1.0], smoothness: 0.05, seed: 1 };
     /// let a = noise.generate(0.01, 500)?;
     /// let b = noise.generate(0.01, 500)?;
     /// assert_eq!(a, b);
-    /// # Ok::<(), activeinf_runtime::noise::NoiseError>(())
+    /// # Ok::<(), activeinf_sim::noise::NoiseError>(())
     /// ```
     pub fn generate(&self, dt: f64, samples: usize) -> Result<NoiseSignal, NoiseError> {
         if self.sigma.is_empty() {
@@ -170,7 +170,7 @@ impl ColouredNoise {
 /// [`NoiseError::TooLarge`] when the count does not fit in `usize`.
 ///
 /// ```
-/// assert_eq!(activeinf_runtime::noise::sample_count(1.0, 1e-3), Ok(1001));
+/// assert_eq!(activeinf_sim::noise::sample_count(1.0, 1e-3), Ok(1001));
 /// ```
 pub fn sample_count(duration: f64, dt: f64) -> Result<usize, NoiseError> {
     check_dt(dt)?;
@@ -198,11 +198,11 @@ pub fn sample_count(duration: f64, dt: f64) -> Result<usize, NoiseError> {
 /// large to store the kernel.
 ///
 /// ```
-/// let taps = activeinf_runtime::noise::gaussian_kernel(0.01, 1e-3)?;
+/// let taps = activeinf_sim::noise::gaussian_kernel(0.01, 1e-3)?;
 /// assert_eq!(taps.len(), 181);
 /// let energy: f64 = taps.iter().map(|h| h * h).sum();
 /// assert!((energy - 1.0).abs() < 1e-12);
-/// # Ok::<(), activeinf_runtime::noise::NoiseError>(())
+/// # Ok::<(), activeinf_sim::noise::NoiseError>(())
 /// ```
 pub fn gaussian_kernel(smoothness: f64, dt: f64) -> Result<Vec<f64>, NoiseError> {
     if !(smoothness.is_finite() && smoothness > 0.0) {
@@ -269,11 +269,11 @@ impl NoiseSignal {
     /// [`NoiseError::Ragged`] when `data.len()` is not a multiple of it.
     ///
     /// ```
-    /// use activeinf_runtime::noise::NoiseSignal;
+    /// use activeinf_sim::noise::NoiseSignal;
     ///
     /// let w = NoiseSignal::from_sample_major(2, vec![0.0; 20])?;
     /// assert_eq!(w.len(), 10);
-    /// # Ok::<(), activeinf_runtime::noise::NoiseError>(())
+    /// # Ok::<(), activeinf_sim::noise::NoiseError>(())
     /// ```
     pub fn from_sample_major(channels: usize, data: Vec<f64>) -> Result<Self, NoiseError> {
         if channels == 0 {

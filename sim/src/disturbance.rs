@@ -20,7 +20,7 @@
 //! columns, found 3`.
 //!
 //! ```
-//! use activeinf_runtime::disturbance::parse_csv;
+//! use activeinf_sim::disturbance::parse_csv;
 //!
 //! let text = "w1, w2\n0.1, -0.2\n0.3, 0.0\n0.5, 0.25\n";
 //! let w = parse_csv(text, "disturbance.csv", 2, 2)?;
@@ -28,7 +28,7 @@
 //!
 //! let error = parse_csv("1,2\n3\n", "disturbance.csv", 2, 2).unwrap_err();
 //! assert_eq!(error.to_string(), "disturbance.csv:2: expected 2 columns, found 1");
-//! # Ok::<(), activeinf_runtime::disturbance::CsvError>(())
+//! # Ok::<(), activeinf_sim::disturbance::CsvError>(())
 //! ```
 
 use core::fmt;
@@ -49,11 +49,11 @@ use crate::noise::NoiseSignal;
 /// UTF-8), and otherwise those of [`parse_csv`].
 ///
 /// ```no_run
-/// use activeinf_runtime::disturbance::read_csv;
+/// use activeinf_sim::disturbance::read_csv;
 ///
 /// let w = read_csv("disturbance.csv".as_ref(), 2, 1001)?;
 /// assert_eq!((w.channels(), w.len()), (2, 1001));
-/// # Ok::<(), activeinf_runtime::disturbance::CsvError>(())
+/// # Ok::<(), activeinf_sim::disturbance::CsvError>(())
 /// ```
 pub fn read_csv(path: &Path, channels: usize, samples: usize) -> Result<NoiseSignal, CsvError> {
     let source = path.display().to_string();

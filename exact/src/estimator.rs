@@ -322,9 +322,9 @@ pub fn generalised_estimator_precision(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::exact::covariance::{temporal_covariance, temporal_precision};
-    use crate::exact::stencil::Stencil;
-    use crate::exact::{parse_rational, to_f64};
+    use crate::covariance::{temporal_covariance, temporal_precision};
+    use crate::stencil::Stencil;
+    use crate::{parse_rational, to_f64};
 
     fn r(n: i64, d: i64) -> Rational {
         Rational::new(n.into(), d.into())
@@ -460,7 +460,6 @@ mod tests {
 
     /// Agreement with the platform's `exp` to f64 rounding: `to_f64` rounds
     /// the 200-bit value correctly, `exp` is within about an ulp.
-    #[cfg(feature = "std")]
     #[test]
     fn exp_neg_matches_f64() {
         for m in 0..=3000i64 {
@@ -497,7 +496,6 @@ mod tests {
     /// `[y_{k−1}, y_k]` give `M[1][1] = (2 − 2ρ(h))/h²`,
     /// `M[0][1] = E[y_k (y_k − y_{k−1})]/h = (1 − ρ(h))/h`, evaluated in f64
     /// with `expm1` so that the float reference does not cancel.
-    #[cfg(feature = "std")]
     #[test]
     fn first_difference_in_closed_form() {
         let e = DifferenceMatrix::new(Stencil::Backward, 1, 1);
@@ -597,7 +595,6 @@ mod tests {
 
     /// Where the cancellation is mild (`h` not far below `s`) the product
     /// can be formed in f64 with the platform's `exp`.
-    #[cfg(feature = "std")]
     #[test]
     fn agrees_with_a_float_product() {
         let (h, s) = (0.1f64, 0.2f64);
@@ -643,79 +640,6 @@ mod tests {
         for d in 0..3 {
             let ratio = to_f64(&(&precision[(d, d)] / &ideal[(d, d)]));
             assert!((ratio - 1.0).abs() < 0.05, "d = {d}: {ratio}");
-        }
-    }
-
-    /// Table 5.1 (A = −1, B = C = 1, σ_w = σ_z = 0.05, s_w = s_z = 1/10,
-    /// h = 1/1000, backward, o = 1) with the observation precision built from
-    /// the estimator covariance M instead of S(s_z²): how far M⁻¹ is from
-    /// S⁻¹ per order, and the right-half-plane roots of `D̃ − α_μ K`,
-    /// `α_μ = 0.2`, against those with the ideal precision.
-    #[cfg(feature = "analysis")]
-    #[test]
-    #[ignore = "prints the comparison; run with --ignored --nocapture"]
-    fn table_5_1_with_the_estimator_precision() {
-        use crate::dynamic::AgentConfig;
-        use crate::exact::folding::shift;
-        use crate::stability::{characteristic_polynomial, right_half_plane_roots};
-        use std::println;
-
-        let (h, s, sigma, alpha) = (r(1, 1000), r(1, 10), r(1, 20), r(1, 5));
-        let inverse_variance = (&sigma * &sigma).recip();
-        for p in [3, 5, 8] {
-            let ideal = temporal_precision(p, &s).unwrap();
-            let d = shift(p);
-            // D̃ − Ã with Ã = −I, and its Π_w-weighted square.
-            let model_error = d.add(&Matrix::identity(p + 1));
-            let process = model_error.transpose().mul(&ideal.scale(&inverse_variance)).mul(&model_error);
-            // Right-half-plane roots, and the largest real part of an
-            // eigenvalue (f64 Schur), bracketed exactly: the number of
-            // eigenvalues right of σ is the number of right-half-plane roots
-            // of det(sI − (F − σI)).
-            let roots = |temporal: &Matrix| {
-                let gain = process.add(&temporal.scale(&inverse_variance));
-                let flow = d.sub(&gain.scale(&alpha));
-                let count = right_half_plane_roots(&characteristic_polynomial(&flow));
-                let floats = nalgebra::DMatrix::from_fn(p + 1, p + 1, |i, j| to_f64(&flow[(i, j)]));
-                let abscissa = floats.complex_eigenvalues().iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
-                let right_of = |sigma: f64| {
-                    let shifted = flow.sub(&Matrix::identity(p + 1).scale(&Rational::from_float(sigma).unwrap()));
-                    right_half_plane_roots(&characteristic_polynomial(&shifted))
-                };
-                let margin = 1e-6 * abscissa.abs();
-                (count, abscissa, right_of(abscissa - margin), right_of(abscissa + margin))
-            };
-            let folded = AgentConfig::table_5_1(p).model.fold().unwrap();
-            assert_eq!(process.add(&ideal.scale(&inverse_variance)), folded.belief_gain, "K as the agent folds it");
-            let report = |(count, abscissa, left, right): (Option<usize>, f64, Option<usize>, Option<usize>)| {
-                alloc::format!(
-                    "{count:?} right-half-plane roots; max Re λ = {abscissa:+.6e} \
-                     ({left:?} eigenvalues right of it − 1e-6 rel., {right:?} right of it + 1e-6 rel.)"
-                )
-            };
-            println!("p = {p}, ideal S⁻¹: {}", report(roots(&ideal)));
-            for stride in [1, 40] {
-                let e = DifferenceMatrix::strided(Stencil::Backward, p, 1, stride);
-                let m = estimator_covariance(&e, &h, &s);
-                let precision = m.inverse().unwrap();
-                let covariance = temporal_covariance(p, &s);
-                println!("  stride {stride}, M⁻¹: {}", report(roots(&precision)));
-                for row in 0..=p {
-                    // Diagonal: relative; row: largest difference on the diagonal scale.
-                    let diagonal = to_f64(&((&precision[(row, row)] - &ideal[(row, row)]) / &ideal[(row, row)]));
-                    let scaled = (0..=p)
-                        .map(|c| {
-                            let diff = to_f64(&(&precision[(row, c)] - &ideal[(row, c)])).abs();
-                            diff / newton_sqrt(to_f64(&(&ideal[(row, row)] * &ideal[(c, c)])))
-                        })
-                        .fold(0.0, f64::max);
-                    let m_diag = to_f64(&((&m[(row, row)] - &covariance[(row, row)]) / &covariance[(row, row)]));
-                    println!(
-                        "    d = {row}: (M⁻¹−S⁻¹)_dd/S⁻¹_dd = {diagonal:+.3e}, \
-                         max_c |M⁻¹−S⁻¹|_dc/√(S⁻¹_dd S⁻¹_cc) = {scaled:.3e}, (M−S)_dd/S_dd = {m_diag:+.3e}"
-                    );
-                }
-            }
         }
     }
 }

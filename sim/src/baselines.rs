@@ -49,7 +49,7 @@ use core::fmt;
 use std::vec;
 use std::vec::Vec;
 
-use crate::agent::{Agent, Dimensions, LearningRates};
+use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
 
 /// The forward-Euler discretisation of a scalar plant `x' = a x + b u + w`,
 /// `y = c x + z` at sample time `h`, as [`LtiPlant::advance`] steps it.
@@ -726,10 +726,10 @@ pub fn run_metrics(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::exact::parse_rational;
     use crate::noise::NoiseSignal;
     use crate::plant::LtiPlant;
     use crate::simulation::{run, RunSettings, Scenario, Trajectory};
+    use activeinf_exact::parse_rational;
     use std::boxed::Box;
 
     const H: f64 = 1e-3;

@@ -39,9 +39,9 @@
 //! the error that the rounding of the samples can cause (round-off).
 //!
 //! ```
-//! use activeinf_runtime::exact::parse_rational;
-//! use activeinf_runtime::exact::stencil::Stencil;
-//! use activeinf_runtime::fd_study::mse_table;
+//! use activeinf_exact::parse_rational;
+//! use activeinf_exact::stencil::Stencil;
+//! use activeinf_sim::finite_difference_study::mse_table;
 //!
 //! let table = mse_table(&parse_rational("0.01").unwrap(), 1, 10.0, 6);
 //! let first = table.mse(Stencil::Backward)[0];
@@ -54,9 +54,9 @@ use std::vec::Vec;
 
 use num_traits::{One, Signed, Zero};
 
-use crate::exact::stencil::{DifferenceMatrix, Stencil};
-use crate::exact::{to_f64, Rational};
 use crate::noise::{sample_count, ColouredNoise, NoiseError};
+use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
+use activeinf_exact::{to_f64, Rational};
 
 /// The signal of eq. 4.13, `sin t + 3 cos(t/10) + t³/100`, rounded (nearly)
 /// once; see [`sample_signal`].
@@ -485,7 +485,7 @@ pub fn mse_table(h: &Rational, accuracy: usize, duration: f64, max_order: usize)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::exact::parse_rational;
+    use activeinf_exact::parse_rational;
 
     fn r(text: &str) -> Rational {
         parse_rational(text).unwrap()

@@ -4,11 +4,11 @@
 //! noise. Shared by `activeinf finite-differences --out` and the
 //! `finite_differences` example.
 
-use activeinf_runtime::exact::parse_rational;
-use activeinf_runtime::fd_study::{derivative_estimates, DerivativeEstimates};
-use activeinf_runtime::noise::{ColouredNoise, NoiseError};
+use activeinf_exact::parse_rational;
+use activeinf_sim::finite_difference_study::{derivative_estimates, DerivativeEstimates};
+use activeinf_sim::noise::{ColouredNoise, NoiseError};
 
-use crate::{Dash, Figure, LineStyle, Panel, Series, BLACK_RGB, PALETTE};
+use activeinf_plot::{Dash, Figure, LineStyle, Panel, Series, BLACK_RGB, PALETTE};
 
 /// Length of every run in seconds (the thesis's T).
 const DURATION: f64 = 10.0;

@@ -1,4 +1,4 @@
-//! The exact algebra of the thesis in arbitrary-precision rationals.
+//! The exact algebra of activeinf agents in arbitrary-precision rationals.
 //!
 //! This is the one implementation of every formula: the `activeinf!` macro
 //! calls it at compile time and the run-time-parameter agent at construction.
@@ -13,6 +13,10 @@
 //! | [`forward`] | generalised forward model G̃ (eq. 5.6–5.7) |
 //! | [`folding`] | shift D, Ã, C̃, prior ξ, the factors of eq. 5.4–5.5 and their folded products, free energy (eq. 5.3) |
 //! | [`orders`] | the matrices of every warm-up order `0..=p` of the on-line agent |
+
+#![warn(missing_docs)]
+
+extern crate alloc;
 
 mod matrix;
 mod number;

@@ -15,7 +15,7 @@
 //! `A: n×n`, `B: n×m`, `C: q×n`, `D: q×m`, `x0: n`.
 //!
 //! ```
-//! use activeinf_runtime::plant::LtiPlant;
+//! use activeinf_sim::plant::LtiPlant;
 //!
 //! // A mass–spring–damper: position and velocity, force input, position output.
 //! let mut plant = LtiPlant::new(
@@ -32,7 +32,7 @@
 //!     plant.advance(&[0.5], &[0.0, 0.0], dt)?;
 //! }
 //! assert!(plant.state()[0] < 1.0);
-//! # Ok::<(), activeinf_runtime::plant::PlantError>(())
+//! # Ok::<(), activeinf_sim::plant::PlantError>(())
 //! ```
 
 use core::fmt;

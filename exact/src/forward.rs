@@ -61,7 +61,7 @@ pub fn forward_model(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::exact::Rational;
+    use crate::Rational;
 
     fn r(n: i64, d: i64) -> Rational {
         Rational::new(n.into(), d.into())

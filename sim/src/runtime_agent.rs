@@ -4,7 +4,7 @@
 //!
 //! Construction derives every matrix exactly (as the macro does at compile
 //! time) and rounds each entry once. Stepping uses the sparse table path of
-//! [`crate::sparse::OrderTables`] at every order, the same code the
+//! [`activeinf_runtime::sparse::OrderTables`] at every order, the same code the
 //! generated agents run while their window fills; generated agents differ
 //! only in running the full order as unrolled straight-line code.
 
@@ -13,12 +13,12 @@ use alloc::vec;
 use alloc::vec::Vec;
 use core::fmt;
 
-use crate::agent::{Agent, Dimensions, LearningRates};
-use crate::exact::folding::AgentModel;
-use crate::exact::orders::{derive_orders, ExactOrder};
-use crate::exact::stencil::Embedding;
-use crate::exact::{to_f64, Matrix, Rational};
-use crate::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
+use activeinf_exact::folding::AgentModel;
+use activeinf_exact::orders::{derive_orders, ExactOrder};
+use activeinf_exact::stencil::Embedding;
+use activeinf_exact::{to_f64, Matrix, Rational};
+use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
+use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
 #[derive(Debug, Clone)]
@@ -38,9 +38,9 @@ impl AgentConfig {
     /// point mass A = −1, B = C = 1, σ = 0.05 and s = 0.1 for both noises,
     /// backward differences of accuracy 1, h = 1 ms, α_μ = 0.2, α_u = 0.1.
     pub fn table_5_1(order: usize) -> AgentConfig {
-        let q = |text: &str| crate::exact::parse_rational(text).expect("a literal number");
+        let q = |text: &str| activeinf_exact::parse_rational(text).expect("a literal number");
         let scalar = |text: &str| Matrix::from_rows(vec![vec![q(text)]]);
-        let noise = crate::exact::folding::NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
+        let noise = activeinf_exact::folding::NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
         AgentConfig {
             model: AgentModel {
                 a: scalar("-1"),
@@ -50,9 +50,9 @@ impl AgentConfig {
                 order,
                 process: noise.clone(),
                 observation: noise,
-                observation_precision: crate::exact::folding::ObservationPrecision::Ideal,
+                observation_precision: activeinf_exact::folding::ObservationPrecision::Ideal,
             },
-            embedding: Embedding::stencil(crate::exact::stencil::Stencil::Backward, 1),
+            embedding: Embedding::stencil(activeinf_exact::stencil::Stencil::Backward, 1),
             sample_time: q("0.001"),
             rates: LearningRates { perception: 0.2, action: 0.1 },
         }
@@ -69,7 +69,6 @@ impl fmt::Display for ConfigError {
     }
 }
 
-#[cfg(feature = "std")]
 impl std::error::Error for ConfigError {}
 
 /// A sparse matrix that owns its storage.

@@ -1,0 +1,16 @@
+//! Simulation around [activeinf](https://docs.rs/activeinf) agents: plants,
+//! coloured noise, disturbances, the thesis's scenarios, the run-time-parameter
+//! agent, closed-loop stability analysis, classical baselines and the
+//! finite-difference study of thesis §4.2.
+#![warn(missing_docs)]
+
+extern crate alloc;
+
+pub mod baselines;
+pub mod disturbance;
+pub mod finite_difference_study;
+pub mod noise;
+pub mod plant;
+pub mod runtime_agent;
+pub mod simulation;
+pub mod stability;
