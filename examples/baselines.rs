@@ -19,7 +19,7 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 
 use activeinf::runtime::agent::{Agent, LearningRates};
-use activeinf_exact::folding::ObservationPrecision;
+use activeinf_exact::agent_model::ObservationPrecision;
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Rational};
 use activeinf_sim::baselines::{

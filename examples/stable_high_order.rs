@@ -24,7 +24,7 @@
 //! `cargo run --release --example stable_high_order`
 
 use activeinf::runtime::agent::{Agent, LearningRates};
-use activeinf_exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
+use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix};
 use activeinf_sim::noise::ColouredNoise;

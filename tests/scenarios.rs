@@ -154,7 +154,7 @@ fn embedding_options_agree_between_macro_and_runtime() {
 
     let mut estimated = AgentConfig::table_5_1(4);
     estimated.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 40 };
-    estimated.model.observation_precision = activeinf_exact::folding::ObservationPrecision::Estimator;
+    estimated.model.observation_precision = activeinf_exact::agent_model::ObservationPrecision::Estimator;
     let generated = simulate(&mut Estimated::new([2.0]), (4, 6));
     assert!(generated.divergence.is_none());
     assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&estimated, &[2.0]).unwrap(), (4, 6)));

@@ -46,7 +46,7 @@
 
 use std::path::{Path, PathBuf};
 
-use activeinf_exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
+use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
 use activeinf_runtime::agent::LearningRates;

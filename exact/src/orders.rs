@@ -5,8 +5,8 @@
 
 use alloc::vec::Vec;
 
+use super::agent_model::{AgentFactors, AgentModel, FoldedAgent, ObservationPrecision};
 use super::estimator::estimator_precision;
-use super::folding::{AgentFactors, AgentModel, FoldedAgent, ObservationPrecision};
 use super::stencil::{DifferenceMatrix, Embedding};
 use super::{Matrix, Rational, SingularMatrix};
 

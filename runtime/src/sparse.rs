@@ -57,7 +57,7 @@ impl SparseMatrix<'_> {
 }
 
 /// The constant matrices of one embedding order `k` (see
-/// `activeinf_runtime::exact::folding` for their definitions).
+/// `activeinf_runtime::exact::agent_model` for their definitions).
 #[derive(Debug, Clone, Copy)]
 pub struct OrderTables<'a> {
     /// The embedding order k.
@@ -112,7 +112,7 @@ impl OrderTables<'_> {
     }
 
     /// One forward-Euler step of eq. 5.4–5.5 at this order with time step
-    /// `dt`, in the factored form of `exact::folding`; entries of μ̃ and ũ
+    /// `dt`, in the factored form of `exact::agent_model`; entries of μ̃ and ũ
     /// above this order are left as they are.
     pub fn update(&self, state: AgentState<'_>, rates: crate::agent::LearningRates, dt: f64) {
         let n = state.states;

@@ -13,7 +13,7 @@ use alloc::vec;
 use alloc::vec::Vec;
 use core::fmt;
 
-use activeinf_exact::folding::AgentModel;
+use activeinf_exact::agent_model::AgentModel;
 use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
@@ -40,7 +40,7 @@ impl AgentConfig {
     pub fn table_5_1(order: usize) -> AgentConfig {
         let q = |text: &str| activeinf_exact::parse_rational(text).expect("a literal number");
         let scalar = |text: &str| Matrix::from_rows(vec![vec![q(text)]]);
-        let noise = activeinf_exact::folding::NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
+        let noise = activeinf_exact::agent_model::NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") };
         AgentConfig {
             model: AgentModel {
                 a: scalar("-1"),
@@ -50,7 +50,7 @@ impl AgentConfig {
                 order,
                 process: noise.clone(),
                 observation: noise,
-                observation_precision: activeinf_exact::folding::ObservationPrecision::Ideal,
+                observation_precision: activeinf_exact::agent_model::ObservationPrecision::Ideal,
             },
             embedding: Embedding::stencil(activeinf_exact::stencil::Stencil::Backward, 1),
             sample_time: q("0.001"),

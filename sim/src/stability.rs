@@ -360,7 +360,7 @@ pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) ->
 mod tests {
     use super::*;
 
-    use activeinf_exact::folding::ObservationPrecision;
+    use activeinf_exact::agent_model::ObservationPrecision;
     use activeinf_exact::parse_rational;
     use activeinf_exact::stencil::{Embedding, Stencil};
 

@@ -1,9 +1,9 @@
 //! How far the estimator precision is from the ideal S⁻¹ on table 5.1, and
 //! what it does to the perception update's right-half-plane roots.
 
+use activeinf_exact::agent_model::shift;
 use activeinf_exact::covariance::{temporal_covariance, temporal_precision};
 use activeinf_exact::estimator::estimator_covariance;
-use activeinf_exact::folding::shift;
 use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
 use activeinf_exact::{to_f64, Matrix, Rational};
 use activeinf_sim::runtime_agent::AgentConfig;

@@ -412,7 +412,7 @@ pub fn emit(d: &Derived) -> TokenStream {
     let table_count = index(TABLE_NAMES.len());
 
     // Straight-line full-order code: the action in the factored form of
-    // `activeinf_exact::folding`, perception in the form chosen above.
+    // `activeinf_exact::agent_model`, perception in the form chosen above.
     let one = Rational::one();
     let minus_one = -Rational::one();
     let window = elements("window", qw);

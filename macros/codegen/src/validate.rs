@@ -1,7 +1,7 @@
 //! [`Spec`] → [`Model`]: exact numbers, known keys, shapes and ranges. Every
 //! problem found is reported, each at the token it concerns.
 
-use activeinf_exact::folding::{AgentModel, NoiseModel, ObservationPrecision};
+use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::{Signed, Zero};

@@ -1,9 +1,9 @@
 //! Exact proof obligations checked before anything is emitted. A failure is
 //! a compile error that names the obligation; nothing is generated.
 
+use activeinf_exact::agent_model::ObservationPrecision;
 use activeinf_exact::covariance::temporal_covariance;
 use activeinf_exact::estimator::estimator_covariance;
-use activeinf_exact::folding::ObservationPrecision;
 use activeinf_exact::stencil::DifferenceMatrix;
 use activeinf_exact::{format_rational, to_f64, Matrix, Rational};
 use num_bigint::BigInt;
@@ -34,7 +34,7 @@ pub fn verify(derived: &Derived) -> syn::Result<()> {
 
 fn verify_order(
     order: &ExactOrder,
-    model: &activeinf_exact::folding::AgentModel,
+    model: &activeinf_exact::agent_model::AgentModel,
     h: &Rational,
 ) -> Result<(), Violation> {
     moment_conditions(&order.stencil)?;
@@ -127,7 +127,7 @@ pub fn inverse_identity(which: &str, covariance: &Matrix, precision: &Matrix) ->
 /// above the diagonal and zero below it.
 pub fn steady_state_relations(
     order: &ExactOrder,
-    model: &activeinf_exact::folding::AgentModel,
+    model: &activeinf_exact::agent_model::AgentModel,
 ) -> Result<(), Violation> {
     let forward = &order.factors.forward;
     let gains = &forward.state_gains;
