@@ -4,7 +4,7 @@
 //! 2 m/s, runs of 5 s from x₀ = 0, the on-line scenario (`gp = 0`).
 //!
 //! ```text
-//! cargo run --release --example baselines            # the tables of BASELINES.md, from the recorded settings
+//! cargo run --release --example baselines            # the tables of docs/baselines.md, from the recorded settings
 //! cargo run --release --example baselines -- --tune  # repeat every search first, then the tables with what it found
 //! ```
 //!

@@ -59,7 +59,7 @@ activeinf::activeinf! {
 }
 
 activeinf::activeinf! {
-    /// Embedding order 5, the best settings of BASELINES.md's search: a
+    /// Embedding order 5, the best settings of docs/baselines.md's search: a
     /// least-squares fit over 200 samples with the precision of its own output.
     pub StableP5 {
         plant: { A: [[-1]], B: [[1]], C: [[1]] },
@@ -75,7 +75,7 @@ activeinf::activeinf! {
 }
 
 activeinf::activeinf! {
-    /// Embedding order 6, the best settings of BASELINES.md's search.
+    /// Embedding order 6, the best settings of docs/baselines.md's search.
     pub StableP6 {
         plant: { A: [[-1]], B: [[1]], C: [[1]] },
         embedding_order: 6,

@@ -920,7 +920,7 @@ mod tests {
 
     #[test]
     fn every_closed_loop_is_stable_without_noise() {
-        // The settings of these tests, and the tuned ones of BASELINES.md.
+        // The settings of these tests, and the tuned ones of docs/baselines.md.
         let tuned_pid =
             PidGains { proportional: 4.0, integral: 4.0, derivative: 0.05333333333333334, filter_time: 0.001 };
         let tuned_lqg = LqrWeights { state: 3333.3333333333335, integral: 3.7037037037037037, input: 1.0 };

@@ -444,7 +444,7 @@ mod tests {
     /// precisions, not to the order: an agent that assumes smoother
     /// observation noise (s_z = 0.5), smoother process noise (s_w = 2) or a
     /// weaker process model (σ_w = 5) has none. (Each of those fails
-    /// elsewhere in the on-line loop; see REPRODUCTION.md.)
+    /// elsewhere in the on-line loop; see docs/reproduction.md.)
     #[test]
     fn perception_instability_at_order_eight_depends_on_the_precisions() {
         let with = |s_w: &str, s_z: &str, sigma_w: &str| {
