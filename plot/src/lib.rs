@@ -1,9 +1,10 @@
 //! Figures for activeinf: a grid of panels, each a line plot (linear or
 //! logarithmic y axis) or a heat map, under a title and an optional shared
-//! legend, written as SVG or PNG with plotters.
-//!
-//! A [`Figure`] holds [`Panel`]s; a line panel holds [`Series`], each a list
-//! of points in data coordinates drawn with a [`LineStyle`].
+//! legend, written as SVG or PNG with plotters; a [`Figure`] holds
+//! [`Panel`]s, and a line panel holds [`Series`] drawn with a [`LineStyle`].
+//! PNG text needs a TrueType font found at run time ([`find_font`]); SVG
+//! needs none. `docs/figures.md` explains how lines, strokes, ticks and text
+//! are drawn, and why.
 //!
 //! ```
 //! use activeinf_plot::{find_font, Dash, Figure, LineStyle, Panel, Series, BLACK_RGB, PALETTE};
@@ -26,40 +27,6 @@
 //! }
 //! # Ok::<(), activeinf_plot::PlotError>(())
 //! ```
-//!
-//! # Drawing
-//!
-//! Lines are clipped to their panel and dashed here, in pixel space, so that
-//! every backend draws the same dashes and a fixed y range (a close-up) or a
-//! logarithmic axis (values ≤ 0 leave gaps) never draws outside the panel.
-//! A non-finite y value also leaves a gap: use it for samples with no value.
-//!
-//! Strokes wider than one pixel are drawn in PNGs one segment at a time,
-//! with round joins from three pixels on, rather than as one mitred polygon:
-//! plotters' polygon of a wide path turns every sharp reversal of a jagged
-//! curve (a free-energy trace, a high-order derivative of noise) into a long
-//! spike, far out of the panel. SVG polylines get round joins too.
-//!
-//! Tick labels within 10⁻⁹ of a tick step of zero read `0`, not the
-//! rounding residue of the tick arithmetic (`-2.78e-17`).
-//!
-//! # Text
-//!
-//! PNG files rasterise text with plotters' pure-Rust `ab_glyph` renderer
-//! from a TrueType file found at run time ([`find_font`]), so nothing links
-//! against fontconfig or freetype. SVG files name the generic `sans-serif`
-//! family and leave the glyphs to the viewer; their layout uses estimated
-//! text widths, so an SVG needs no font file and is the same on every machine.
-//!
-//! That renderer places glyphs by their advances only, without the font's
-//! mark positioning, so a combining mark (the tilde of `w̃` = `w` + U+0303,
-//! the `x̃` and `μ̃` of generalised coordinates) would land after its base
-//! letter. PNG text therefore draws each combining mark separately, centred
-//! over the ink of the letter before it, at the height the font gives the
-//! mark (made for lower-case letters: over a capital it may touch the
-//! letter). Precomposed letters (`ỹ`, `ũ`) are single glyphs and need none
-//! of this. There is no font fallback: a character the font lacks is drawn
-//! as the font's missing-glyph box.
 #![warn(missing_docs)]
 
 use std::path::{Path, PathBuf};

@@ -1,49 +1,11 @@
 //! Classical baselines for the first-order plants of thesis §5.3: a PID
 //! controller and an LQG controller (steady-state Kalman filter plus LQR
-//! with integral action), both implementing [`Agent`] so that
+//! with integral action, designed on the forward-Euler model [`EulerModel`]
+//! with the Riccati solver [`dare`]), both implementing [`Agent`] so that
 //! [`simulation::run`](crate::simulation::run) drives them with exactly the
-//! plant, noise and timing it gives an Active Inference agent.
-//!
-//! # Timing
-//!
-//! In the on-line scenario the plant emits `y_k`, the controller sees it in
-//! [`observe`](Agent::observe), the plant advances with the `u_k` it holds,
-//! and [`update`](Agent::update) produces `u_{k+1}`. Every controller here
-//! therefore has one sample of computation delay, as the Active Inference
-//! agent has: `u_{k+1}` may depend on `y_0 … y_k` and `u_0 … u_k` only.
-//!
-//! # Discretisation
-//!
-//! The plant is `x' = A x + B u + w`, `y = C x + z`, advanced by forward
-//! Euler at the sample time h:
-//!
-//! ```text
-//! x_{k+1} = (1 + hA) x_k + hB u_k + h w_k
-//! ```
-//!
-//! [`EulerModel`] is that discrete model, and the Kalman filter and the LQR
-//! are designed on it, so the design model is the simulated plant exactly
-//! (only the noise model differs, see [`Lqg`]).
-//!
-//! # Scope
-//!
-//! The controllers are single-input single-output and first order (the
-//! damped point mass of §5.3). The Riccati solver [`dare`] is general.
-//! Nothing saturates: the Active Inference agent does not either, so no
-//! anti-windup is needed and none is implemented.
-//!
-//! # Riccati equations
-//!
-//! [`dare`] solves the discrete algebraic Riccati equation by the doubling
-//! algorithm: its k-th iterate is the 2^k-th iterate of the plain fixed-point
-//! Riccati recursion, so it has the same fixed point but needs about
-//! log₂ of the iterations. That matters here: at h = 1 ms the slow poles
-//! lie within 10⁻³ of the unit circle (the plant's own is 1 − h = 0.999),
-//! and the plain recursion contracts by the square of the slowest closed-loop
-//! pole per step, so it needs 10³–10⁶ steps to converge.
-//!
-//! `examples/baselines.rs` tunes both controllers and compares them with the
-//! Active Inference agent; `BASELINES.md` has the results.
+//! plant, noise and one-sample delay it gives an Active Inference agent.
+//! `docs/simulation.md` explains their timing, discretisation, scope and
+//! Riccati solver; `docs/baselines.md` has the comparison.
 
 use core::fmt;
 use std::vec;

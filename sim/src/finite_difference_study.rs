@@ -1,42 +1,10 @@
 //! The finite-difference study of thesis §4.2 (listings B.4 and B.5):
-//! derivatives of the known signal
-//!
-//! ```text
-//! y(t) = sin t + 3 cos(t/10) + t³/100          (eq. 4.13)
-//! ```
-//!
-//! estimated from its samples by backward, forward and central differences,
-//! and compared with the closed-form derivatives.
-//!
-//! # What is computed, and how it follows the listings
-//!
-//! * **Samples.** `N = round(T/h) + 1` samples of `y` at the exact times
-//!   `k·h`, `k = 0..N` (the listing's `t = 0:dt:T`), each rounded (nearly)
-//!   once, as Matlab's symbolic evaluation gives them ([`sample_signal`]).
-//! * **Weights.** Each derivative order `d` uses *its own* stencil of the
-//!   chosen family: `d + o` samples (backward, forward) or the odd count
-//!   `d + o` / `d + o + 1` (central), as the rows of listing B.3's matrix
-//!   do. The estimate is `Σ_j (w_j / h^d) · y_{k+j}` summed oldest sample
-//!   first, with each `w_j / h^d` computed exactly and then rounded once to
-//!   `f64` ([`DifferenceMatrix::scaled`] and [`to_f64`]).
-//! * **Missing estimates.** Listing B.4 shrinks the embedding order near the
-//!   ends of the signal to the largest one whose stencil still fits, and leaves
-//!   the rows above it at 0. Because every row uses its own stencil, this is
-//!   the same as: the estimate of order `d` at sample `k` exists exactly when
-//!   its own stencil fits inside `0..N`. Here a missing estimate is `None`
-//!   rather than 0.
-//! * **MSE.** Listing B.5 averages the squared error over the Matlab indices
-//!   `skip : N−skip+1` with `skip = p + o`, `p` the *highest* order (6), for
-//!   every order and every stencil alike: the first and the last `p + o − 1`
-//!   samples are left out ([`evaluation_range`]). That is exactly where the
-//!   backward and forward estimates of order `p` are missing, so the mean
-//!   never includes a missing estimate (central stencils are narrower), and all
-//!   entries of a table average over the same samples.
-//!
-//! Each MSE entry also carries two independent estimates that tell which
-//! error it measures ([`MseEntry`]): the mean square of the leading term of
-//! the Taylor expansion of the estimate's error (truncation), and the size of
-//! the error that the rounding of the samples can cause (round-off).
+//! derivatives of the known signal `y(t) = sin t + 3 cos(t/10) + t³/100`
+//! (eq. 4.13) estimated from its samples by backward, forward and central
+//! differences with exact weights, and their mean squared errors against the
+//! closed-form derivatives, each with estimates of its truncation and
+//! round-off parts ([`MseEntry`]). `docs/simulation.md` explains how the
+//! samples, weights, missing estimates and means follow the listings.
 //!
 //! ```
 //! use activeinf_exact::parse_rational;

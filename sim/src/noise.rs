@@ -1,63 +1,12 @@
 //! Coloured (Gaussian-filtered) noise for simulations (thesis §3.1.1,
-//! eq. 3.1, listing B.1).
-//!
-//! Each channel `i` is white noise `ω_i ~ N(0, σ_i²)` sampled every `dt`
-//! seconds and convolved with the Gaussian kernel
-//!
-//! ```text
-//! h(t) = sqrt(dt / (s·√π)) · exp(−t² / (2s²)),   t = j·dt
-//! ```
-//!
-//! whose scale makes the coloured noise keep the variance `σ_i²` and gives it
-//! the autocorrelation `ρ(τ) = exp(−τ²/(4s²))` that
-//! `activeinf_exact::covariance` assumes for the generalised
-//! precision.
-//! Channels are independent.
-//!
-//! # Differences from listing B.1
-//!
-//! * **Truncated kernel.** The listing convolves with a kernel spanning
-//!   `±T`, which costs `O(N²)`. Here the kernel keeps the taps with
-//!   `|t| ≤ 9s` ([`KERNEL_CUTOFF`]), so a signal costs `O(N·(18s/dt + 1))`.
-//!   `h²` is a Gaussian of standard deviation `s/√2`, so the share of the
-//!   kernel's energy (hence of the noise variance) that the cut discards is
-//!   `erfc(9) ≈ 4.1·10⁻³⁷` when `dt ≪ s`; over every ratio `dt/s` it is at
-//!   most `2·e⁻⁸¹ ≈ 1.3·10⁻³⁵` (reached when only a few taps survive on each
-//!   side); the test `kernel_truncation_loses_negligible_variance` measures
-//!   them. The cut is this far out, rather than where the variance loss is
-//!   already negligible (about 6s), because the generalised noise of the
-//!   thesis takes finite differences up to order 6 or more: the end taps
-//!   (`e^{−40.5} ≈ 2.6·10⁻¹⁸` of the peak, below its f64 resolution) then
-//!   leave no visible step for `1/h^d` to amplify, as a cut at 6s
-//!   (`e^{−18} ≈ 1.5·10⁻⁸`) does.
-//! * **Full variance at both ends.** The listing's `'valid'` convolution of
-//!   white noise on `[0, T]` leaves the first and last samples with half the
-//!   kernel, hence half the variance. Here the white noise runs from
-//!   `−9s` to `T + 9s`, so every sample has the full variance.
-//! * **Own generator.** Matlab's Mersenne Twister is not reproduced; see
-//!   [Reproducibility](#reproducibility).
-//!
-//! As in the listing, the kernel is not renormalised after sampling: the
-//! variance is `σ² · Σ_j h(j·dt)²`. For `dt ≤ s/2` the sum is 1 up to the
-//! rounding of the sum itself (4·10⁻¹⁵ at `dt = s/1000`); it is `1 + 10⁻⁴`
-//! at `dt = s` and grows once `dt` exceeds `s` (1.17 at `dt = 2s`).
-//! [`gaussian_kernel`] returns the taps for checking a particular choice.
-//!
-//! # Reproducibility
-//!
-//! The white noise comes from xoshiro256** seeded through SplitMix64 and
-//! the polar method for normal variates, all implemented here with IEEE-754
-//! binary64 arithmetic only (`+ − × ÷ √`, correctly rounded everywhere).
-//! The logarithm and exponential they need are implemented here too rather
-//! than taken from the platform's math library, whose last-bit results differ
-//! between systems. The same seed therefore gives bit-identical noise on every
-//! run and platform, and no dependency upgrade can change it.
-//!
-//! Channel `i` draws from the xoshiro256** stream jumped `i` times by `2¹²⁸`
-//! steps, so channels never share white noise, and a channel's values depend
-//! only on the seed, its index, its `σ`, `s` and `dt` — not on how many
-//! channels there are. A longer run with the same parameters starts with the
-//! samples of a shorter one.
+//! eq. 3.1, listing B.1): white noise per channel convolved with a Gaussian
+//! kernel of width `s`, truncated at `|t| ≤ 9s` ([`KERNEL_CUTOFF`]), so that
+//! each channel keeps the variance `σ_i²` and has the autocorrelation
+//! `exp(−τ²/(4s²))` that `activeinf_exact::covariance` assumes; the white
+//! noise comes from a generator implemented here, so a seed gives
+//! bit-identical noise on every platform. `docs/simulation.md` explains the
+//! differences from listing B.1, the truncation error and the
+//! reproducibility guarantees.
 //!
 //! ```
 //! use activeinf_sim::noise::{sample_count, ColouredNoise};
