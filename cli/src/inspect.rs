@@ -6,6 +6,7 @@ use std::io::Write;
 
 use activeinf_exact::covariance::{channel_precision, temporal_covariance, temporal_precision};
 use activeinf_exact::forward::forward_model;
+use activeinf_exact::spec;
 use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
 use activeinf_exact::{format_rational, Matrix};
 use clap::{Args, ValueEnum};
@@ -98,7 +99,7 @@ pub struct ForwardModelArgs {
 
 /// `activeinf coefficients`: the weights of `DifferenceMatrix::new(stencil, p, o)`.
 pub fn coefficients(args: &CoefficientsArgs, out: &mut impl Write) -> Result<(), Failure> {
-    let p = parse::check_order(args.order, "the p-th difference amplifies sample noise like C(2p, p)/h^p")?;
+    let p = parse::check_order(args.order)?;
     let o = parse::check_accuracy(args.accuracy)?;
     let stencil = Stencil::from(args.stencil);
     let e = DifferenceMatrix::new(stencil, p, o);
@@ -127,9 +128,9 @@ pub fn coefficients(args: &CoefficientsArgs, out: &mut impl Write) -> Result<(),
 
 /// `activeinf precision`: S, S⁻¹ and S⁻¹ ⊗ diag(σ²)⁻¹.
 pub fn precision(args: &PrecisionArgs, out: &mut impl Write) -> Result<(), Failure> {
-    let p = parse::check_order(args.order, parse::PRECISION_GROWTH)?;
-    let s = parse::positive("--smoothness", "the smoothness", &args.smoothness)?;
-    let sigma = parse::positive_list("--sigma", "every σ", &args.sigma)?;
+    let p = parse::check_order(args.order)?;
+    let s = parse::smoothness("--smoothness", &args.smoothness)?;
+    let sigma = parse::sigma_list("--sigma", &args.sigma)?;
     let covariance = temporal_covariance(p, &s);
     // S is positive definite for s > 0 and every σ is non-zero, so neither
     // step can fail; the errors are mapped rather than unwrapped all the same.
@@ -166,14 +167,14 @@ pub fn precision(args: &PrecisionArgs, out: &mut impl Write) -> Result<(), Failu
 
 /// `activeinf forward-model`: G̃ of eq. 5.6–5.7.
 pub fn forward(args: &ForwardModelArgs, out: &mut impl Write) -> Result<(), Failure> {
-    let p = parse::check_order(args.order, "G̃ holds A^-(p+1), whose entries grow geometrically,")?;
+    let p = parse::check_order(args.order)?;
     let a = parse::matrix("--a", &args.a)?;
     let b = parse::matrix("--b", &args.b)?;
     let c = parse::matrix("--c", &args.c)?;
     let d = args.d.as_deref().map(|text| parse::matrix("--d", text)).transpose()?;
     check_shapes(&a, &b, &c, d.as_ref())?;
-    let model = forward_model(&a, &b, &c, d.as_ref(), p)
-        .map_err(|_| usage("A is singular: the forward model is a steady-state relation and needs A⁻¹"))?;
+    spec::check_invertible(&a).map_err(|e| parse::flag_error("--a", &e))?;
+    let model = forward_model(&a, &b, &c, d.as_ref(), p).map_err(|e| usage(format!("--a: {e}")))?;
     if args.json {
         writeln!(out, "{}", json_object(&[("forward_model", json_matrix(&model.matrix))]))?;
         return Ok(());
@@ -190,28 +191,15 @@ pub fn forward(args: &ForwardModelArgs, out: &mut impl Write) -> Result<(), Fail
 }
 
 /// A square n×n, B n×l, C q×n, D q×l. The exact algebra asserts these, so
-/// they are checked here, where the user can be told which matrix is wrong.
+/// they are checked here, where the user can be told which matrix is wrong:
+/// an error about `plant.B` is reported at `--b`.
 fn check_shapes(a: &Matrix, b: &Matrix, c: &Matrix, d: Option<&Matrix>) -> Result<(), Failure> {
-    let shape = |m: &Matrix| format!("{}×{}", m.rows(), m.cols());
-    let n = a.rows();
-    if a.cols() != n {
-        return Err(usage(format!("--a: A is {} but must be square (n×n)", shape(a))));
-    }
-    if b.rows() != n {
-        return Err(usage(format!("--b: B is {} but must have n = {n} rows, as A is {}", shape(b), shape(a))));
-    }
-    if c.cols() != n {
-        return Err(usage(format!("--c: C is {} but must have n = {n} columns, as A is {}", shape(c), shape(a))));
-    }
-    if let Some(d) = d {
-        if (d.rows(), d.cols()) != (c.rows(), b.cols()) {
-            return Err(usage(format!(
-                "--d: D is {} but must be q×l = {}×{} (rows of C × columns of B)",
-                shape(d),
-                c.rows(),
-                b.cols()
-            )));
+    let shape = |m: &Matrix| (m.rows(), m.cols());
+    match spec::check_plant_shapes(shape(a), shape(b), shape(c), d.map(shape)).first() {
+        Some(error) => {
+            let flag = format!("--{}", error.key.as_str().trim_start_matches("plant.").to_lowercase());
+            Err(parse::flag_error(&flag, error))
         }
+        None => Ok(()),
     }
-    Ok(())
 }

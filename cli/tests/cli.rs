@@ -153,11 +153,11 @@ fn bad_input_exits_2_with_one_line() {
         (coeff(&["-p", "x", "-o", "1"]), "'x'"),
         (["coefficients", "--stencil", "sideways", "-p", "1", "-o", "1"].map(String::from).to_vec(), "sideways"),
         // orders
-        (coeff(&["-p", "13", "-o", "1"]), "-p 13 exceeds the supported embedding order 12"),
-        (coeff(&["-p", "3", "-o", "0"]), "at least 1"),
-        (coeff(&["-p", "3", "-o", "9"]), "-o 9 exceeds"),
-        (prec("0.1", "0.05", "13"), "S⁻¹ grow like (2p)!/(2s²)^p"),
-        (fm_p("[[-1]]", "[[1]]", "[[1]]", None, "13"), "-p 13 exceeds"),
+        (coeff(&["-p", "13", "-o", "1"]), "-p: embedding order 13 exceeds the supported maximum 12"),
+        (coeff(&["-p", "3", "-o", "0"]), "-o: accuracy order 0 is below 1"),
+        (coeff(&["-p", "3", "-o", "9"]), "-o: accuracy order 9 exceeds"),
+        (prec("0.1", "0.05", "13"), "S(s²) grow like (2p−1)!!/(2s²)^p"),
+        (fm_p("[[-1]]", "[[1]]", "[[1]]", None, "13"), "-p: embedding order 13 exceeds"),
         // numbers
         (prec("abc", "0.05", "1"), "--smoothness: `abc` is not a number"),
         (prec("0", "0.05", "1"), "must be positive"),
@@ -167,19 +167,19 @@ fn bad_input_exits_2_with_one_line() {
         (prec("0.1", "0.05,x", "1"), "`x` is not a number"),
         (prec("1/0", "0.05", "1"), "division by zero"),
         // matrices
-        (fm("[[-1, 2], [3]]", "[[1]]", "[[1]]", None), "--a: ragged rows"),
-        (fm("[]", "[[1]]", "[[1]]", None), "--a: the matrix `[]` is empty"),
+        (fm("[[-1, 2], [3]]", "[[1]]", "[[1]]", None), "--a: row 2 has 1 entry but row 1 has 2"),
+        (fm("[]", "[[1]]", "[[1]]", None), "--a: the matrix has no rows"),
         (fm("[[-1]]", "[[one]]", "[[1]]", None), "--b: row 1, entry 1: `one` is not a number"),
         (fm("[[-1]]", "[[1]]", "[1]", None), "--c: expected a row"),
         (fm("[[-1]]", "[[1]]", "[[1]", None), "--c:"),
         // shapes and singularity
-        (fm("[[-1, 0]]", "[[1]]", "[[1]]", None), "--a: A is 1×2 but must be square"),
-        (fm("[[-1]]", "[[1], [1]]", "[[1]]", None), "--b: B is 2×1"),
-        (fm("[[-1]]", "[[1]]", "[[1, 1]]", None), "--c: C is 1×2"),
-        (fm("[[-1]]", "[[1]]", "[[1]]", Some("[[1, 1]]")), "--d: D is 1×2"),
+        (fm("[[-1, 0]]", "[[1]]", "[[1]]", None), "--a: A is 1 × 2, not square"),
+        (fm("[[-1]]", "[[1], [1]]", "[[1]]", None), "--b: B has 2 rows but A has 1 state"),
+        (fm("[[-1]]", "[[1]]", "[[1, 1]]", None), "--c: C has 2 columns but A has 1 state"),
+        (fm("[[-1]]", "[[1]]", "[[1]]", Some("[[1, 1]]")), "--d: D is 1 × 2"),
         (
             fm("[[1, 2], [2, 4]]", "[[1], [0]]", "[[1, 0]]", None),
-            "A is singular: the forward model is a steady-state relation",
+            "--a: A is singular: the generalised forward model",
         ),
     ];
     for (args, needle) in cases {

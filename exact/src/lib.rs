@@ -13,6 +13,7 @@
 //! | [`forward`] | generalised forward model G̃ (eq. 5.6–5.7) |
 //! | [`agent_model`] | shift D, Ã, C̃, prior ξ, the factors of eq. 5.4–5.5 and their folded products, free energy (eq. 5.3) |
 //! | [`orders`] | the matrices of every warm-up order `0..=p` of the on-line agent |
+//! | [`spec`] | the description of an agent and its plant, its one checker, the matrix reader |
 
 #![warn(missing_docs)]
 
@@ -26,6 +27,7 @@ pub mod covariance;
 pub mod estimator;
 pub mod forward;
 pub mod orders;
+pub mod spec;
 pub mod stencil;
 
 pub use matrix::{Matrix, SingularMatrix};

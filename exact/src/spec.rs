@@ -1,0 +1,882 @@
+//! One description of an agent and its plant, [`AgentSpec`], and the one
+//! checker of it.
+//!
+//! The macro, the configuration reader, the command-line flags, the
+//! run-time agent and the plant all check their input here, so the same
+//! mistake gets the same sentence everywhere. A [`SpecError`] names the key
+//! it concerns by its path in the macro input and in configuration files
+//! (`process_noise.smoothness`, `plant.B`); each front end maps that path to
+//! a place of its own (a span, a file and line, a flag).
+//!
+//! The checks are split by the parts of the specification they need
+//! ([`check_plant_shapes`], [`check_order`], [`check_embedding`],
+//! [`check_noise`], …), so that a reader that could only make sense of some
+//! keys still checks those; [`AgentSpec::check`] runs them all.
+
+use alloc::format;
+use alloc::string::{String, ToString};
+use alloc::vec::Vec;
+use core::fmt;
+
+use num_traits::{Signed, Zero};
+
+use crate::agent_model::{AgentModel, ObservationPrecision};
+use crate::stencil::{Embedding, Stencil};
+use crate::{format_rational, parse_rational, to_f64, Matrix, Rational};
+
+/// Largest supported embedding order. Beyond it the entries of S(s²) grow
+/// like (2p−1)!!/(2s²)^p (`covariance::autocorrelation_derivative`) and the
+/// finite-difference gains like 2^p/h^p, so an f64 agent has no accuracy
+/// left; the exact algebra also grows like p³.
+pub const MAX_ORDER: usize = 12;
+/// Largest accuracy order: windows beyond p + 8 samples only add lag and
+/// round-off (thesis §4.2.1).
+pub const MAX_ACCURACY: usize = 8;
+/// Largest stride between stencil samples.
+pub const MAX_STRIDE: usize = 64;
+/// Largest least-squares window: every generalised output reads every
+/// window sample.
+pub const MAX_WINDOW: usize = 512;
+
+/// Why the embedding order is capped, for messages about it.
+pub const ORDER_CAP_REASON: &str = "beyond it the entries of S(s²) grow like (2p−1)!!/(2s²)^p and finite-difference \
+                                    gains like 2^p/h^p, leaving an f64 agent no accuracy";
+
+/// The two forms of the full-order perception update (`update_form`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum UpdateForm {
+    /// Multiply by the sparse factors (D̃−Ã), Π_w, (D̃−Ã)ᵀ, C̃ᵀ in turn.
+    Factored,
+    /// One product with the run-time matrix `I + hD̃ − hα_μK`.
+    Transition,
+}
+
+impl UpdateForm {
+    /// The name used in the macro input and in `UPDATE_FORM`.
+    pub fn name(self) -> &'static str {
+        match self {
+            UpdateForm::Factored => "factored",
+            UpdateForm::Transition => "transition",
+        }
+    }
+
+    /// The form called `name`, or the error for key `update_form`.
+    pub fn from_name(name: &str) -> Result<Self, SpecError> {
+        match name {
+            "factored" => Ok(UpdateForm::Factored),
+            "transition" => Ok(UpdateForm::Transition),
+            _ => Err(SpecError::new(
+                "update_form",
+                format!("unknown update form `{name}`"),
+                "`factored` (the sparse factors in turn) or `transition` (one product with the run-time matrix \
+                 I + hD̃ − hα_μK); leave the key out to let the generator choose",
+            )),
+        }
+    }
+}
+
+/// An agent and its plant, exactly: everything the macro input and a
+/// configuration file describe about the agent.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct AgentSpec {
+    /// Plant A, B, C and optional D, embedding order p, process and
+    /// observation noise (σ per channel, smoothness) and the observation
+    /// precision the agent assumes.
+    pub agent: AgentModel,
+    /// How ỹ is estimated from the output samples: stencil, accuracy and
+    /// stride, or a least-squares fit.
+    pub embedding: Embedding,
+    /// Sample time h in seconds.
+    pub sample_time: Rational,
+    /// Default α_μ.
+    pub perception_rate: Rational,
+    /// Default α_u.
+    pub action_rate: Rational,
+    /// How the full-order step evaluates perception, if given.
+    pub update_form: Option<UpdateForm>,
+}
+
+impl AgentSpec {
+    /// Every problem of the specification, in key order; empty if it is
+    /// valid.
+    pub fn check(&self) -> Vec<SpecError> {
+        let mut parts = SpecParts::of_agent(&self.agent, &self.embedding, &self.sample_time);
+        parts.perception_rate = Some(&self.perception_rate);
+        parts.action_rate = Some(&self.action_rate);
+        check_parts(&parts)
+    }
+}
+
+/// Every problem of the agent's model, embedding and sample time: all of
+/// [`AgentSpec::check`] but the learning rates, which the run-time agent
+/// holds as floats.
+pub fn check_agent(agent: &AgentModel, embedding: &Embedding, sample_time: &Rational) -> Vec<SpecError> {
+    check_parts(&SpecParts::of_agent(agent, embedding, sample_time))
+}
+
+/// The parts of an [`AgentSpec`] a reader could make sense of: `None` for
+/// a part that is missing, or whose problem the reader has reported
+/// already. [`check_parts`] checks every rule whose parts are all there.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SpecParts<'a> {
+    /// Plant A.
+    pub a: Option<&'a Matrix>,
+    /// Plant B.
+    pub b: Option<&'a Matrix>,
+    /// Plant C.
+    pub c: Option<&'a Matrix>,
+    /// Plant D, if given.
+    pub d: Option<&'a Matrix>,
+    /// Embedding order p.
+    pub order: Option<usize>,
+    /// The embedding (its least-squares degree depends on p).
+    pub embedding: Option<&'a Embedding>,
+    /// Sample time h.
+    pub sample_time: Option<&'a Rational>,
+    /// σ per state of the process noise.
+    pub process_sigma: Option<&'a [Rational]>,
+    /// Smoothness of the process noise.
+    pub process_smoothness: Option<&'a Rational>,
+    /// σ per output of the observation noise.
+    pub observation_sigma: Option<&'a [Rational]>,
+    /// Smoothness of the observation noise.
+    pub observation_smoothness: Option<&'a Rational>,
+    /// α_μ.
+    pub perception_rate: Option<&'a Rational>,
+    /// α_u.
+    pub action_rate: Option<&'a Rational>,
+}
+
+impl<'a> SpecParts<'a> {
+    /// Everything but the learning rates.
+    pub fn of_agent(agent: &'a AgentModel, embedding: &'a Embedding, sample_time: &'a Rational) -> Self {
+        SpecParts {
+            a: Some(&agent.a),
+            b: Some(&agent.b),
+            c: Some(&agent.c),
+            d: agent.d.as_ref(),
+            order: Some(agent.order),
+            embedding: Some(embedding),
+            sample_time: Some(sample_time),
+            process_sigma: Some(&agent.process.sigma),
+            process_smoothness: Some(&agent.process.smoothness),
+            observation_sigma: Some(&agent.observation.sigma),
+            observation_smoothness: Some(&agent.observation.smoothness),
+            perception_rate: None,
+            action_rate: None,
+        }
+    }
+}
+
+/// The one checker: every rule of a specification whose parts are given,
+/// in key order.
+pub fn check_parts(parts: &SpecParts) -> Vec<SpecError> {
+    let shape = |m: &Matrix| (m.rows(), m.cols());
+    let mut errors = Vec::new();
+    if let (Some(a), Some(b), Some(c)) = (parts.a, parts.b, parts.c) {
+        errors.extend(check_plant_shapes(shape(a), shape(b), shape(c), parts.d.map(shape)));
+    } else if let Some(a) = parts.a.filter(|a| a.rows() != a.cols()) {
+        // Without B or C only A's own shape can be checked.
+        errors.extend(check_plant_shapes(shape(a), (a.rows(), 0), (0, a.rows()), None));
+    }
+    if let Some(a) = parts.a.filter(|a| a.rows() == a.cols()) {
+        errors.extend(check_invertible(a).err());
+    }
+    if let Some(p) = parts.order {
+        errors.extend(check_order(p).err());
+        if let Some(embedding) = parts.embedding {
+            errors.extend(check_embedding(embedding, p));
+        }
+    }
+    if let Some(h) = parts.sample_time {
+        errors.extend(check_sample_time(h).err());
+    }
+    let noises = [
+        ("process_noise", parts.process_sigma, parts.process_smoothness, parts.a.map(Matrix::rows)),
+        ("observation_noise", parts.observation_sigma, parts.observation_smoothness, parts.c.map(Matrix::rows)),
+    ];
+    for (table, sigma, smoothness, channels) in noises {
+        if let Some(sigma) = sigma {
+            errors.extend(check_sigma(table, sigma, channels).err());
+        }
+        if let Some(s) = smoothness {
+            errors.extend(check_smoothness(&format!("{table}.smoothness"), s).err());
+        }
+    }
+    for (which, rate) in [("perception", parts.perception_rate), ("action", parts.action_rate)] {
+        if let Some(rate) = rate {
+            errors.extend(check_rate(which, rate).err());
+        }
+    }
+    errors
+}
+
+/// The dotted path of a key, as written in the macro input and in
+/// configuration files: `embedding_order`, `plant.A`, `process_noise.sigma`.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct KeyPath(String);
+
+impl KeyPath {
+    /// The path as text.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl From<&str> for KeyPath {
+    fn from(path: &str) -> Self {
+        KeyPath(path.to_string())
+    }
+}
+
+impl From<String> for KeyPath {
+    fn from(path: String) -> Self {
+        KeyPath(path)
+    }
+}
+
+impl fmt::Display for KeyPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+/// One problem of a specification: the key, what is wrong and what would
+/// be right. Its `Display` is the one sentence every front end shows after
+/// its own location prefix.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SpecError {
+    /// The key the problem concerns.
+    pub key: KeyPath,
+    /// What is wrong, e.g. "the smoothness s must be positive, got 0".
+    pub problem: String,
+    /// What would be right, e.g. "a kernel width in seconds > 0".
+    pub expected: String,
+}
+
+impl SpecError {
+    /// An error about `key`.
+    pub fn new(key: impl Into<KeyPath>, problem: impl Into<String>, expected: impl Into<String>) -> Self {
+        SpecError { key: key.into(), problem: problem.into(), expected: expected.into() }
+    }
+
+    /// The same error about another key, for front ends whose key for a
+    /// value differs (a configuration file's `agent_smoothness`).
+    pub fn at(self, key: impl Into<KeyPath>) -> Self {
+        SpecError { key: key.into(), ..self }
+    }
+}
+
+impl fmt::Display for SpecError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}; expected {}", self.problem, self.expected)
+    }
+}
+
+impl std::error::Error for SpecError {}
+
+/// Rows and columns of a matrix.
+pub type Shape = (usize, usize);
+
+/// The shapes of A (n × n), B (n × l), C (q × n) and D (q × l). When A is
+/// not square, B and C are not compared with it.
+pub fn check_plant_shapes(a: Shape, b: Shape, c: Shape, d: Option<Shape>) -> Vec<SpecError> {
+    let mut errors = Vec::new();
+    let states = |n: usize| format!("{n} {}", if n == 1 { "state" } else { "states" });
+    if a.0 != a.1 {
+        errors.push(SpecError::new(
+            "plant.A",
+            format!("A is {} × {}, not square", a.0, a.1),
+            "n × n, one row and one column per state",
+        ));
+    } else {
+        let n = a.0;
+        if b.0 != n {
+            errors.push(SpecError::new(
+                "plant.B",
+                format!("B has {} but A has {}", count(b.0, "row", "rows"), states(n)),
+                format!("{}, one per state", count(n, "row", "rows")),
+            ));
+        }
+        if c.1 != n {
+            errors.push(SpecError::new(
+                "plant.C",
+                format!("C has {} but A has {}", count(c.1, "column", "columns"), states(n)),
+                format!("{}, one per state", count(n, "column", "columns")),
+            ));
+        }
+    }
+    if let Some(d) = d {
+        let (q, l) = (c.0, b.1);
+        if d != (q, l) {
+            errors.push(SpecError::new(
+                "plant.D",
+                format!("D is {} × {}", d.0, d.1),
+                format!("q × l = {q} × {l}, one row per output of C and one column per input of B"),
+            ));
+        }
+    }
+    errors
+}
+
+/// A must be invertible: the generalised forward model needs A⁻¹.
+pub fn check_invertible(a: &Matrix) -> Result<(), SpecError> {
+    match a.inverse() {
+        Ok(_) => Ok(()),
+        Err(_) => Err(SpecError::new(
+            "plant.A",
+            "A is singular: the generalised forward model (eq. 5.7) is a steady-state relation and needs A⁻¹",
+            "an invertible A",
+        )),
+    }
+}
+
+/// The embedding order p, at most [`MAX_ORDER`].
+pub fn check_order(p: usize) -> Result<(), SpecError> {
+    if p > MAX_ORDER {
+        return Err(SpecError::new(
+            "embedding_order",
+            format!("embedding order {p} exceeds the supported maximum {MAX_ORDER}: {ORDER_CAP_REASON}"),
+            format!("an order from 0 to {MAX_ORDER}"),
+        ));
+    }
+    Ok(())
+}
+
+/// The embedding of an agent of order `p`: accuracy and stride of a
+/// stencil, or degree and window of a least-squares fit.
+pub fn check_embedding(embedding: &Embedding, p: usize) -> Vec<SpecError> {
+    let mut errors = Vec::new();
+    match *embedding {
+        Embedding::Stencil { accuracy, stride, .. } => {
+            errors.extend(check_accuracy(accuracy).err());
+            errors.extend(check_stride(stride).err());
+        }
+        Embedding::LeastSquares { degree, window } => {
+            let degree_range = format!("a whole number from the embedding order {p} to {MAX_ORDER}");
+            if degree < p {
+                errors.push(SpecError::new(
+                    "degree",
+                    format!(
+                        "degree {degree} is below the embedding order {p}: the fitted polynomial must have a \
+                         derivative of every order"
+                    ),
+                    degree_range,
+                ));
+            } else if degree > MAX_ORDER {
+                errors.push(SpecError::new(
+                    "degree",
+                    format!("degree {degree} exceeds the supported maximum {MAX_ORDER}: {ORDER_CAP_REASON}"),
+                    degree_range,
+                ));
+            }
+            let window_range = format!("a whole number from {} to {MAX_WINDOW}", degree + 1);
+            if window <= degree {
+                errors.push(SpecError::new(
+                    "window",
+                    format!("a window of {window} samples does not hold more samples than the fit's degree {degree}"),
+                    window_range,
+                ));
+            } else if window > MAX_WINDOW {
+                errors.push(SpecError::new(
+                    "window",
+                    format!(
+                        "window {window} exceeds the supported maximum {MAX_WINDOW}: each output order reads every \
+                         window sample"
+                    ),
+                    window_range,
+                ));
+            }
+        }
+    }
+    errors
+}
+
+/// The accuracy order o of a stencil, from 1 to [`MAX_ACCURACY`].
+pub fn check_accuracy(o: usize) -> Result<(), SpecError> {
+    let range = format!("a whole number from 1 to {MAX_ACCURACY}");
+    if o == 0 {
+        return Err(SpecError::new(
+            "accuracy",
+            "accuracy order 0 is below 1: the error of the finite differences is O(h^o)",
+            range,
+        ));
+    }
+    if o > MAX_ACCURACY {
+        return Err(SpecError::new(
+            "accuracy",
+            format!(
+                "accuracy order {o} exceeds the supported maximum {MAX_ACCURACY}: longer windows only add lag and \
+                 round-off"
+            ),
+            range,
+        ));
+    }
+    Ok(())
+}
+
+/// The stride between stencil samples, from 1 to [`MAX_STRIDE`].
+pub fn check_stride(stride: usize) -> Result<(), SpecError> {
+    let range = format!("a whole number from 1 to {MAX_STRIDE}");
+    if stride == 0 {
+        return Err(SpecError::new("stride", "stride 0 is below 1: samples are whole periods apart", range));
+    }
+    if stride > MAX_STRIDE {
+        return Err(SpecError::new(
+            "stride",
+            format!(
+                "stride {stride} exceeds the supported maximum {MAX_STRIDE}: the window holds every sample in \
+                 between, (p + o − 1)·stride + 1 in all"
+            ),
+            range,
+        ));
+    }
+    Ok(())
+}
+
+/// The sample time h: positive and a 64-bit float.
+pub fn check_sample_time(h: &Rational) -> Result<(), SpecError> {
+    check_positive("sample_time", "the sample time", h, "a period in seconds > 0")?;
+    check_f64("sample_time", h)
+}
+
+/// The standard deviations of the noise under key `table`: each positive,
+/// one per channel.
+pub fn check_sigma(table: &str, sigma: &[Rational], channels: Option<usize>) -> Result<(), SpecError> {
+    let key = format!("{table}.sigma");
+    if let Some(expected) = channels {
+        if sigma.len() != expected {
+            let channel = if table == "process_noise" { "state" } else { "output" };
+            let of = if table == "process_noise" { "A" } else { "C" };
+            return Err(SpecError::new(
+                key,
+                format!("{} for {} of {of}", count(sigma.len(), "σ", "σs"), count(expected, channel, &format!("{channel}s"))),
+                format!("one σ per {channel}"),
+            ));
+        }
+    }
+    for value in sigma {
+        positive_sigma(&key, value)?;
+        check_f64(&key, value)?;
+    }
+    Ok(())
+}
+
+/// One standard deviation σ under `key` is positive.
+pub fn positive_sigma(key: &str, sigma: &Rational) -> Result<(), SpecError> {
+    check_positive(key, "σ (a standard deviation)", sigma, "a value > 0 per channel")
+}
+
+/// A noise's smoothness (kernel width) under `key`: positive and a 64-bit
+/// float.
+pub fn check_smoothness(key: &str, smoothness: &Rational) -> Result<(), SpecError> {
+    positive_smoothness(key, smoothness)?;
+    check_f64(key, smoothness)
+}
+
+/// A noise's smoothness (kernel width) under `key` is positive.
+pub fn positive_smoothness(key: &str, smoothness: &Rational) -> Result<(), SpecError> {
+    check_positive(key, "the smoothness s", smoothness, "a kernel width in seconds > 0")
+}
+
+/// The learning rate `which` (`perception` or `action`): not negative and
+/// a 64-bit float.
+pub fn check_rate(which: &str, rate: &Rational) -> Result<(), SpecError> {
+    let key = format!("learning_rate.{which}");
+    if rate.is_negative() {
+        return Err(SpecError::new(
+            key,
+            format!("the {which} learning rate must not be negative, got {}", format_rational(rate)),
+            "a value ≥ 0",
+        ));
+    }
+    check_f64(&key, rate)
+}
+
+/// `value` > 0; `what` names it in the sentence.
+pub fn check_positive(key: &str, what: &str, value: &Rational, expected: &str) -> Result<(), SpecError> {
+    if !value.is_positive() {
+        return Err(SpecError::new(key, format!("{what} must be positive, got {}", format_rational(value)), expected));
+    }
+    Ok(())
+}
+
+/// `value` rounds to a finite 64-bit float, and not to 0 unless it is 0.
+pub fn check_f64(key: &str, value: &Rational) -> Result<(), SpecError> {
+    let rounded = to_f64(value);
+    if !rounded.is_finite() {
+        return Err(SpecError::new(
+            key,
+            format!("{} is too large for a 64-bit float", format_rational(value)),
+            "a magnitude below about 1.8e308",
+        ));
+    }
+    if rounded == 0.0 && !value.is_zero() {
+        return Err(SpecError::new(
+            key,
+            format!("{} is too small for a 64-bit float (it rounds to 0)", format_rational(value)),
+            "a magnitude above about 4.9e-324; rescale the model",
+        ));
+    }
+    Ok(())
+}
+
+/// What the `stencil` key names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StencilName {
+    /// Finite differences with this stencil.
+    Differences(Stencil),
+    /// A least-squares fit (`least_squares`).
+    LeastSquares,
+}
+
+/// The stencil names, as written.
+pub const STENCIL_NAMES: [&str; 4] = ["backward", "central", "forward", "least_squares"];
+
+/// The value of the `stencil` key.
+pub fn stencil_from_name(name: &str) -> Result<StencilName, SpecError> {
+    match name {
+        "backward" => Ok(StencilName::Differences(Stencil::Backward)),
+        "central" => Ok(StencilName::Differences(Stencil::Central)),
+        "forward" => Ok(StencilName::Differences(Stencil::Forward)),
+        "least_squares" => Ok(StencilName::LeastSquares),
+        _ => {
+            let hint = closest(name, STENCIL_NAMES).map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
+            Err(SpecError::new(
+                "stencil",
+                format!("unknown stencil `{name}`"),
+                format!("`backward`, `central`, `forward` or `least_squares`{hint}"),
+            ))
+        }
+    }
+}
+
+/// The temporal precision the agent gives ỹ, named in the key `key`
+/// (`observation_noise.precision` in the macro input).
+pub fn precision_from_name(key: &str, name: &str) -> Result<ObservationPrecision, SpecError> {
+    ObservationPrecision::from_name(name).ok_or_else(|| {
+        SpecError::new(
+            key,
+            format!("unknown observation precision `{name}`"),
+            "`ideal` (S(s²)⁻¹, the precision of the true derivatives) or `estimator` (the precision of what the \
+             finite differences deliver from the noise)",
+        )
+    })
+}
+
+/// Why rows of these lengths are not a matrix.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum MatrixError {
+    /// No rows at all.
+    Empty,
+    /// An entry where a row was expected (`[1, 2]` for `[[1, 2]]`); rows
+    /// count from 1.
+    NotARow {
+        /// The entry's position.
+        row: usize,
+    },
+    /// A row without entries.
+    EmptyRow {
+        /// The row, from 1.
+        row: usize,
+    },
+    /// A row whose length differs from the first row's.
+    Ragged {
+        /// The row, from 1.
+        row: usize,
+        /// Its length.
+        found: usize,
+        /// The first row's length.
+        first: usize,
+    },
+}
+
+impl MatrixError {
+    /// The row the error is about, from 1, if it is about one.
+    pub fn row(&self) -> Option<usize> {
+        match *self {
+            MatrixError::Empty => None,
+            MatrixError::NotARow { row } | MatrixError::EmptyRow { row } | MatrixError::Ragged { row, .. } => {
+                Some(row)
+            }
+        }
+    }
+}
+
+impl fmt::Display for MatrixError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            MatrixError::Empty => f.write_str("the matrix has no rows; expected a list of rows, e.g. [[-1, 0], [0, -2]]"),
+            MatrixError::NotARow { row } => {
+                write!(f, "entry {row} is a number, not a row; expected a list of rows, e.g. [[-1, 0], [0, -2]]")
+            }
+            MatrixError::EmptyRow { row } => write!(f, "row {row} is empty; expected at least one entry per row"),
+            MatrixError::Ragged { row, found, first } => write!(
+                f,
+                "row {row} has {} but row 1 has {first}; expected rows of equal length",
+                count(found, "entry", "entries")
+            ),
+        }
+    }
+}
+
+impl std::error::Error for MatrixError {}
+
+/// Checks that rows of these lengths make a matrix: at least one row, none
+/// empty, all as long as the first. Every reader of matrices calls this.
+pub fn check_rows(lengths: impl IntoIterator<Item = usize>) -> Result<(), MatrixError> {
+    let mut first = None;
+    for (index, length) in lengths.into_iter().enumerate() {
+        let row = index + 1;
+        if length == 0 {
+            return Err(MatrixError::EmptyRow { row });
+        }
+        match first {
+            None => first = Some(length),
+            Some(first) if first != length => return Err(MatrixError::Ragged { row, found: length, first }),
+            Some(_) => {}
+        }
+    }
+    first.map(|_| ()).ok_or(MatrixError::Empty)
+}
+
+/// Why a matrix written as text cannot be read.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct MatrixTextError {
+    /// 1-based character column where the problem is.
+    pub column: usize,
+    /// What is wrong and what was expected.
+    pub message: String,
+}
+
+impl fmt::Display for MatrixTextError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{} (column {})", self.message, self.column)
+    }
+}
+
+impl std::error::Error for MatrixTextError {}
+
+/// A matrix written as rows of exact numbers, `[[-1, 0.5], [1/3, 2]]`.
+/// Whitespace may appear anywhere between tokens; a trailing comma after the
+/// last entry of a row or the last row is allowed. The rows are checked by
+/// [`check_rows`].
+pub fn parse_matrix(text: &str) -> Result<Matrix, MatrixTextError> {
+    MatrixParser { text, pos: 0 }.parse()
+}
+
+/// A cursor over a matrix's text; `pos` is a byte offset into `text`.
+struct MatrixParser<'a> {
+    text: &'a str,
+    pos: usize,
+}
+
+impl MatrixParser<'_> {
+    fn parse(mut self) -> Result<Matrix, MatrixTextError> {
+        let start = self.column();
+        self.expect('[', "a matrix starts with `[[`, e.g. [[1, 0], [0, 1]]")?;
+        let mut rows: Vec<Vec<Rational>> = Vec::new();
+        let mut row_columns = Vec::new();
+        loop {
+            match self.peek() {
+                Some(']') => {
+                    self.bump();
+                    break;
+                }
+                Some('[') => {
+                    row_columns.push(self.column());
+                    rows.push(self.row(rows.len() + 1)?);
+                }
+                _ => return Err(self.error("expected a row `[...]` or the closing `]`")),
+            }
+            match self.peek() {
+                Some(',') => self.bump(),
+                Some(']') => {}
+                _ => return Err(self.error("expected `,` or `]` after a row")),
+            }
+        }
+        if self.peek().is_some() {
+            return Err(self.error("unexpected text after the matrix"));
+        }
+        check_rows(rows.iter().map(Vec::len)).map_err(|e| MatrixTextError {
+            column: e.row().map_or(start, |row| row_columns[row - 1]),
+            message: e.to_string(),
+        })?;
+        Ok(Matrix::from_rows(rows))
+    }
+
+    /// One row; the cursor is at its `[`.
+    fn row(&mut self, number: usize) -> Result<Vec<Rational>, MatrixTextError> {
+        self.bump();
+        let mut entries = Vec::new();
+        loop {
+            if self.peek() == Some(']') {
+                self.bump();
+                break;
+            }
+            let start = self.pos;
+            let end = self.text[start..].find([',', ']', '[']).map_or(self.text.len(), |at| start + at);
+            let entry = self.text[start..end].trim();
+            if entry.is_empty() {
+                return Err(self.error("expected a number"));
+            }
+            let value = parse_rational(entry).map_err(|e| MatrixTextError {
+                column: self.column(),
+                message: format!("row {number}, entry {}: {e}", entries.len() + 1),
+            })?;
+            entries.push(value);
+            self.pos = end;
+            match self.peek() {
+                Some(',') => self.bump(),
+                Some(']') => {}
+                _ => {
+                    return Err(self.error("expected `,` or `]` after an entry (matrices have two levels of brackets)"))
+                }
+            }
+        }
+        Ok(entries)
+    }
+
+    /// The next character that is not whitespace, leaving the cursor on it.
+    fn peek(&mut self) -> Option<char> {
+        let rest = &self.text[self.pos..];
+        let trimmed = rest.trim_start();
+        self.pos += rest.len() - trimmed.len();
+        trimmed.chars().next()
+    }
+
+    /// Steps over the character at the cursor.
+    fn bump(&mut self) {
+        if let Some(c) = self.text[self.pos..].chars().next() {
+            self.pos += c.len_utf8();
+        }
+    }
+
+    fn expect(&mut self, c: char, hint: &str) -> Result<(), MatrixTextError> {
+        if self.peek() == Some(c) {
+            self.bump();
+            Ok(())
+        } else {
+            Err(self.error(hint))
+        }
+    }
+
+    /// The 1-based character column of the cursor.
+    fn column(&self) -> usize {
+        self.text[..self.pos].chars().count() + 1
+    }
+
+    /// An error quoting the text from the cursor on (or saying the text
+    /// ended).
+    fn error(&self, what: &str) -> MatrixTextError {
+        let rest = &self.text[self.pos..];
+        let message = if rest.is_empty() {
+            format!("{what}, but the text ends there")
+        } else {
+            let shown: String = rest.chars().take(24).collect();
+            let more = if rest.chars().count() > 24 { "…" } else { "" };
+            format!("{what}, found `{shown}{more}`")
+        };
+        MatrixTextError { column: self.column(), message }
+    }
+}
+
+/// `n` and the noun in the right number ("1 row", "2 rows").
+fn count(n: usize, one: &str, many: &str) -> String {
+    format!("{n} {}", if n == 1 { one } else { many })
+}
+
+/// The known word closest to `word` (case-insensitive edit distance), if it
+/// is close: at most a third of its length away. Used for suggestions on
+/// unknown keys and names.
+pub fn closest<'a>(word: &str, known: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let lower = word.to_lowercase();
+    let best = known.into_iter().map(|k| (edit_distance(&lower, &k.to_lowercase()), k)).min();
+    match best {
+        Some((distance, k)) if distance <= 1.max(k.len() / 3) => Some(k),
+        _ => None,
+    }
+}
+
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut previous: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut current = alloc::vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            let substitute = previous[j] + usize::from(ca != *cb);
+            current.push(substitute.min(previous[j + 1] + 1).min(current[j] + 1));
+        }
+        previous = current;
+    }
+    previous[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn q(text: &str) -> Rational {
+        parse_rational(text).unwrap()
+    }
+
+    #[test]
+    fn suggestions_are_close_words_only() {
+        assert_eq!(closest("bakward", STENCIL_NAMES), Some("backward"));
+        assert_eq!(closest("zzz", STENCIL_NAMES), None);
+        assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
+
+    #[test]
+    fn shapes_name_the_matrix() {
+        assert!(check_plant_shapes((1, 1), (1, 1), (1, 1), None).is_empty());
+        let errors = check_plant_shapes((2, 2), (1, 1), (1, 3), Some((2, 2)));
+        let keys: Vec<&str> = errors.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["plant.B", "plant.C", "plant.D"]);
+        assert_eq!(errors[0].to_string(), "B has 1 row but A has 2 states; expected 2 rows, one per state");
+    }
+
+    #[test]
+    fn ranges_and_signs() {
+        assert!(check_order(MAX_ORDER).is_ok());
+        assert!(check_order(MAX_ORDER + 1).unwrap_err().to_string().contains("(2p−1)!!/(2s²)^p"));
+        assert_eq!(check_accuracy(0).unwrap_err().key.as_str(), "accuracy");
+        assert!(check_sample_time(&q("0")).is_err());
+        assert!(check_rate("action", &q("0")).is_ok());
+        assert!(check_rate("action", &q("-1/10")).is_err());
+        let (sigma, smoothness) = ([q("0.05")], q("0"));
+        let parts = SpecParts {
+            process_sigma: Some(&sigma),
+            process_smoothness: Some(&smoothness),
+            a: Some(&Matrix::identity(2)),
+            ..SpecParts::default()
+        };
+        let errors = check_parts(&parts);
+        let keys: Vec<&str> = errors.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["process_noise.sigma", "process_noise.smoothness"]);
+        let ls = Embedding::LeastSquares { degree: 3, window: 3 };
+        assert_eq!(check_embedding(&ls, 4).len(), 2);
+    }
+
+    #[test]
+    fn matrices_from_text() {
+        assert_eq!(parse_matrix("[[1e-3]]").unwrap(), Matrix::from_rows(alloc::vec![alloc::vec![q("1/1000")]]));
+        let cases = [
+            ("[]", "no rows"),
+            ("[[]]", "row 1 is empty"),
+            ("[[1, 2], [3]]", "row 2 has 1 entry but row 1 has 2"),
+            ("[[1, x]]", "`x` is not a number"),
+            ("[[1,,2]]", "expected a number"),
+            ("[[1]] junk", "found `junk`"),
+            ("[[1], [2]", "ends there"),
+            ("1", "starts with `[[`"),
+            ("[[[1]]]", "expected a number"),
+            ("[[1 2]]", "`1 2` is not a number"),
+        ];
+        for (text, needle) in cases {
+            let e = parse_matrix(text).unwrap_err().to_string();
+            assert!(e.contains(needle), "{text}: {e}");
+        }
+        assert_eq!(parse_matrix("[[1, 2], [3]]").unwrap_err().column, 10);
+    }
+}
