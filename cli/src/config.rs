@@ -47,9 +47,9 @@
 use std::path::{Path, PathBuf};
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
+use activeinf_exact::spec::{self, AgentSpec, SpecError, StencilName};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
-use activeinf_runtime::agent::LearningRates;
 use activeinf_sim::noise::{gaussian_kernel, KERNEL_CUTOFF};
 use activeinf_sim::plant::LtiPlant;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
@@ -59,8 +59,6 @@ use toml::de::{DeTable, DeValue};
 use toml::Spanned;
 
 use crate::error::{usage, Failure};
-use crate::parse::{MAX_ACCURACY, MAX_ORDER};
-use activeinf_codegen::validate::{MAX_STRIDE, MAX_WINDOW};
 
 /// Where a setting's value came from, for error messages.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -264,16 +262,16 @@ impl Config {
     /// written; an error names the key.
     pub fn check(&self) -> Result<Plan, Failure> {
         let (embedding, scenario) = self.check_embedding()?;
+        let agent_config = self.checked_agent(embedding)?;
         let p = self.embedding_order.value;
         let o = self.accuracy.value;
         let gp = self.scenario.value;
 
-        let (n, l, q) = self.check_shapes()?;
-        let h = self.positive("sample_time", &self.sample_time, "the sample time")?;
+        let (n, l, q) = self.check_lengths()?;
+        let h = to_f64(&self.sample_time.value);
         let duration = self.positive("duration", &self.duration, "the duration")?;
         let settling = self.non_negative("settling_time", &self.settling_time, "the settling time")?;
         let bound = self.positive("divergence_bound", &self.divergence_bound, "the divergence bound")?;
-        let (perception, action) = self.check_rates()?;
         if self.action_delivery.value != ActionDelivery::ZeroOrder && gp != 0 {
             self.error(
                 "action_delivery",
@@ -345,7 +343,6 @@ impl Config {
         )
         .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
 
-        let agent_config = self.exact_agent(embedding, LearningRates { perception, action });
         let agent = RuntimeAgent::new(&agent_config, &set_point)
             .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
 
@@ -374,14 +371,6 @@ impl Config {
         })
     }
 
-    /// The learning rates as floats, after checking that they are not
-    /// negative and fit a 64-bit float.
-    fn check_rates(&self) -> Result<(f64, f64), Failure> {
-        let perception = self.non_negative("learning_rate.perception", &self.perception_rate, "a learning rate")?;
-        let action = self.non_negative("learning_rate.action", &self.action_rate, "a learning rate")?;
-        Ok((perception, action))
-    }
-
     /// The exact agent this configuration describes, with the checks the
     /// agent itself needs (orders, embedding, scenario, shapes, sample time,
     /// learning rates, σ and smoothness) and none of the run's (duration,
@@ -393,12 +382,57 @@ impl Config {
     /// ones are [`Config::exact_rates`].
     pub fn agent_config(&self) -> Result<AgentConfig, Failure> {
         let (embedding, _) = self.check_embedding()?;
-        self.check_shapes()?;
-        self.positive("sample_time", &self.sample_time, "the sample time")?;
-        let (perception, action) = self.check_rates()?;
+        self.checked_agent(embedding)
+    }
+
+    /// The agent's specification with `embedding`, checked by the one
+    /// checker of [`activeinf_exact::spec`], and the noises' own settings.
+    fn checked_agent(&self, embedding: Embedding) -> Result<AgentConfig, Failure> {
+        let spec = self.agent_spec(embedding);
+        if let Some(error) = spec.check().first() {
+            return Err(self.spec_error(error));
+        }
         self.noise_parameters("process_noise", &self.process_noise)?;
         self.noise_parameters("observation_noise", &self.observation_noise)?;
-        Ok(self.exact_agent(embedding, LearningRates { perception, action }))
+        Ok(AgentConfig::from_spec(&spec))
+    }
+
+    /// An error of the checker, at the setting its key names.
+    fn spec_error(&self, error: &SpecError) -> Failure {
+        let (key, origin) = self.setting_of(error.key.as_str());
+        usage(format!("{}: {error}", self.place(&key, origin)))
+    }
+
+    /// The key as this file names it and where its value came from, for a
+    /// key path of the specification. The agent's smoothness is
+    /// `agent_smoothness` when that is given; a least-squares degree not
+    /// given is the embedding order.
+    fn setting_of(&self, path: &str) -> (String, &Origin) {
+        let noise = |table: &str| if table == "process_noise" { &self.process_noise } else { &self.observation_noise };
+        let origin = match path {
+            "plant.A" => &self.a.origin,
+            "plant.B" => &self.b.origin,
+            "plant.C" => &self.c.origin,
+            "plant.D" => self.d.as_ref().map_or(&self.a.origin, |d| &d.origin),
+            "embedding_order" => &self.embedding_order.origin,
+            "accuracy" => &self.accuracy.origin,
+            "stride" => &self.stride.origin,
+            "stencil" => &self.stencil.origin,
+            "window" => self.window.as_ref().map_or(&self.stencil.origin, |w| &w.origin),
+            "degree" => self.degree.as_ref().map_or(&self.embedding_order.origin, |d| &d.origin),
+            "sample_time" => &self.sample_time.origin,
+            "learning_rate.perception" => &self.perception_rate.origin,
+            "learning_rate.action" => &self.action_rate.origin,
+            _ => match path.split_once('.') {
+                Some((table, "sigma")) => &noise(table).sigma.origin,
+                Some((table, "smoothness")) => match &noise(table).agent_smoothness {
+                    Some(assumed) => return (format!("{table}.agent_smoothness"), &assumed.origin),
+                    None => &noise(table).smoothness.origin,
+                },
+                _ => &Origin::Default("its default"),
+            },
+        };
+        (path.to_string(), origin)
     }
 
     /// The learning rates α_μ and α_u exactly as given.
@@ -406,14 +440,14 @@ impl Config {
         (&self.perception_rate.value, &self.action_rate.value)
     }
 
-    /// The agent's exact description from checked settings.
-    fn exact_agent(&self, embedding: Embedding, rates: LearningRates) -> AgentConfig {
+    /// The agent's specification, not yet checked.
+    fn agent_spec(&self, embedding: Embedding) -> AgentSpec {
         let noise_model = |noise: &Noise| NoiseModel {
             sigma: noise.sigma.value.clone(),
             smoothness: noise.agent_smoothness.as_ref().unwrap_or(&noise.smoothness).value.clone(),
         };
-        AgentConfig {
-            model: AgentModel {
+        AgentSpec {
+            agent: AgentModel {
                 a: self.a.value.clone(),
                 b: self.b.value.clone(),
                 c: self.c.value.clone(),
@@ -433,34 +467,15 @@ impl Config {
             // kept for the record.
             embedding,
             sample_time: self.sample_time.value.clone(),
-            rates,
+            perception_rate: self.perception_rate.value.clone(),
+            action_rate: self.action_rate.value.clone(),
+            update_form: None,
         }
     }
 
-    /// Embedding order, accuracy, stencil, embedding and scenario, checked
-    /// together because each limits the others.
+    /// The stencil and embedding the scenario allows, and the scenario;
+    /// their ranges are the specification checker's.
     fn check_embedding(&self) -> Result<(Embedding, Scenario), Failure> {
-        let p = self.embedding_order.value;
-        if p > MAX_ORDER {
-            self.error(
-                "embedding_order",
-                &self.embedding_order.origin,
-                format_args!(
-                    "{p} exceeds the supported embedding order {MAX_ORDER} (entries of S⁻¹ grow like \
-                     (2p)!/(2s²)^p, and the macro's cap is the same)"
-                ),
-            )?;
-        }
-        let o = self.accuracy.value;
-        if o == 0 || o > MAX_ACCURACY {
-            self.error(
-                "accuracy",
-                &self.accuracy.origin,
-                format_args!(
-                    "{o}: the accuracy order must be 1 to {MAX_ACCURACY} (the error of a derivative is O(h^o))"
-                ),
-            )?;
-        }
         let gp = self.scenario.value;
         let stencil = self.stencil.value;
         if gp != 1 && stencil != Stencil::Backward {
@@ -487,11 +502,7 @@ impl Config {
     /// The output embedding: the stencil with its accuracy and stride, or
     /// a least-squares fit (`stencil = "least_squares"`, `window`, `degree`).
     fn embedding(&self, gp: u8) -> Result<Embedding, Failure> {
-        let p = self.embedding_order.value;
         let stride = self.stride.value;
-        if stride == 0 || stride > MAX_STRIDE {
-            self.error("stride", &self.stride.origin, format_args!("{stride}: the stride must be 1 to {MAX_STRIDE}"))?;
-        }
         if !self.least_squares {
             for (key, given) in [("window", &self.window), ("degree", &self.degree)] {
                 if let Some(setting) = given {
@@ -512,63 +523,14 @@ impl Config {
                 self.place("stencil", &self.stencil.origin)
             )));
         };
-        let degree = self.degree.as_ref().map_or(p, |d| d.value);
-        let degree_origin = self.degree.as_ref().map_or(&self.embedding_order.origin, |d| &d.origin);
-        if degree < p || degree > MAX_ORDER {
-            self.error(
-                "degree",
-                degree_origin,
-                format_args!("{degree}: the degree must be from the embedding order {p} to {MAX_ORDER}"),
-            )?;
-        }
-        if window.value <= degree || window.value > MAX_WINDOW {
-            self.error(
-                "window",
-                &window.origin,
-                format_args!(
-                    "{}: the window must hold more samples than the degree {degree}, at most {MAX_WINDOW}",
-                    window.value
-                ),
-            )?;
-        }
+        let degree = self.degree.as_ref().map_or(self.embedding_order.value, |d| d.value);
         Ok(Embedding::LeastSquares { degree, window: window.value })
     }
 
-    /// n, l and q from A, B and C, and every length that depends on them.
-    fn check_shapes(&self) -> Result<(usize, usize, usize), Failure> {
-        let (a, b, c) = (&self.a.value, &self.b.value, &self.c.value);
-        let n = a.rows();
-        if a.cols() != n {
-            self.error("plant.A", &self.a.origin, format_args!("A is {n}×{}, but it must be square (n×n)", a.cols()))?;
-        }
-        if b.rows() != n {
-            self.error(
-                "plant.B",
-                &self.b.origin,
-                format_args!("B has {}, expected {n} (one per state, as A has)", count(b.rows(), "row", "rows")),
-            )?;
-        }
-        if c.cols() != n {
-            self.error(
-                "plant.C",
-                &self.c.origin,
-                format_args!("C has {}, expected {n} (one per state, as A has)", count(c.cols(), "column", "columns")),
-            )?;
-        }
-        let (l, q) = (b.cols(), c.rows());
-        if let Some(d) = &self.d {
-            if d.value.rows() != q || d.value.cols() != l {
-                self.error(
-                    "plant.D",
-                    &d.origin,
-                    format_args!(
-                        "D is {}×{}, expected {q}×{l} (one row per output of C, one column per input of B)",
-                        d.value.rows(),
-                        d.value.cols()
-                    ),
-                )?;
-            }
-        }
+    /// n, l and q from A, B and C (checked by the specification), and the
+    /// lengths of the run's vectors that depend on them.
+    fn check_lengths(&self) -> Result<(usize, usize, usize), Failure> {
+        let (n, l, q) = (self.a.value.rows(), self.b.value.cols(), self.c.value.rows());
         let length = |key: &str, s: &Setting<Vec<Rational>>, expected: usize, per: &str| {
             if s.value.len() != expected {
                 return self.error(
@@ -589,8 +551,6 @@ impl Config {
         if let Some(s) = &self.initial_input {
             length("initial_input", s, l, "input, the columns of plant.B")?;
         }
-        length("process_noise.sigma", &self.process_noise.sigma, n, "state of plant.A")?;
-        length("observation_noise.sigma", &self.observation_noise.sigma, q, "output, the rows of plant.C")?;
         Ok((n, l, q))
     }
 
@@ -635,30 +595,13 @@ impl Config {
         Ok(values)
     }
 
-    /// σ per channel and the smoothness of the noise in `table`, checked
-    /// positive and finite: what the agent's precision needs of a noise.
+    /// σ per channel and the smoothness of the noise in `table`: what the
+    /// noise's generation needs, beyond the agent's specification (which
+    /// has checked σ, and the smoothness the agent assumes).
     fn noise_parameters(&self, table: &str, noise: &Noise) -> Result<(Vec<f64>, f64), Failure> {
-        let sigma_key = format!("{table}.sigma");
-        let mut sigma = Vec::new();
-        for value in &noise.sigma.value {
-            if !value.is_positive() {
-                return self.error(
-                    &sigma_key,
-                    &noise.sigma.origin,
-                    format_args!("σ must be positive, got {}", format_rational(value)),
-                );
-            }
-            let v = to_f64(value);
-            if !v.is_finite() || v == 0.0 {
-                return self.error(&sigma_key, &noise.sigma.origin, "σ is out of the range of a 64-bit float");
-            }
-            sigma.push(v);
-        }
         let smoothness_key = format!("{table}.smoothness");
-        let smoothness = self.positive(&smoothness_key, &noise.smoothness, "the smoothness (kernel width)")?;
-        if let Some(assumed) = &noise.agent_smoothness {
-            self.positive(&format!("{table}.agent_smoothness"), assumed, "the smoothness the agent assumes")?;
-        }
+        spec::check_smoothness(&smoothness_key, &noise.smoothness.value)
+            .or_else(|e| self.error(&smoothness_key, &noise.smoothness.origin, e))?;
         if let (Some(setting), false) = (&noise.agent_precision, table == "observation_noise") {
             return self.error(
                 &format!("{table}.agent_precision"),
@@ -666,7 +609,7 @@ impl Config {
                 "only the observation noise has an estimated precision; move the key to [observation_noise]",
             );
         }
-        Ok((sigma, smoothness))
+        Ok((noise.sigma.value.iter().map(to_f64).collect(), to_f64(&noise.smoothness.value)))
     }
 
     fn noise_plan(&self, table: &str, noise: &Noise, h: f64) -> Result<NoisePlan, Failure> {
@@ -843,7 +786,7 @@ fn suggest(table: &str, word: &str, known: &[&str]) -> Option<String> {
     }
 }
 
-pub(crate) use activeinf_codegen::validate::closest;
+pub(crate) use activeinf_exact::spec::closest;
 
 type Entry<'d, 'i> = (&'d Spanned<std::borrow::Cow<'i, str>>, &'d Spanned<DeValue<'i>>);
 
@@ -927,21 +870,15 @@ impl<'t> Reader<'t> {
                     let Some(text) = value.get_ref().as_str() else {
                         return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
                     };
-                    if text == "least_squares" {
-                        config.least_squares = true;
-                        config.stencil = Setting { value: Stencil::Backward, origin: at };
-                    } else {
-                        let stencil = text.parse::<Stencil>().or_else(|_| {
-                            self.fail(
-                                line,
-                                name,
-                                format_args!(
-                                    "\"{text}\": expected \"backward\", \"central\", \"forward\" or \"least_squares\""
-                                ),
-                            )
-                        })?;
-                        config.stencil = Setting { value: stencil, origin: at };
-                    }
+                    let stencil = match spec::stencil_from_name(text) {
+                        Ok(StencilName::LeastSquares) => {
+                            config.least_squares = true;
+                            Stencil::Backward
+                        }
+                        Ok(StencilName::Differences(stencil)) => stencil,
+                        Err(e) => return self.fail(line, name, e),
+                    };
+                    config.stencil = Setting { value: stencil, origin: at };
                 }
                 "stride" => config.stride = Setting { value: self.count(name, value)?, origin: at },
                 "window" => config.window = Some(Setting { value: self.count(name, value)?, origin: at }),
@@ -1053,15 +990,10 @@ impl<'t> Reader<'t> {
                     noise.agent_smoothness = Some(Setting { value: self.number(&path, value)?, origin: at })
                 }
                 "agent_precision" => {
-                    let name = value.get_ref().as_str();
-                    let Some(precision) = name.and_then(ObservationPrecision::from_name) else {
-                        return self.fail(
-                            line,
-                            &path,
-                            "expected \"ideal\" (S(s²)⁻¹, the precision of the true derivatives) or \"estimator\" \
-                             (the precision of what the finite differences deliver from the noise)",
-                        );
+                    let Some(name) = value.get_ref().as_str() else {
+                        return self.fail(line, &path, format_args!("expected a string, found {}", kind(value)));
                     };
+                    let precision = spec::precision_from_name(&path, name).or_else(|e| self.fail(line, &path, e))?;
                     noise.agent_precision = Some(Setting { value: precision, origin: at });
                 }
                 "seed" => {
@@ -1274,7 +1206,7 @@ mod tests {
         assert_eq!(c.agent_config().unwrap().model.observation_precision, ObservationPrecision::Estimator);
         assert_eq!(read("").unwrap().agent_config().unwrap().model.observation_precision, ObservationPrecision::Ideal);
         let e = read("[observation_noise]\nagent_precision = \"exact\"\n").unwrap_err();
-        assert!(e.contains("c.toml:2: key 'observation_noise.agent_precision': expected \"ideal\""), "{e}");
+        assert!(e.contains("c.toml:2: key 'observation_noise.agent_precision': unknown observation precision"), "{e}");
         let e = read("[process_noise]\nagent_precision = \"estimator\"\n").unwrap().agent_config().unwrap_err();
         let e = e.to_string();
         assert!(e.contains("c.toml:2: key 'process_noise.agent_precision': only the observation noise"), "{e}");
@@ -1288,7 +1220,7 @@ mod tests {
         assert_eq!(agent.model.order, 3);
         assert_eq!(c.exact_rates().0, &Rational::new(1.into(), 3.into()));
         let e = read("[process_noise]\nsigma = [0]\n").unwrap().agent_config().unwrap_err().to_string();
-        assert!(e.contains("c.toml:2: key 'process_noise.sigma': σ must be positive"), "{e}");
+        assert!(e.contains("c.toml:2: key 'process_noise.sigma': σ (a standard deviation) must be positive"), "{e}");
         let e = read("embedding_order = 13\n").unwrap().agent_config().unwrap_err().to_string();
         assert!(e.contains("key 'embedding_order'"), "{e}");
     }
@@ -1297,7 +1229,10 @@ mod tests {
     fn defaults_check_and_shapes_are_named() {
         let plan = Config::table_5_1().check().unwrap();
         assert_eq!(plan.settings.steps, 5001);
-        let c = read("[plant]\nA = [[-1, 0], [0, -1]]\nB = [[1], [1]]\nC = [[1, 0]]\n").unwrap();
+        let plant = "[plant]\nA = [[-1, 0], [0, -1]]\nB = [[1], [1]]\nC = [[1, 0]]\n";
+        let e = read(plant).unwrap().check().unwrap_err().to_string();
+        assert!(e.contains("key 'process_noise.sigma' (not set; table 5.1's [0.05]): 1 σ for 2 states of A"), "{e}");
+        let c = read(&format!("{plant}[process_noise]\nsigma = [0.05, 0.05]\n")).unwrap();
         let e = c.check().unwrap_err().to_string();
         assert!(e.contains("key 'set_point' (not set; table 5.1's [2]): has 1 value, expected 2"), "{e}");
     }

@@ -9,24 +9,18 @@ use activeinf_exact::{parse_rational, Matrix, Rational};
 
 use crate::error::{usage, Failure};
 
-/// The highest embedding order the tool accepts, the same as the macro's.
-pub const MAX_ORDER: usize = spec::MAX_ORDER;
-
-/// The highest accuracy order the tool accepts, the same as the macro's.
-pub const MAX_ACCURACY: usize = spec::MAX_ACCURACY;
-
 /// A specification error found in the value of `flag`.
 pub fn flag_error(flag: &str, error: &SpecError) -> Failure {
     usage(format!("{flag}: {error}"))
 }
 
-/// Checks an embedding order `-p` against [`MAX_ORDER`].
+/// Checks an embedding order `-p` against [`spec::MAX_ORDER`].
 pub fn check_order(p: usize) -> Result<usize, Failure> {
     spec::check_order(p).map_err(|e| flag_error("-p", &e))?;
     Ok(p)
 }
 
-/// Checks an accuracy order `-o`: at least 1, at most [`MAX_ACCURACY`].
+/// Checks an accuracy order `-o`: at least 1, at most [`spec::MAX_ACCURACY`].
 pub fn check_accuracy(o: usize) -> Result<usize, Failure> {
     spec::check_accuracy(o).map_err(|e| flag_error("-o", &e))?;
     Ok(o)

@@ -311,7 +311,7 @@ fn other_bad_values_are_refused() {
     for (text, needles) in [
         ("scenario = 4\n", &["key 'scenario'", "not a scenario"][..]),
         ("stencil = \"central\"\n", &["key 'stencil'", "scenario 1"]),
-        ("stencil = \"sideways\"\n", &["key 'stencil'", "\"backward\""]),
+        ("stencil = \"sideways\"\n", &["key 'stencil'", "unknown stencil `sideways`; expected `backward`"]),
         ("embedding_order = 13\n", &["key 'embedding_order'", "exceeds"]),
         ("accuracy = 0\n", &["key 'accuracy'"]),
         ("set_point = [2, 3]\n", &["key 'set_point'", "expected 1"]),

@@ -283,7 +283,9 @@ pub type Shape = (usize, usize);
 pub fn check_plant_shapes(a: Shape, b: Shape, c: Shape, d: Option<Shape>) -> Vec<SpecError> {
     let mut errors = Vec::new();
     let states = |n: usize| format!("{n} {}", if n == 1 { "state" } else { "states" });
-    if a.0 != a.1 {
+    if a.0 == 0 {
+        errors.push(SpecError::new("plant.A", "A has no rows", "n × n with at least one state"));
+    } else if a.0 != a.1 {
         errors.push(SpecError::new(
             "plant.A",
             format!("A is {} × {}, not square", a.0, a.1),

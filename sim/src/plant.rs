@@ -38,6 +38,8 @@
 use core::fmt;
 use std::vec::Vec;
 
+use activeinf_exact::spec::{check_plant_shapes, SpecError};
+
 /// A dense row-major matrix.
 #[derive(Debug, Clone, PartialEq)]
 struct Dense {
@@ -64,25 +66,6 @@ impl Dense {
             data.extend_from_slice(row);
         }
         Ok(Dense { rows: rows.len(), cols, data })
-    }
-
-    fn expect(
-        &self,
-        name: &'static str,
-        rows: Option<(usize, &'static str)>,
-        cols: Option<(usize, &'static str)>,
-    ) -> Result<(), PlantError> {
-        if let Some((expected, per)) = rows {
-            if self.rows != expected {
-                return Err(PlantError::Shape { matrix: name, axis: Axis::Rows, expected, found: self.rows, per });
-            }
-        }
-        if let Some((expected, per)) = cols {
-            if self.cols != expected {
-                return Err(PlantError::Shape { matrix: name, axis: Axis::Columns, expected, found: self.cols, per });
-            }
-        }
-        Ok(())
     }
 
     /// `Σ_c M[r][c] x[c]`, summed in column order.
@@ -117,9 +100,10 @@ impl LtiPlant {
     ///
     /// # Errors
     ///
-    /// [`PlantError::NoStates`] when `A` is empty, [`PlantError::Ragged`]
-    /// when a matrix's rows differ in length, [`PlantError::Shape`] when a
-    /// matrix has the wrong number of rows or columns,
+    /// [`PlantError::Ragged`] when a matrix's rows differ in length,
+    /// [`PlantError::Spec`] when `A` is empty or a matrix has the wrong
+    /// number of rows or columns (the rules of
+    /// [`activeinf_exact::spec::check_plant_shapes`]),
     /// [`PlantError::VectorLength`] when `x0` does not have `n` entries, and
     /// [`PlantError::NonFiniteMatrix`] / [`PlantError::NonFiniteState`] for
     /// an infinite or NaN entry.
@@ -131,25 +115,15 @@ impl LtiPlant {
         x0: Vec<f64>,
     ) -> Result<Self, PlantError> {
         let n = a.len();
-        if n == 0 {
-            return Err(PlantError::NoStates);
-        }
         let a = Dense::from_rows("A", a, n)?;
-        a.expect("A", None, Some((n, "state; A must be square")))?;
         let b = Dense::from_rows("B", b, 0)?;
-        b.expect("B", Some((n, "state")), None)?;
-        let m = b.cols;
         let c = Dense::from_rows("C", c, n)?;
-        c.expect("C", None, Some((n, "state")))?;
-        let q = c.rows;
-        let d = match d {
-            Some(d) => {
-                let d = Dense::from_rows("D", d, m)?;
-                d.expect("D", Some((q, "output, as C has")), Some((m, "input, as B has")))?;
-                Some(d)
-            }
-            None => None,
-        };
+        let d = d.map(|d| Dense::from_rows("D", d, b.cols)).transpose()?;
+        let shape = |m: &Dense| (m.rows, m.cols);
+        if let Some(error) = check_plant_shapes(shape(&a), shape(&b), shape(&c), d.as_ref().map(shape)).into_iter().next()
+        {
+            return Err(PlantError::Spec(error));
+        }
         check_length("x0", &x0, n, "state")?;
         check_finite("x0", &x0)?;
         Ok(LtiPlant { a, b, c, d, state: x0, derivative: std::vec![0.0; n] })
@@ -273,21 +247,13 @@ fn check_finite(vector: &'static str, v: &[f64]) -> Result<(), PlantError> {
     }
 }
 
-/// Rows or columns of a matrix.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Axis {
-    /// The number of rows.
-    Rows,
-    /// The number of columns.
-    Columns,
-}
-
 /// Why a plant could not be built or stepped.
 #[derive(Debug, Clone, PartialEq)]
 #[non_exhaustive]
 pub enum PlantError {
-    /// `A` has no rows.
-    NoStates,
+    /// A shape the specification's checker refuses: `A` empty or not
+    /// square, `B`, `C` or `D` not matching it.
+    Spec(SpecError),
     /// A matrix row whose length differs from the first row's.
     Ragged {
         /// `"A"`, `"B"`, `"C"` or `"D"`.
@@ -298,19 +264,6 @@ pub enum PlantError {
         expected: usize,
         /// Length of this row.
         found: usize,
-    },
-    /// A matrix with the wrong number of rows or columns.
-    Shape {
-        /// `"A"`, `"B"`, `"C"` or `"D"`.
-        matrix: &'static str,
-        /// Which dimension is wrong.
-        axis: Axis,
-        /// The size it must have.
-        expected: usize,
-        /// The size it has.
-        found: usize,
-        /// What each row or column stands for (`"state"`, `"input"`, …).
-        per: &'static str,
     },
     /// A vector of the wrong length.
     VectorLength {
@@ -353,19 +306,12 @@ pub enum PlantError {
 impl fmt::Display for PlantError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            PlantError::NoStates => write!(f, "A has no rows: a plant needs at least one state (A is n×n, n ≥ 1)"),
+            PlantError::Spec(error) => write!(f, "{error}"),
             PlantError::Ragged { matrix, row, expected, found } => write!(
                 f,
                 "{matrix}[{row}] has {} but {matrix}[0] has {expected}: all rows of {matrix} must be equally long",
                 Count(*found, "entry", "entries")
             ),
-            PlantError::Shape { matrix, axis, expected, found, per } => {
-                let found = match axis {
-                    Axis::Rows => Count(*found, "row", "rows"),
-                    Axis::Columns => Count(*found, "column", "columns"),
-                };
-                write!(f, "{matrix} has {found}, expected {expected} (one per {per})")
-            }
             PlantError::VectorLength { vector, expected, found, per } => {
                 write!(f, "{vector} has {}, expected {expected} (one per {per})", Count(*found, "entry", "entries"))
             }
@@ -485,21 +431,21 @@ mod tests {
             (LtiPlant::new(vec![], b(), c(), None, x0()), "A has no rows"),
             (
                 LtiPlant::new(vec![vec![1.0, 2.0, 3.0], vec![1.0, 2.0, 3.0]], b(), c(), None, x0()),
-                "A has 3 columns, expected 2 (one per state; A must be square)",
+                "A is 2 × 3, not square; expected n × n",
             ),
             (LtiPlant::new(vec![vec![0.0, 1.0], vec![2.0]], b(), c(), None, x0()), "A[1] has 1 entry but A[0] has 2"),
-            (LtiPlant::new(a(), vec![vec![1.0]], c(), None, x0()), "B has 1 row, expected 2 (one per state)"),
+            (LtiPlant::new(a(), vec![vec![1.0]], c(), None, x0()), "B has 1 row but A has 2 states; expected 2 rows, one per state"),
             (
                 LtiPlant::new(a(), b(), vec![vec![1.0, 0.0, 0.0]], None, x0()),
-                "C has 3 columns, expected 2 (one per state)",
+                "C has 3 columns but A has 2 states; expected 2 columns, one per state",
             ),
             (
                 LtiPlant::new(a(), b(), c(), Some(vec![vec![0.0], vec![0.0]]), x0()),
-                "D has 2 rows, expected 1 (one per output, as C has)",
+                "D is 2 × 1; expected q × l = 1 × 1",
             ),
             (
                 LtiPlant::new(a(), b(), c(), Some(vec![vec![0.0, 0.0]]), x0()),
-                "D has 2 columns, expected 1 (one per input, as B has)",
+                "D is 1 × 2; expected q × l = 1 × 1",
             ),
             (LtiPlant::new(a(), b(), c(), None, vec![0.0]), "x0 has 1 entry, expected 2 (one per state)"),
             (
@@ -513,7 +459,7 @@ mod tests {
             assert!(error.to_string().starts_with(text), "{error}");
         }
         let error = LtiPlant::new(a(), b(), vec![vec![1.0, 0.0, 0.0]], None, x0()).unwrap_err();
-        assert_eq!(error, PlantError::Shape { matrix: "C", axis: Axis::Columns, expected: 2, found: 3, per: "state" });
+        assert!(matches!(error, PlantError::Spec(e) if e.key.as_str() == "plant.C"));
     }
 
     #[test]
@@ -547,7 +493,7 @@ mod tests {
         assert_eq!(plant.state(), &[1.0]);
         plant.set_state(&[2.0]).unwrap();
         assert_eq!(plant.state(), &[2.0]);
-        let error: &dyn std::error::Error = &PlantError::NoStates;
+        let error: &dyn std::error::Error = &PlantError::TimeStep { dt: 0.0 };
         assert!(!error.to_string().is_empty());
     }
 }

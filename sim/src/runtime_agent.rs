@@ -15,6 +15,7 @@ use core::fmt;
 
 use activeinf_exact::agent_model::AgentModel;
 use activeinf_exact::orders::{derive_orders, ExactOrder};
+use activeinf_exact::spec::{check_agent, AgentSpec, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
 use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
@@ -34,6 +35,17 @@ pub struct AgentConfig {
 }
 
 impl AgentConfig {
+    /// The agent of a specification, its learning rates rounded to the
+    /// nearest 64-bit float (the update form is the macro's only).
+    pub fn from_spec(spec: &AgentSpec) -> AgentConfig {
+        AgentConfig {
+            model: spec.agent.clone(),
+            embedding: spec.embedding,
+            sample_time: spec.sample_time.clone(),
+            rates: LearningRates { perception: to_f64(&spec.perception_rate), action: to_f64(&spec.action_rate) },
+        }
+    }
+
     /// The agent of thesis table 5.1 at embedding order `order`: the damped
     /// point mass A = −1, B = C = 1, σ = 0.05 and s = 0.1 for both noises,
     /// backward differences of accuracy 1, h = 1 ms, α_μ = 0.2, α_u = 0.1.
@@ -70,6 +82,12 @@ impl fmt::Display for ConfigError {
 }
 
 impl std::error::Error for ConfigError {}
+
+impl From<SpecError> for ConfigError {
+    fn from(error: SpecError) -> Self {
+        ConfigError(alloc::format!("{}: {error}", error.key))
+    }
+}
 
 /// A sparse matrix that owns its storage.
 #[derive(Debug, Clone)]
@@ -165,16 +183,8 @@ impl RuntimeAgent {
     pub fn new(config: &AgentConfig, set_point: &[f64]) -> Result<Self, ConfigError> {
         let model = &config.model;
         let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
-        check_shapes(model)?;
-        match config.embedding {
-            Embedding::Stencil { accuracy: 0, .. } => {
-                return Err(ConfigError("the accuracy order must be at least 1".into()))
-            }
-            Embedding::Stencil { stride: 0, .. } => return Err(ConfigError("the stride must be at least 1".into())),
-            Embedding::LeastSquares { degree, window } if degree < p || window <= degree => {
-                return Err(ConfigError("a least-squares fit needs p ≤ degree < window".into()))
-            }
-            _ => {}
+        if let Some(error) = check_agent(model, &config.embedding, &config.sample_time).into_iter().next() {
+            return Err(ConfigError::from(error));
         }
         if set_point.len() != n {
             return Err(ConfigError(alloc::format!(
@@ -183,7 +193,7 @@ impl RuntimeAgent {
             )));
         }
         let exact = derive_orders(model, &config.embedding, &config.sample_time)
-            .map_err(|_| ConfigError("A is singular (the forward model needs A⁻¹) or a σ is zero".into()))?;
+            .map_err(|e| ConfigError(alloc::format!("the agent's matrices cannot be derived: {e}")))?;
         let orders: Vec<OwnedTables> = exact.iter().map(OwnedTables::from_exact).collect();
         let window_lens: Vec<usize> = orders.iter().map(|o| o.window_len).collect();
         let w = window_lens[p];
@@ -229,29 +239,6 @@ impl RuntimeAgent {
     pub fn sample_time(&self) -> f64 {
         self.sample_time
     }
-}
-
-fn check_shapes(model: &AgentModel) -> Result<(), ConfigError> {
-    let n = model.a.rows();
-    let bad = |what: &str| Err(ConfigError(String::from(what)));
-    if model.a.cols() != n || n == 0 {
-        return bad("A must be square and non-empty");
-    }
-    if model.b.rows() != n {
-        return bad("B must have one row per state of A");
-    }
-    if model.c.cols() != n {
-        return bad("C must have one column per state of A");
-    }
-    if let Some(d) = &model.d {
-        if d.rows() != model.c.rows() || d.cols() != model.b.cols() {
-            return bad("D must have one row per output of C and one column per input of B");
-        }
-    }
-    if model.process.sigma.len() != n || model.observation.sigma.len() != model.c.rows() {
-        return bad("give one process σ per state and one observation σ per output");
-    }
-    Ok(())
 }
 
 impl Agent for RuntimeAgent {
