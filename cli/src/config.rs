@@ -1084,21 +1084,17 @@ impl<'t> Reader<'t> {
         }
     }
 
-    /// Rows of exact numbers, or one bare number for a 1×1 matrix.
+    /// Rows of exact numbers, or one bare number for a 1×1 matrix; the
+    /// rows are checked by [`spec::check_rows`].
     fn matrix(&self, key: &str, value: &Spanned<DeValue<'_>>) -> Result<Matrix, Failure> {
-        let line = self.line(value.span().start);
         let Some(rows) = value.get_ref().as_array() else {
             return Ok(Matrix::from_rows(vec![vec![self.number(key, value)?]]));
         };
-        if rows.is_empty() {
-            return self.fail(line, key, "the matrix is empty: write its rows, e.g. [[-1]]");
-        }
-        let mut out = Vec::with_capacity(rows.len());
+        let mut lists = Vec::with_capacity(rows.len());
         for (r, row) in rows.iter().enumerate() {
-            let row_line = self.line(row.span().start);
             let Some(entries) = row.get_ref().as_array() else {
                 return self.fail(
-                    row_line,
+                    self.line(row.span().start),
                     key,
                     format_args!(
                         "row {} is {}, not a list: a matrix is a list of rows, e.g. [[-1, 0], [0, -2]]",
@@ -1107,27 +1103,19 @@ impl<'t> Reader<'t> {
                     ),
                 );
             };
-            if entries.is_empty() {
-                return self.fail(row_line, key, format_args!("row {} is empty", r + 1));
-            }
+            lists.push(entries);
+        }
+        if let Err(e) = spec::check_rows(lists.iter().map(|entries| entries.len())) {
+            let line = e.row().map_or(value.span().start, |row| rows[row - 1].span().start);
+            return self.fail(self.line(line), key, e);
+        }
+        let mut out = Vec::with_capacity(rows.len());
+        for (r, entries) in lists.iter().enumerate() {
             let values = entries
                 .iter()
                 .enumerate()
                 .map(|(c, v)| self.number_in(key, v, &format!("row {}, entry {}: ", r + 1, c + 1)))
                 .collect::<Result<Vec<Rational>, Failure>>()?;
-            if let Some(first) = out.first().map(Vec::len) {
-                if values.len() != first {
-                    return self.fail(
-                        row_line,
-                        key,
-                        format_args!(
-                            "row {} has {} but row 1 has {first}: rows must be equally long",
-                            r + 1,
-                            count(values.len(), "entry", "entries")
-                        ),
-                    );
-                }
-            }
             out.push(values);
         }
         Ok(Matrix::from_rows(out))
@@ -1179,7 +1167,7 @@ mod tests {
     #[test]
     fn errors_name_the_line_and_key() {
         let e = read("\n\n[plant]\nA = [[-1, 2], [1]]\n").unwrap_err();
-        assert!(e.starts_with("error: c.toml:4: key 'plant.A': row 2 has 1 entry but row 1 has 2"), "{e}");
+        assert!(e.starts_with("error: c.toml:4: key 'plant.A': row 2 has 1 entry but row 1 has 2;"), "{e}");
         let e = read("sample_time = -0.001\n").unwrap();
         let e = e.check().unwrap_err().to_string();
         assert!(e.contains("c.toml:1: key 'sample_time': the sample time must be positive"), "{e}");

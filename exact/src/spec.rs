@@ -488,7 +488,7 @@ pub fn check_rate(which: &str, rate: &Rational) -> Result<(), SpecError> {
     if rate.is_negative() {
         return Err(SpecError::new(
             key,
-            format!("the {which} learning rate must not be negative, got {}", format_rational(rate)),
+            format!("the {which} learning rate must not be negative, got {}", shown(rate)),
             "a value ≥ 0",
         ));
     }
@@ -498,7 +498,7 @@ pub fn check_rate(which: &str, rate: &Rational) -> Result<(), SpecError> {
 /// `value` > 0; `what` names it in the sentence.
 pub fn check_positive(key: &str, what: &str, value: &Rational, expected: &str) -> Result<(), SpecError> {
     if !value.is_positive() {
-        return Err(SpecError::new(key, format!("{what} must be positive, got {}", format_rational(value)), expected));
+        return Err(SpecError::new(key, format!("{what} must be positive, got {}", shown(value)), expected));
     }
     Ok(())
 }
@@ -509,14 +509,14 @@ pub fn check_f64(key: &str, value: &Rational) -> Result<(), SpecError> {
     if !rounded.is_finite() {
         return Err(SpecError::new(
             key,
-            format!("{} is too large for a 64-bit float", format_rational(value)),
+            format!("{} is too large for a 64-bit float", shown(value)),
             "a magnitude below about 1.8e308",
         ));
     }
     if rounded == 0.0 && !value.is_zero() {
         return Err(SpecError::new(
             key,
-            format!("{} is too small for a 64-bit float (it rounds to 0)", format_rational(value)),
+            format!("{} is too small for a 64-bit float (it rounds to 0)", shown(value)),
             "a magnitude above about 4.9e-324; rescale the model",
         ));
     }
@@ -535,22 +535,20 @@ pub enum StencilName {
 /// The stencil names, as written.
 pub const STENCIL_NAMES: [&str; 4] = ["backward", "central", "forward", "least_squares"];
 
-/// The value of the `stencil` key.
+/// The value of the `stencil` key; `b`, `c` and `f` are short for the
+/// finite-difference stencils, as on the command line.
 pub fn stencil_from_name(name: &str) -> Result<StencilName, SpecError> {
-    match name {
-        "backward" => Ok(StencilName::Differences(Stencil::Backward)),
-        "central" => Ok(StencilName::Differences(Stencil::Central)),
-        "forward" => Ok(StencilName::Differences(Stencil::Forward)),
-        "least_squares" => Ok(StencilName::LeastSquares),
-        _ => {
-            let hint = closest(name, STENCIL_NAMES).map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
-            Err(SpecError::new(
-                "stencil",
-                format!("unknown stencil `{name}`"),
-                format!("`backward`, `central`, `forward` or `least_squares`{hint}"),
-            ))
-        }
+    if name == "least_squares" {
+        return Ok(StencilName::LeastSquares);
     }
+    name.parse().map(StencilName::Differences).map_err(|_| {
+        let hint = closest(name, STENCIL_NAMES).map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
+        SpecError::new(
+            "stencil",
+            format!("unknown stencil `{name}`"),
+            format!("`backward`, `central`, `forward` or `least_squares`{hint}"),
+        )
+    })
 }
 
 /// The temporal precision the agent gives ỹ, named in the key `key`
@@ -783,6 +781,27 @@ impl MatrixParser<'_> {
     }
 }
 
+/// A value as a message shows it: a decimal when it has a short one
+/// (`-0.05`, as written in the input), otherwise a fraction (`1/3`).
+fn shown(value: &Rational) -> String {
+    let denominator = value.denom();
+    let mut scale = num_bigint::BigInt::from(1);
+    for places in 0..=24 {
+        if (&scale % denominator).is_zero() {
+            let digits = (value.numer() * (&scale / denominator)).abs().to_string();
+            let sign = if value.is_negative() { "-" } else { "" };
+            if places == 0 {
+                return format!("{sign}{digits}");
+            }
+            let digits = format!("{digits:0>width$}", width = places + 1);
+            let (whole, fraction) = digits.split_at(digits.len() - places);
+            return format!("{sign}{whole}.{fraction}");
+        }
+        scale *= 10;
+    }
+    format_rational(value)
+}
+
 /// `n` and the noun in the right number ("1 row", "2 rows").
 fn count(n: usize, one: &str, many: &str) -> String {
     format!("{n} {}", if n == 1 { one } else { many })
@@ -827,6 +846,14 @@ mod tests {
         assert_eq!(closest("bakward", STENCIL_NAMES), Some("backward"));
         assert_eq!(closest("zzz", STENCIL_NAMES), None);
         assert_eq!(edit_distance("kitten", "sitting"), 3);
+    }
+
+    #[test]
+    fn values_show_as_written() {
+        let cases = [("-0.05", "-0.05"), ("0", "0"), ("1e-3", "0.001"), ("12.5", "12.5"), ("1/3", "1/3"), ("-7", "-7")];
+        for (text, expected) in cases {
+            assert_eq!(shown(&q(text)), expected);
+        }
     }
 
     #[test]

@@ -6,7 +6,7 @@ use std::ops::Deref;
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_exact::spec::{self, check_parts, AgentSpec, SpecError, SpecParts, StencilName};
-use activeinf_exact::stencil::Embedding;
+use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::Signed;
 use proc_macro2::Span;
@@ -165,7 +165,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         c: c.as_ref(),
         d: d.as_ref(),
         order,
-        embedding: embedding.as_ref(),
+        embedding: embedding.as_ref().map(|(embedding, _)| embedding),
         sample_time: sample_time.as_ref(),
         process_sigma: process.as_ref().and_then(|n| n.sigma.as_deref()),
         process_smoothness: process.as_ref().and_then(|n| n.smoothness.as_ref()),
@@ -191,7 +191,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
                 observation_precision: observation.precision?,
                 observation: observation.model()?,
             },
-            embedding: embedding?,
+            embedding: embedding.filter(|(_, named)| *named)?.0,
             sample_time: sample_time?,
             perception_rate: perception_rate?,
             action_rate: action_rate?,
@@ -251,15 +251,17 @@ impl<'a> Places<'a> {
     }
 }
 
-/// `stencil`, `accuracy`, `stride`, `window` and `degree` → an [`Embedding`].
-/// Every key is read even when the stencil name is wrong, so that all
-/// problems are reported together; their ranges are the checker's.
+/// `stencil`, `accuracy`, `stride`, `window` and `degree` → an [`Embedding`],
+/// and whether its stencil name is known. Every key is read even when the
+/// name is wrong (the embedding is then read as a backward stencil's, for
+/// the checker), so that all problems are reported together; their ranges
+/// are the checker's.
 fn embedding<'a>(
     top: &Block<'a>,
     order: Option<usize>,
     places: &mut Places<'a>,
     errors: &mut Errors,
-) -> Option<Embedding> {
+) -> Option<(Embedding, bool)> {
     // None: an unknown name (reported); its keys are read as a stencil's.
     let stencil: Option<StencilName> = match top.get("stencil") {
         Some(value @ Value::Ident(ident)) => {
@@ -270,7 +272,7 @@ fn embedding<'a>(
             errors.push(other, "expected a stencil name: `backward`, `central`, `forward` or `least_squares`");
             None
         }
-        None => Some(StencilName::Differences(activeinf_exact::stencil::Stencil::Backward)),
+        None => Some(StencilName::Differences(Stencil::Backward)),
     };
     let misplaced = |keys: &[&str], why: &str, errors: &mut Errors| {
         for key in keys {
@@ -290,15 +292,16 @@ fn embedding<'a>(
         }
         let window = optional("window", None, errors);
         let degree = optional("degree", order, errors);
-        return Some(Embedding::LeastSquares { degree: degree?, window: window? });
+        return Some((Embedding::LeastSquares { degree: degree?, window: window? }, true));
     }
     misplaced(&["window", "degree"], "applies to `stencil: least_squares` only", errors);
     let accuracy = optional("accuracy", Some(1), errors);
     let stride = optional("stride", Some(1), errors);
-    match stencil? {
-        StencilName::Differences(stencil) => Some(Embedding::Stencil { stencil, accuracy: accuracy?, stride: stride? }),
-        StencilName::LeastSquares => None,
-    }
+    let (stencil, named) = match stencil {
+        Some(StencilName::Differences(stencil)) => (stencil, true),
+        _ => (Stencil::Backward, false),
+    };
+    Some((Embedding::Stencil { stencil, accuracy: accuracy?, stride: stride? }, named))
 }
 
 /// The caps on the size of the unrolled code: the macro's own, beyond the
@@ -481,14 +484,14 @@ fn exact_matrix(value: &Value, path: &str, errors: &mut Errors) -> Option<Matrix
         match item {
             ListItem::Row { span, entries } => rows.push((*span, entries)),
             ListItem::Number(n) => {
-                errors.push(n, format!("{name}: {}", spec::MatrixError::NotARow { row: index + 1 }));
+                errors.push(n, spec::MatrixError::NotARow { row: index + 1 });
                 return None;
             }
         }
     }
     if let Err(e) = spec::check_rows(rows.iter().map(|(_, entries)| entries.len())) {
         let place = e.row().map_or(list.span, |row| rows[row - 1].0);
-        errors.push(place, format!("{name}: {e}"));
+        errors.push(place, e);
         return None;
     }
     let exact_rows: Option<Vec<Vec<Rational>>> =
