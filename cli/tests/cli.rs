@@ -177,10 +177,7 @@ fn bad_input_exits_2_with_one_line() {
         (fm("[[-1]]", "[[1], [1]]", "[[1]]", None), "--b: B has 2 rows but A has 1 state"),
         (fm("[[-1]]", "[[1]]", "[[1, 1]]", None), "--c: C has 2 columns but A has 1 state"),
         (fm("[[-1]]", "[[1]]", "[[1]]", Some("[[1, 1]]")), "--d: D is 1 × 2"),
-        (
-            fm("[[1, 2], [2, 4]]", "[[1], [0]]", "[[1, 0]]", None),
-            "--a: A is singular: the generalised forward model",
-        ),
+        (fm("[[1, 2], [2, 4]]", "[[1], [0]]", "[[1, 0]]", None), "--a: A is singular: the generalised forward model"),
     ];
     for (args, needle) in cases {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();

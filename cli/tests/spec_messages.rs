@@ -29,7 +29,12 @@ struct Mistake {
 
 const MISTAKES: &[Mistake] = &[
     Mistake { class: "wrong matrix shape", from: "B: [[1]]", to: "B: [[1], [1]]", toml: "[plant]\nB = [[1], [1]]\n" },
-    Mistake { class: "ragged matrix", from: "A: [[-1]]", to: "A: [[-1, 0], [1]]", toml: "[plant]\nA = [[-1, 0], [1]]\n" },
+    Mistake {
+        class: "ragged matrix",
+        from: "A: [[-1]]",
+        to: "A: [[-1, 0], [1]]",
+        toml: "[plant]\nA = [[-1, 0], [1]]\n",
+    },
     Mistake { class: "singular A", from: "A: [[-1]]", to: "A: [[0]]", toml: "[plant]\nA = [[0]]\n" },
     Mistake {
         class: "non-positive sigma",
@@ -61,14 +66,24 @@ const MISTAKES: &[Mistake] = &[
         to: "embedding_order: 3, stencil: sideways",
         toml: "stencil = \"sideways\"\n",
     },
-    Mistake { class: "bad accuracy", from: "embedding_order: 3", to: "embedding_order: 3, accuracy: 0", toml: "accuracy = 0\n" },
+    Mistake {
+        class: "bad accuracy",
+        from: "embedding_order: 3",
+        to: "embedding_order: 3, accuracy: 0",
+        toml: "accuracy = 0\n",
+    },
     Mistake {
         class: "accuracy above the cap",
         from: "embedding_order: 3",
         to: "embedding_order: 3, accuracy: 9",
         toml: "accuracy = 9\n",
     },
-    Mistake { class: "bad stride", from: "embedding_order: 3", to: "embedding_order: 3, stride: 65", toml: "stride = 65\n" },
+    Mistake {
+        class: "bad stride",
+        from: "embedding_order: 3",
+        to: "embedding_order: 3, stride: 65",
+        toml: "stride = 65\n",
+    },
     Mistake {
         class: "least-squares degree below the order",
         from: "embedding_order: 3",
@@ -128,7 +143,12 @@ fn the_same_mistake_gets_the_same_sentence_from_the_macro_and_a_config() {
         assert!(MACRO_INPUT.contains(mistake.from), "{}", mistake.class);
         let from_macro = macro_sentences(&MACRO_INPUT.replacen(mistake.from, mistake.to, 1));
         let from_config = config_sentence(&scratch, mistake.toml);
-        assert_eq!(from_macro, [from_config.clone()], "{}: the macro and the config disagree", mistake.class);
+        assert_eq!(
+            from_macro,
+            std::slice::from_ref(&from_config),
+            "{}: the macro and the config disagree",
+            mistake.class
+        );
         assert!(from_config.contains("; expected "), "{}: says what would be right: {from_config}", mistake.class);
     }
 }

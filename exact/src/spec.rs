@@ -452,7 +452,11 @@ pub fn check_sigma(table: &str, sigma: &[Rational], channels: Option<usize>) -> 
             let of = if table == "process_noise" { "A" } else { "C" };
             return Err(SpecError::new(
                 key,
-                format!("{} for {} of {of}", count(sigma.len(), "σ", "σs"), count(expected, channel, &format!("{channel}s"))),
+                format!(
+                    "{} for {} of {of}",
+                    count(sigma.len(), "σ", "σs"),
+                    count(expected, channel, &format!("{channel}s"))
+                ),
                 format!("one σ per {channel}"),
             ));
         }
@@ -596,9 +600,7 @@ impl MatrixError {
     pub fn row(&self) -> Option<usize> {
         match *self {
             MatrixError::Empty => None,
-            MatrixError::NotARow { row } | MatrixError::EmptyRow { row } | MatrixError::Ragged { row, .. } => {
-                Some(row)
-            }
+            MatrixError::NotARow { row } | MatrixError::EmptyRow { row } | MatrixError::Ragged { row, .. } => Some(row),
         }
     }
 }
@@ -606,7 +608,9 @@ impl MatrixError {
 impl fmt::Display for MatrixError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            MatrixError::Empty => f.write_str("the matrix has no rows; expected a list of rows, e.g. [[-1, 0], [0, -2]]"),
+            MatrixError::Empty => {
+                f.write_str("the matrix has no rows; expected a list of rows, e.g. [[-1, 0], [0, -2]]")
+            }
             MatrixError::NotARow { row } => {
                 write!(f, "entry {row} is a number, not a row; expected a list of rows, e.g. [[-1, 0], [0, -2]]")
             }

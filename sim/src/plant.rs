@@ -120,7 +120,8 @@ impl LtiPlant {
         let c = Dense::from_rows("C", c, n)?;
         let d = d.map(|d| Dense::from_rows("D", d, b.cols)).transpose()?;
         let shape = |m: &Dense| (m.rows, m.cols);
-        if let Some(error) = check_plant_shapes(shape(&a), shape(&b), shape(&c), d.as_ref().map(shape)).into_iter().next()
+        if let Some(error) =
+            check_plant_shapes(shape(&a), shape(&b), shape(&c), d.as_ref().map(shape)).into_iter().next()
         {
             return Err(PlantError::Spec(error));
         }
@@ -434,7 +435,10 @@ mod tests {
                 "A is 2 × 3, not square; expected n × n",
             ),
             (LtiPlant::new(vec![vec![0.0, 1.0], vec![2.0]], b(), c(), None, x0()), "A[1] has 1 entry but A[0] has 2"),
-            (LtiPlant::new(a(), vec![vec![1.0]], c(), None, x0()), "B has 1 row but A has 2 states; expected 2 rows, one per state"),
+            (
+                LtiPlant::new(a(), vec![vec![1.0]], c(), None, x0()),
+                "B has 1 row but A has 2 states; expected 2 rows, one per state",
+            ),
             (
                 LtiPlant::new(a(), b(), vec![vec![1.0, 0.0, 0.0]], None, x0()),
                 "C has 3 columns but A has 2 states; expected 2 columns, one per state",
@@ -443,10 +447,7 @@ mod tests {
                 LtiPlant::new(a(), b(), c(), Some(vec![vec![0.0], vec![0.0]]), x0()),
                 "D is 2 × 1; expected q × l = 1 × 1",
             ),
-            (
-                LtiPlant::new(a(), b(), c(), Some(vec![vec![0.0, 0.0]]), x0()),
-                "D is 1 × 2; expected q × l = 1 × 1",
-            ),
+            (LtiPlant::new(a(), b(), c(), Some(vec![vec![0.0, 0.0]]), x0()), "D is 1 × 2; expected q × l = 1 × 1"),
             (LtiPlant::new(a(), b(), c(), None, vec![0.0]), "x0 has 1 entry, expected 2 (one per state)"),
             (
                 LtiPlant::new(a(), vec![vec![0.0], vec![f64::NAN]], c(), None, x0()),

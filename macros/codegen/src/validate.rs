@@ -314,11 +314,11 @@ fn check_sizes(
     places: &Places,
     errors: &mut Errors,
 ) {
-    let sizes = [("states", "plant.A", a.map(Matrix::rows)), ("inputs", "plant.B", b.map(Matrix::cols)), (
-        "outputs",
-        "plant.C",
-        c.map(Matrix::rows),
-    )];
+    let sizes = [
+        ("states", "plant.A", a.map(Matrix::rows)),
+        ("inputs", "plant.B", b.map(Matrix::cols)),
+        ("outputs", "plant.C", c.map(Matrix::rows)),
+    ];
     for (what, key, count) in sizes {
         let (Some(count), Some(value)) = (count, places.find(key)) else { continue };
         if count > MAX_DIMENSION {
@@ -437,31 +437,32 @@ fn noise<'a>(
     let block = Block::new(fields, keys, key, value.span(), errors);
     let precision = match block.get("precision") {
         None => Some(ObservationPrecision::Ideal),
-        Some(value) => {
-            spec::precision_from_name(&format!("{key}.precision"), &text_of(value)).map_err(|e| errors.push(value, e)).ok()
-        }
+        Some(value) => spec::precision_from_name(&format!("{key}.precision"), &text_of(value))
+            .map_err(|e| errors.push(value, e))
+            .ok(),
     };
     let sigma_key = format!("{key}.sigma");
-    let sigma = block.required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors).and_then(|v| {
-        places.push(&sigma_key, v);
-        match v {
-            Value::List(list) if list.items.iter().all(|i| matches!(i, ListItem::Number(_))) => {
-                let numbers = list.items.iter().filter_map(|item| match item {
-                    ListItem::Number(n) => Some(n),
-                    ListItem::Row { .. } => None,
-                });
-                numbers.map(|n| exact(n, &sigma_key, errors)).collect::<Option<Vec<_>>>()
+    let sigma =
+        block.required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors).and_then(|v| {
+            places.push(&sigma_key, v);
+            match v {
+                Value::List(list) if list.items.iter().all(|i| matches!(i, ListItem::Number(_))) => {
+                    let numbers = list.items.iter().filter_map(|item| match item {
+                        ListItem::Number(n) => Some(n),
+                        ListItem::Row { .. } => None,
+                    });
+                    numbers.map(|n| exact(n, &sigma_key, errors)).collect::<Option<Vec<_>>>()
+                }
+                Value::Number(_) => {
+                    errors.push(v, "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`");
+                    None
+                }
+                other => {
+                    errors.push(other, "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`");
+                    None
+                }
             }
-            Value::Number(_) => {
-                errors.push(v, "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`");
-                None
-            }
-            other => {
-                errors.push(other, "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`");
-                None
-            }
-        }
-    });
+        });
     let smoothness = block
         .required("smoothness", "the kernel width s, e.g. `smoothness: 0.1`", errors)
         .and_then(|v| places.read(v, &format!("{key}.smoothness"), errors, number));
