@@ -1219,7 +1219,10 @@ mod tests {
         assert_eq!(plan.settings.steps, 5001);
         let plant = "[plant]\nA = [[-1, 0], [0, -1]]\nB = [[1], [1]]\nC = [[1, 0]]\n";
         let e = read(plant).unwrap().check().unwrap_err().to_string();
-        assert!(e.contains("key 'process_noise.sigma' (not set; table 5.1's [0.05]): 1 σ for 2 states of A"), "{e}");
+        assert!(
+            e.contains("key 'process_noise.sigma' (not set; table 5.1's [0.05]): 1 value of σ for 2 states of A"),
+            "{e}"
+        );
         let c = read(&format!("{plant}[process_noise]\nsigma = [0.05, 0.05]\n")).unwrap();
         let e = c.check().unwrap_err().to_string();
         assert!(e.contains("key 'set_point' (not set; table 5.1's [2]): has 1 value, expected 2"), "{e}");

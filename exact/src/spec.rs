@@ -453,8 +453,8 @@ pub fn check_sigma(table: &str, sigma: &[Rational], channels: Option<usize>) -> 
             return Err(SpecError::new(
                 key,
                 format!(
-                    "{} for {} of {of}",
-                    count(sigma.len(), "σ", "σs"),
+                    "{} of σ for {} of {of}",
+                    count(sigma.len(), "value", "values"),
                     count(expected, channel, &format!("{channel}s"))
                 ),
                 format!("one σ per {channel}"),
