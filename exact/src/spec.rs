@@ -8,10 +8,13 @@
 //! (`process_noise.smoothness`, `plant.B`); each front end maps that path to
 //! a place of its own (a span, a file and line, a flag).
 //!
-//! The checks are split by the parts of the specification they need
-//! ([`check_plant_shapes`], [`check_order`], [`check_embedding`],
-//! [`check_noise`], …), so that a reader that could only make sense of some
-//! keys still checks those; [`AgentSpec::check`] runs them all.
+//! The one checker, [`check_parts`], takes the parts of a specification a
+//! reader could make sense of ([`SpecParts`]), so that a macro input with
+//! one bad key still has its other keys checked; [`AgentSpec::check`] gives
+//! it every part. Its rules are also called alone where only one part is at
+//! hand ([`check_plant_shapes`] for a plant, [`check_order`] for a flag).
+//! Matrices are read by [`parse_matrix`] (text) or checked by
+//! [`check_rows`] (rows a reader has collected).
 
 use alloc::format;
 use alloc::string::{String, ToString};
