@@ -2,8 +2,9 @@
 //! it can be unit-tested and used by the `activeinf expand` command.
 //!
 //! Data flows one way: tokens → [`parse::Spec`] (syntax) → [`validate::Model`]
-//! (an [`activeinf_exact::spec::AgentSpec`], checked by its one checker) → [`derive::Derived`] (exact matrices) →
-//! [`verify`] (exact proof obligations) → [`emit`] (tokens).
+//! (an [`activeinf_exact::spec::AgentSpec`], checked by its one checker) →
+//! [`derive::Derived`] (exact matrices) → [`verify`] (exact proof obligations)
+//! → [`emit`] (tokens).
 
 pub mod derive;
 pub mod emit;
