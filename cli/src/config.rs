@@ -1093,8 +1093,12 @@ impl<'t> Reader<'t> {
         let mut lists = Vec::with_capacity(rows.len());
         for (r, row) in rows.iter().enumerate() {
             let Some(entries) = row.get_ref().as_array() else {
+                let line = self.line(row.span().start);
+                if matches!(row.get_ref(), DeValue::Integer(_) | DeValue::Float(_)) {
+                    return self.fail(line, key, spec::MatrixError::NotARow { row: r + 1 });
+                }
                 return self.fail(
-                    self.line(row.span().start),
+                    line,
                     key,
                     format_args!(
                         "row {} is {}, not a list: a matrix is a list of rows, e.g. [[-1, 0], [0, -2]]",

@@ -35,6 +35,7 @@ const MISTAKES: &[Mistake] = &[
         to: "A: [[-1, 0], [1]]",
         toml: "[plant]\nA = [[-1, 0], [1]]\n",
     },
+    Mistake { class: "matrix not rows", from: "A: [[-1]]", to: "A: [-1]", toml: "[plant]\nA = [-1]\n" },
     Mistake { class: "singular A", from: "A: [[-1]]", to: "A: [[0]]", toml: "[plant]\nA = [[0]]\n" },
     Mistake {
         class: "non-positive sigma",
