@@ -98,7 +98,7 @@ struct Constants {
     forward_model: DMatrix<f64>,
     /// ξ̃ = (D̃−Ã) μ̃_ref.
     prior: DVector<f64>,
-    belief_gain: DMatrix<f64>,
+    belief_hessian: DMatrix<f64>,
     output_gain: DMatrix<f64>,
     action_output_gain: DMatrix<f64>,
     action_belief_gain: DMatrix<f64>,
@@ -117,17 +117,17 @@ macro_rules! constants {
         let mut reference = DVector::zeros($t::STATES * ($t::EMBEDDING_ORDER + 1));
         reference.rows_mut(0, $t::STATES).copy_from_slice(&$set_point);
         let rates = $t::DEFAULT_LEARNING_RATES;
-        let (me, c) = (dmatrix(&$t::MODEL_ERROR), dmatrix(&$t::OUTPUT_MATRIX));
+        let (me, c) = (dmatrix(&$t::STATE_ERROR_OPERATOR), dmatrix(&$t::OUTPUT_MATRIX));
         let (pw, pz, g) =
             (dmatrix(&$t::PROCESS_PRECISION), dmatrix(&$t::OBSERVATION_PRECISION), dmatrix(&$t::FORWARD_MODEL));
         let prior = &me * &reference;
-        let belief_gain = me.transpose() * &pw * &me + c.transpose() * &pz * &c;
+        let belief_hessian = me.transpose() * &pw * &me + c.transpose() * &pz * &c;
         let (n, np) = ($t::STATES, me.nrows());
         let dt_alpha_mu = $t::SAMPLE_TIME * rates.perception;
         let transition = DMatrix::from_fn(np, np, |r, col| {
             let identity = if r == col { 1.0 } else { 0.0 };
             let shift = if col == r + n { $t::SAMPLE_TIME } else { 0.0 };
-            identity + shift - dt_alpha_mu * belief_gain[(r, col)]
+            identity + shift - dt_alpha_mu * belief_hessian[(r, col)]
         });
         Constants {
             n: $t::STATES,
@@ -137,7 +137,7 @@ macro_rules! constants {
             dt_alpha_mu,
             dt_alpha_u: $t::SAMPLE_TIME * rates.action,
             difference: dmatrix(&$t::DIFFERENCE),
-            belief_gain,
+            belief_hessian,
             transition,
             output_gain: c.transpose() * &pz,
             action_output_gain: g.transpose() * &pz,
@@ -226,7 +226,7 @@ impl Dense {
         match self.form {
             Form::Folded => {
                 self.r.copy_from(&k.prior_force);
-                self.r.gemv(1.0, &k.belief_gain, &self.mu, -1.0);
+                self.r.gemv(1.0, &k.belief_hessian, &self.mu, -1.0);
                 self.r.gemv(-1.0, &k.output_gain, &self.y, 1.0);
                 self.g.gemv(1.0, &k.action_output_gain, &self.y, 0.0);
                 self.g.gemv(-1.0, &k.action_belief_gain, &self.mu, 1.0);
@@ -266,7 +266,7 @@ impl Dense {
         let y = &k.difference * &self.window;
         let (r, g) = match self.form {
             Form::Folded => (
-                &k.belief_gain * &self.mu - &k.prior_force - &k.output_gain * &y,
+                &k.belief_hessian * &self.mu - &k.prior_force - &k.output_gain * &y,
                 &k.action_output_gain * &y - &k.action_belief_gain * &self.mu,
             ),
             Form::Factored => {
@@ -311,7 +311,7 @@ struct Static<
     observation_precision: SMatrix<f64, QP, QP>,
     forward_model: SMatrix<f64, QP, LP>,
     prior: SVector<f64, NP>,
-    belief_gain: SMatrix<f64, NP, NP>,
+    belief_hessian: SMatrix<f64, NP, NP>,
     output_gain: SMatrix<f64, NP, QP>,
     action_output_gain: SMatrix<f64, LP, QP>,
     action_belief_gain: SMatrix<f64, LP, NP>,
@@ -352,7 +352,7 @@ impl<
             observation_precision: fixed(&k.observation_precision),
             forward_model: fixed(&k.forward_model),
             prior: SVector::from_fn(|r, _| k.prior[r]),
-            belief_gain: fixed(&k.belief_gain),
+            belief_hessian: fixed(&k.belief_hessian),
             output_gain: fixed(&k.output_gain),
             action_output_gain: fixed(&k.action_output_gain),
             action_belief_gain: fixed(&k.action_belief_gain),
@@ -371,7 +371,7 @@ impl<
         let y = self.e * self.window;
         let (r, g) = match self.form {
             Form::Folded => (
-                self.belief_gain * self.mu - self.prior_force - self.output_gain * y,
+                self.belief_hessian * self.mu - self.prior_force - self.output_gain * y,
                 self.action_output_gain * y - self.action_belief_gain * self.mu,
             ),
             Form::Factored => {

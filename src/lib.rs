@@ -72,14 +72,14 @@
 //! - dimension constants `STATES`, `OUTPUTS`, `INPUTS`, `EMBEDDING_ORDER`,
 //!   `ACCURACY`, `STENCIL`, `WINDOW_LEN`, `SAMPLE_TIME` (and `_EXACT`);
 //! - matrix constants `A`, `B`, `C`, (`D`), `DIFFERENCE`, `PROCESS_PRECISION`,
-//!   `OBSERVATION_PRECISION`, `MODEL_ERROR`, `OUTPUT_MATRIX`, `FORWARD_MODEL`,
+//!   `OBSERVATION_PRECISION`, `STATE_ERROR_OPERATOR`, `OUTPUT_MATRIX`, `FORWARD_MODEL`,
 //!   each `[[f64; C]; R]` with a `NAME_EXACT` twin of `&str` rationals: the
 //!   factors of eq. 5.2–5.5 that the update multiplies by;
 //! - `UPDATE_FORM` and `MULTIPLY_ADDS`: how the full-order step evaluates
 //!   perception and what it costs. `"factored"` multiplies by the sparse
 //!   factors in turn; `"transition"` (models small enough that even a dense
 //!   matrix costs no more) runs one product with `T = I + hD̃ − hα_μK`, which
-//!   it re-forms from the constant `BELIEF_GAIN` (K, with its `_EXACT` twin)
+//!   it re-forms from the constant `BELIEF_HESSIAN` (K, with its `_EXACT` twin)
 //!   whenever the learning rates change (`transition_matrix(rates)`);
 //! - `new(set_point)`, `with_reference(μ̃_ref)`, `with_initial_belief`,
 //!   `with_initial_action`, `with_learning_rates`;

@@ -240,7 +240,7 @@ fn rows<T: Copy, const C: usize>(m: &[[T; C]]) -> Vec<Vec<T>> {
 
 macro_rules! generated {
     ($t:ident, transition) => {
-        generated!($t, ("BELIEF_GAIN", rows(&$t::BELIEF_GAIN), rows(&$t::BELIEF_GAIN_EXACT)));
+        generated!($t, ("BELIEF_HESSIAN", rows(&$t::BELIEF_HESSIAN), rows(&$t::BELIEF_HESSIAN_EXACT)));
     };
     ($t:ident $(, $extra:expr)?) => {
         impl Controller for $t {
@@ -305,7 +305,7 @@ macro_rules! generated {
                     ("DIFFERENCE", rows(&$t::DIFFERENCE), rows(&$t::DIFFERENCE_EXACT)),
                     ("PROCESS_PRECISION", rows(&$t::PROCESS_PRECISION), rows(&$t::PROCESS_PRECISION_EXACT)),
                     ("OBSERVATION_PRECISION", rows(&$t::OBSERVATION_PRECISION), rows(&$t::OBSERVATION_PRECISION_EXACT)),
-                    ("MODEL_ERROR", rows(&$t::MODEL_ERROR), rows(&$t::MODEL_ERROR_EXACT)),
+                    ("STATE_ERROR_OPERATOR", rows(&$t::STATE_ERROR_OPERATOR), rows(&$t::STATE_ERROR_OPERATOR_EXACT)),
                     ("OUTPUT_MATRIX", rows(&$t::OUTPUT_MATRIX), rows(&$t::OUTPUT_MATRIX_EXACT)),
                     ("FORWARD_MODEL", rows(&$t::FORWARD_MODEL), rows(&$t::FORWARD_MODEL_EXACT)),
                     $($extra,)?
@@ -654,16 +654,16 @@ impl Order {
         let (pi_w, pi_w_m) = plain(&self.pi_w);
         let (pi_z, pi_z_m) = plain(&self.pi_z);
         // K = (D−Ã)ᵀ Π_w (D−Ã) + C̃ᵀ Π_z C̃, the Hessian of F in μ̃.
-        let belief_gain = x.transpose() * &self.pi_w * x + c.transpose() * &self.pi_z * c;
-        let belief_gain_m = x_m_t(&model_error_m, &pi_w_m) + x_m_t(&output_m, &pi_z_m);
+        let belief_hessian = x.transpose() * &self.pi_w * x + c.transpose() * &self.pi_z * c;
+        let belief_hessian_m = x_m_t(&model_error_m, &pi_w_m) + x_m_t(&output_m, &pi_z_m);
         vec![
             ("DIFFERENCE", difference, difference_m),
-            ("MODEL_ERROR", model_error, model_error_m),
+            ("STATE_ERROR_OPERATOR", model_error, model_error_m),
             ("OUTPUT_MATRIX", output, output_m),
             ("PROCESS_PRECISION", pi_w, pi_w_m),
             ("OBSERVATION_PRECISION", pi_z, pi_z_m),
             ("FORWARD_MODEL", g.clone(), self.forward_magnitude.clone()),
-            ("BELIEF_GAIN", belief_gain, belief_gain_m),
+            ("BELIEF_HESSIAN", belief_hessian, belief_hessian_m),
         ]
     }
 }
@@ -1015,7 +1015,7 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
     };
     let (n, np, lp) = (model.n(), model.n() * (p + 1), model.l() * (p + 1));
     let factored = nonzeros("DIFFERENCE")
-        + 2 * nonzeros("MODEL_ERROR")
+        + 2 * nonzeros("STATE_ERROR_OPERATOR")
         + 2 * nonzeros("OUTPUT_MATRIX")
         + nonzeros("PROCESS_PRECISION")
         + nonzeros("OBSERVATION_PRECISION")
@@ -1032,19 +1032,19 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
             + np
             + lp
     };
-    let has_gain = consts.iter().any(|(n, _, _)| *n == "BELIEF_GAIN");
+    let has_hessian = consts.iter().any(|(n, _, _)| *n == "BELIEF_HESSIAN");
     let expected = if form.map_or(transition(np * np) <= factored, |form| form == "transition") {
         assert_eq!(T::update_form(), "transition", "UPDATE_FORM");
-        assert!(has_gain, "a transition-form agent's BELIEF_GAIN is compared too: use generated!(T, transition)");
-        let gain = &consts.iter().find(|(n, _, _)| *n == "BELIEF_GAIN").unwrap().2;
+        assert!(has_hessian, "a transition-form agent's BELIEF_HESSIAN is compared too: use generated!(T, transition)");
+        let hessian = &consts.iter().find(|(n, _, _)| *n == "BELIEF_HESSIAN").unwrap().2;
         let entries = (0..np)
             .flat_map(|r| (0..np).map(move |c| (r, c)))
-            .filter(|&(r, c)| r == c || c == r + n || gain[r][c] != "0")
+            .filter(|&(r, c)| r == c || c == r + n || hessian[r][c] != "0")
             .count();
         transition(entries)
     } else {
         assert_eq!(T::update_form(), "factored", "UPDATE_FORM");
-        assert!(!has_gain, "a factored agent has no BELIEF_GAIN");
+        assert!(!has_hessian, "a factored agent has no BELIEF_HESSIAN");
         factored
     };
     assert_eq!(T::multiply_adds(), expected, "MULTIPLY_ADDS");
@@ -1052,7 +1052,7 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
     assert_eq!(T::learning_rates(), (model.alpha_mu, model.alpha_u));
     assert_eq!(T::window_lens(), reference.orders.iter().map(|o| o.window_len).collect::<Vec<_>>());
     let tolerance = constant_tolerance(model);
-    for (name, m, magnitude) in expected_constants.iter().filter(|(name, _, _)| has_gain || *name != "BELIEF_GAIN") {
+    for (name, m, magnitude) in expected_constants.iter().filter(|(name, _, _)| has_hessian || *name != "BELIEF_HESSIAN") {
         let generated = lookup(name);
         let (err, r, c) = matrix_error(&generated, m, magnitude);
         assert!(

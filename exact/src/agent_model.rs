@@ -131,7 +131,7 @@ pub struct FoldedAgent {
     /// The factors the products are formed from.
     pub factors: AgentFactors,
     /// `K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`.
-    pub belief_gain: Matrix,
+    pub belief_hessian: Matrix,
     /// `(D̃−Ã)ᵀΠ_w`: maps the prior ξ̃ into the belief update.
     pub prior_gain: Matrix,
     /// `C̃ᵀΠ_z`: maps ỹ into the belief update.
@@ -230,14 +230,14 @@ impl AgentModel {
             .sub(&sw.mul(&d).kron(&a_t.mul(w)))
             .add(&sw.kron(&a_t.mul(w).mul(&self.a)));
         let ct_z = c_t.mul(z);
-        let belief_gain = process_part.add(&sz.kron(&ct_z.mul(&self.c)));
+        let belief_hessian = process_part.add(&sz.kron(&ct_z.mul(&self.c)));
         let prior_gain = dt_sw.kron(w).sub(&sw.kron(&a_t.mul(w)));
         let output_gain = sz.kron(&ct_z);
         let action_output_gain =
             forward_transpose_times_precision(&factors.forward, self.d.as_ref(), &self.c, sz, z, p);
         let action_belief_gain = block_columns_times(&action_output_gain, q, &self.c, p);
 
-        FoldedAgent { factors, belief_gain, prior_gain, output_gain, action_output_gain, action_belief_gain }
+        FoldedAgent { factors, belief_hessian, prior_gain, output_gain, action_output_gain, action_belief_gain }
     }
 }
 
@@ -350,7 +350,7 @@ mod tests {
             let g = &f.factors.forward.matrix;
             let expect_k =
                 model_error.transpose().mul(&pw).mul(&model_error).add(&c_tilde.transpose().mul(&pz).mul(&c_tilde));
-            assert_eq!(f.belief_gain, expect_k);
+            assert_eq!(f.belief_hessian, expect_k);
             assert_eq!(f.prior_gain, model_error.transpose().mul(&pw));
             assert_eq!(f.output_gain, c_tilde.transpose().mul(&pz));
             assert_eq!(f.action_output_gain, g.transpose().mul(&pz));

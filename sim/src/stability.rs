@@ -153,7 +153,7 @@ pub fn transition_with_delivery(
     // μ̃_{k+1} = (I + h D̃ − h α_μ K) μ̃ + h α_μ H ỹ
     let h_mu = h * perception;
     let h_u = h * action;
-    let mu_block = Matrix::identity(np).add(&f.factors.shift.scale(h)).sub(&f.belief_gain.scale(&h_mu));
+    let mu_block = Matrix::identity(np).add(&f.factors.shift.scale(h)).sub(&f.belief_hessian.scale(&h_mu));
     m.set_block(imu, imu, &mu_block);
     add_rows(&mut m, imu, &f.output_gain.scale(&h_mu).mul(&ytilde));
     // ũ_{k+1} = ũ − h α_u G_y ỹ + h α_u G_μ μ̃
@@ -352,7 +352,7 @@ pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) ->
     let full = derive_order(model, &config.embedding, &config.sample_time, model.order)
         .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
     let folded = full.fold(model);
-    let flow = folded.factors.shift.sub(&folded.belief_gain.scale(perception));
+    let flow = folded.factors.shift.sub(&folded.belief_hessian.scale(perception));
     Ok(right_half_plane_roots(&characteristic_polynomial(&flow)))
 }
 

@@ -47,7 +47,7 @@ fn table_5_1_with_the_estimator_precision() {
             (count, abscissa, right_of(abscissa - margin), right_of(abscissa + margin))
         };
         let folded = AgentConfig::table_5_1(p).model.fold().unwrap();
-        assert_eq!(process.add(&ideal.scale(&inverse_variance)), folded.belief_gain, "K as the agent folds it");
+        assert_eq!(process.add(&ideal.scale(&inverse_variance)), folded.belief_hessian, "K as the agent folds it");
         let report = |(count, abscissa, left, right): (Option<usize>, f64, Option<usize>, Option<usize>)| {
             format!(
                 "{count:?} right-half-plane roots; max Re λ = {abscissa:+.6e} \

@@ -197,7 +197,7 @@ enum BeliefUpdate {
     Factored,
     /// `K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`.
     Transition {
-        belief_gain: Matrix,
+        belief_hessian: Matrix,
     },
 }
 
@@ -209,8 +209,8 @@ impl BeliefUpdate {
             None => transition_multiply_adds(d, np * np) <= factored_multiply_adds(d),
         };
         if transition {
-            let belief_gain = d.full().fold(&d.model.agent).belief_gain;
-            BeliefUpdate::Transition { belief_gain }
+            let belief_hessian = d.full().fold(&d.model.agent).belief_hessian;
+            BeliefUpdate::Transition { belief_hessian }
         } else {
             BeliefUpdate::Factored
         }
@@ -225,8 +225,8 @@ impl BeliefUpdate {
 }
 
 /// Whether `T = I + hD̃ − hα_μK` can be non-zero at `(r, c)` for some α_μ.
-fn transition_entry(belief_gain: &Matrix, n: usize, r: usize, c: usize) -> bool {
-    r == c || c == r + n || !belief_gain[(r, c)].is_zero()
+fn transition_entry(belief_hessian: &Matrix, n: usize, r: usize, c: usize) -> bool {
+    r == c || c == r + n || !belief_hessian[(r, c)].is_zero()
 }
 
 /// Multiply-adds of one factored full-order step: the terms of every
@@ -273,10 +273,10 @@ fn transition_multiply_adds(d: &Derived, transition_entries: usize) -> usize {
 fn multiply_adds(d: &Derived, update: &BeliefUpdate) -> usize {
     match update {
         BeliefUpdate::Factored => factored_multiply_adds(d),
-        BeliefUpdate::Transition { belief_gain } => {
-            let (n, np) = (d.model.agent.states(), belief_gain.rows());
+        BeliefUpdate::Transition { belief_hessian } => {
+            let (n, np) = (d.model.agent.states(), belief_hessian.rows());
             let entries = (0..np).flat_map(|r| (0..np).map(move |c| (r, c)));
-            transition_multiply_adds(d, entries.filter(|&(r, c)| transition_entry(belief_gain, n, r, c)).count())
+            transition_multiply_adds(d, entries.filter(|&(r, c)| transition_entry(belief_hessian, n, r, c)).count())
         }
     }
 }
@@ -380,19 +380,19 @@ pub fn emit(d: &Derived) -> TokenStream {
             &f.observation_precision,
         ),
         const_matrix(
-            "MODEL_ERROR",
+            "STATE_ERROR_OPERATOR",
             "`D̃ − Ã`: maps μ̃ to the model prediction error before the prior (eq. 5.2).",
             &f.model_error,
         ),
         const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
         const_matrix("FORWARD_MODEL", "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).", &f.forward.matrix),
     ]);
-    if let BeliefUpdate::Transition { belief_gain } = &update {
+    if let BeliefUpdate::Transition { belief_hessian } = &update {
         matrices.push(const_matrix(
-            "BELIEF_GAIN",
+            "BELIEF_HESSIAN",
             "`K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`: the Hessian of the free energy in μ̃, from which \
              the perception update's transition matrix `I + hD̃ − hα_μK` is formed at run time.",
-            belief_gain,
+            belief_hessian,
         ));
     }
 
@@ -472,7 +472,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                 #(#belief_euler)*
             }
         }
-        BeliefUpdate::Transition { belief_gain } => {
+        BeliefUpdate::Transition { belief_hessian } => {
             let (pi_y, drive) = (scalars("pi_y", qp), scalars("drive", np));
             let force = elements("force", np);
             let weighted_outputs = (0..qp).map(|r| let_sum(&pi_y[r], row_terms(&f.observation_precision, r, &y, &one)));
@@ -482,7 +482,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                 let_sum(&drive[r], terms)
             });
             let transitions = (0..np).map(|r| {
-                let products = (0..np).filter(|&c| transition_entry(belief_gain, n, r, c)).map(|c| {
+                let products = (0..np).filter(|&c| transition_entry(belief_hessian, n, r, c)).map(|c| {
                     let (ri, ci) = (index(r), index(c));
                     quote!(t[#ri][#ci] * mu[#ci])
                 });
@@ -510,7 +510,7 @@ pub fn emit(d: &Derived) -> TokenStream {
         }
         BeliefUpdate::Transition { .. } => {
             "Full-order perception and action, unrolled. Perception (eq. 5.4 with forward Euler) is \
-             `μ̃ ← T μ̃ + hα_μ drive` with the transition matrix `t = I + hD̃ − hα_μ BELIEF_GAIN` and \
+             `μ̃ ← T μ̃ + hα_μ drive` with the transition matrix `t = I + hD̃ − hα_μ BELIEF_HESSIAN` and \
              `drive = b + C̃ᵀ pi_y`, `pi_y = Π_z ỹ`, `b = (D̃−Ã)ᵀ Π_w ξ̃`: the chain from μ̃ to the next \
              μ̃ is one product. Action (eq. 5.5): `eps_y = ỹ − C̃μ̃`, `pi_eps_y = Π_z eps_y`, \
              `grad_u = G̃ᵀ pi_eps_y`, then forward Euler."
@@ -543,7 +543,7 @@ pub fn emit(d: &Derived) -> TokenStream {
             quote! {
                 /// The transition matrix `T = I + hD̃ − hα_μ K` of the perception update
                 /// for the perception rate in `rates`, formed in f64 from
-                /// [`Self::BELIEF_GAIN`] (entries that are zero for every rate stay zero).
+                /// [`Self::BELIEF_HESSIAN`] (entries that are zero for every rate stay zero).
                 pub fn transition_matrix(rates: #private::LearningRates) -> [[f64; #np_]; #np_] {
                     let dt = Self::SAMPLE_TIME;
                     let dt_alpha_mu = dt * rates.perception;
@@ -552,7 +552,7 @@ pub fn emit(d: &Derived) -> TokenStream {
                         for (c, entry) in row.iter_mut().enumerate() {
                             let identity = if r == c { 1.0 } else { 0.0 };
                             let shift = if c == r + #n_ { dt } else { 0.0 };
-                            *entry = identity + shift - dt_alpha_mu * Self::BELIEF_GAIN[r][c];
+                            *entry = identity + shift - dt_alpha_mu * Self::BELIEF_HESSIAN[r][c];
                         }
                     }
                     t
