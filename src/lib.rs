@@ -110,5 +110,6 @@ pub use activeinf_runtime as runtime;
 #[doc(hidden)]
 pub mod __private {
     pub use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
-    pub use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
+    pub use activeinf_runtime::generated::{action_at, leading, set_point_reference, transition_matrix, SampleWindow};
+    pub use activeinf_runtime::sparse::{AgentState, OrderTables, SparseMatrix};
 }

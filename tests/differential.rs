@@ -1052,7 +1052,9 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
     assert_eq!(T::learning_rates(), (model.alpha_mu, model.alpha_u));
     assert_eq!(T::window_lens(), reference.orders.iter().map(|o| o.window_len).collect::<Vec<_>>());
     let tolerance = constant_tolerance(model);
-    for (name, m, magnitude) in expected_constants.iter().filter(|(name, _, _)| has_hessian || *name != "BELIEF_HESSIAN") {
+    for (name, m, magnitude) in
+        expected_constants.iter().filter(|(name, _, _)| has_hessian || *name != "BELIEF_HESSIAN")
+    {
         let generated = lookup(name);
         let (err, r, c) = matrix_error(&generated, m, magnitude);
         assert!(

@@ -3,8 +3,10 @@
 //!
 //! Data flows one way: tokens → [`parse::Spec`] (syntax) → [`validate::Model`]
 //! (exact numbers, shapes) → [`derive::Derived`] (exact matrices) →
-//! [`verify`] (exact proof obligations) → [`emit`] (tokens).
+//! [`verify`] (exact proof obligations) → [`cost`] (the update form and its
+//! multiply-adds) → [`emit`] (tokens, item by item).
 
+pub mod cost;
 pub mod derive;
 pub mod emit;
 pub mod parse;

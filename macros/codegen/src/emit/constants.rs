@@ -1,0 +1,242 @@
+//! The constants of the generated type: sizes, sample time, learning rates,
+//! update form and cost; every matrix the update multiplies by, each with its
+//! `_EXACT` twin; and the sparse tables of every order.
+
+use activeinf_exact::orders::TABLE_NAMES;
+use activeinf_exact::{format_rational, Matrix, Rational};
+use num_traits::{One, Zero};
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+use super::tokens::{float, index};
+use super::Context;
+use crate::cost::BeliefUpdate;
+
+/// Every constant of the generated type, in the order its docs list them.
+pub(super) fn constants(cx: &Context) -> TokenStream {
+    let scalars = scalar_constants(cx);
+    let matrices = matrix_constants(cx);
+    let tables = table_constants(cx);
+    quote! {
+        #scalars
+        #matrices
+        #tables
+    }
+}
+
+/// Sizes, estimator, sample time, cost, update form, Taylor coefficients and
+/// default learning rates.
+fn scalar_constants(cx: &Context) -> TokenStream {
+    let model = &cx.d.model;
+    let private = &cx.private;
+    let [n_, q_, l_, p_, w_, orders_] = [cx.n, cx.q, cx.l, cx.p, cx.w, cx.p + 1].map(index);
+    let accuracy = index(cx.accuracy);
+    let stencil_name = cx.stencil_name;
+    let window_lens = cx.d.orders.iter().map(|o| index(o.stencil.window_len()));
+    let sample_time = float(&model.sample_time);
+    let sample_time_exact = format_rational(&model.sample_time);
+    let multiply_adds = index(cx.cost.multiply_adds);
+    let update_form = cx.cost.update.name();
+    let mut factorial = Rational::one();
+    let inverse_factorials: Vec<TokenStream> = (0..=cx.p)
+        .map(|k| {
+            if k > 0 {
+                factorial *= Rational::from_integer((k as i64).into());
+            }
+            float(&factorial.recip())
+        })
+        .collect();
+    let (perception, action) = (float(&model.perception_rate), float(&model.action_rate));
+    quote! {
+        /// Number of states n.
+        pub const STATES: usize = #n_;
+        /// Number of outputs q.
+        pub const OUTPUTS: usize = #q_;
+        /// Number of inputs l.
+        pub const INPUTS: usize = #l_;
+        /// Embedding order p: the belief holds derivatives `0..=p`.
+        pub const EMBEDDING_ORDER: usize = #p_;
+        /// Accuracy order o of the output estimate (error `O(h^o)` on the highest order).
+        pub const ACCURACY: usize = #accuracy;
+        /// The output estimator: `backward`, `central`, `forward` or `least_squares`.
+        pub const STENCIL: &'static str = #stencil_name;
+        /// Output samples the full-order difference matrix reads.
+        pub const WINDOW_LEN: usize = #w_;
+        /// Samples needed before embedding order k can be estimated (index k).
+        pub const WINDOW_LENS: [usize; #orders_] = [#(#window_lens),*];
+        /// Sample time h in seconds (correctly rounded).
+        pub const SAMPLE_TIME: f64 = #sample_time;
+        /// Sample time h in seconds, exact.
+        pub const SAMPLE_TIME_EXACT: &'static str = #sample_time_exact;
+        /// Multiply-adds of one full-order step in its [`Self::UPDATE_FORM`]: every term of
+        /// every product the straight-line step forms (terms with a coefficient ±1, which are
+        /// plain additions, included) plus forward Euler.
+        pub const MULTIPLY_ADDS: usize = #multiply_adds;
+        /// How the full-order step evaluates perception: `"factored"` (the
+        /// sparse factors in turn) or `"transition"` (one product with the
+        /// run-time matrix `I + hD̃ − hα_μK`), as the input's `update_form`
+        /// says or, without it, whichever costs fewer multiply-adds (ties go
+        /// to the transition form, whose dependency chain is shorter).
+        pub const UPDATE_FORM: &'static str = #update_form;
+        /// `1/k!` for `k = 0..=p` (correctly rounded): the Taylor coefficients of [`Self::action_at`].
+        pub const INVERSE_FACTORIALS: [f64; #orders_] = [#(#inverse_factorials),*];
+        /// Learning rates given in the macro input.
+        pub const DEFAULT_LEARNING_RATES: #private::LearningRates =
+            #private::LearningRates { perception: #perception, action: #action };
+    }
+}
+
+/// The plant's matrices, the full-order factors of eq. 5.2–5.5 and, in the
+/// transition form, the Hessian K.
+fn matrix_constants(cx: &Context) -> TokenStream {
+    let agent = &cx.d.model.agent;
+    let full = cx.d.full();
+    let f = &full.factors;
+    let description = &cx.description;
+    let mut matrices = vec![
+        const_matrix("A", "State matrix A of the plant model (`n × n`).", &agent.a),
+        const_matrix("B", "Input matrix B (`n × l`).", &agent.b),
+        const_matrix("C", "Output matrix C (`q × n`).", &agent.c),
+    ];
+    if let Some(dm) = &agent.d {
+        matrices.push(const_matrix("D", "Feedthrough D (`q × l`); in G̃ it sits on the block diagonal only.", dm));
+    }
+    matrices.extend([
+        const_matrix(
+            "DIFFERENCE",
+            &format!(
+                "Finite-difference matrix `E ⊗ I_q` (eq. 4.11; {description}): ỹ = DIFFERENCE · window, \
+                 with the window holding the last `WINDOW_LEN` samples oldest first."
+            ),
+            &full.difference,
+        ),
+        const_matrix(
+            "PROCESS_PRECISION",
+            "Generalised process-noise precision `Π_w = S(s_w²)⁻¹ ⊗ Σ_w⁻¹` (eq. 3.14).",
+            &f.process_precision,
+        ),
+        const_matrix(
+            "OBSERVATION_PRECISION",
+            "Generalised observation-noise precision `Π_z = S(s_z²)⁻¹ ⊗ Σ_z⁻¹` (eq. 3.14).",
+            &f.observation_precision,
+        ),
+        const_matrix(
+            "STATE_ERROR_OPERATOR",
+            "`D̃ − Ã`: maps μ̃ to the model prediction error before the prior (eq. 5.2).",
+            &f.model_error,
+        ),
+        const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
+        const_matrix("FORWARD_MODEL", "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).", &f.forward.matrix),
+    ]);
+    if let BeliefUpdate::Transition { belief_hessian } = &cx.cost.update {
+        matrices.push(const_matrix(
+            "BELIEF_HESSIAN",
+            "`K = (D̃−Ã)ᵀΠ_w(D̃−Ã) + C̃ᵀΠ_zC̃`: the Hessian of the free energy in μ̃, from which \
+             the perception update's transition matrix `I + hD̃ − hα_μK` is formed at run time.",
+            belief_hessian,
+        ));
+    }
+    quote!(#(#matrices)*)
+}
+
+/// `pub const NAME: [[f64; C]; R]` and `pub const NAME_EXACT: [[&str; C]; R]`.
+fn const_matrix(name: &str, doc: &str, m: &Matrix) -> TokenStream {
+    let ident = format_ident!("{}", name);
+    let exact_ident = format_ident!("{}_EXACT", name);
+    let (rows, cols) = (index(m.rows()), index(m.cols()));
+    let floats = m.row_iter().map(|row| {
+        let entries = row.iter().map(float);
+        quote!([#(#entries),*])
+    });
+    let strings = m.row_iter().map(|row| {
+        let entries = row.iter().map(format_rational);
+        quote!([#(#entries),*])
+    });
+    let mut doc =
+        format!("{doc}\n\nEach entry is the correctly rounded f64 of the exact rational in [`Self::{name}_EXACT`].");
+    if m.cols() <= 12 {
+        doc.push_str("\n\n```text\n");
+        doc.push_str(&aligned(m));
+        doc.push_str("```");
+    }
+    let exact_doc = format!("The exact entries of [`Self::{name}`].");
+    quote! {
+        #[doc = #doc]
+        pub const #ident: [[f64; #cols]; #rows] = [#(#floats),*];
+        #[doc = #exact_doc]
+        pub const #exact_ident: [[&'static str; #cols]; #rows] = [#(#strings),*];
+    }
+}
+
+/// The matrix as right-aligned exact fractions, one row per line.
+fn aligned(m: &Matrix) -> String {
+    let cells: Vec<Vec<String>> = m.row_iter().map(|r| r.iter().map(format_rational).collect()).collect();
+    let width = cells.iter().flatten().map(String::len).max().unwrap_or(1);
+    let mut out = String::new();
+    for row in cells {
+        let line: Vec<String> = row.iter().map(|c| format!("{c:>width$}")).collect();
+        out.push_str(&line.join("  "));
+        out.push('\n');
+    }
+    out
+}
+
+/// The sparse tables of every order (the warm-up path and the free energy),
+/// their exact entries and their names.
+fn table_constants(cx: &Context) -> TokenStream {
+    let private = &cx.private;
+    let orders_ = index(cx.p + 1);
+    let field_idents: Vec<_> = TABLE_NAMES.iter().map(|n| format_ident!("{}", n)).collect();
+    let tables = cx.d.orders.iter().map(|o| {
+        let k = index(o.order);
+        let wl = index(o.stencil.window_len());
+        let mats = o.tables().map(|m| sparse(private, m));
+        let fields = &field_idents;
+        quote!(#private::OrderTables { order: #k, window_len: #wl, #(#fields: #mats),* })
+    });
+    let tables_exact = cx.d.orders.iter().map(|o| {
+        let mats = o.tables().map(sparse_exact);
+        quote!([#(#mats),*])
+    });
+    let table_names = TABLE_NAMES;
+    let table_count = index(TABLE_NAMES.len());
+    quote! {
+        /// Sparse tables of every order `0..=p` (the warm-up path and the free energy).
+        const TABLES: [#private::OrderTables<'static>; #orders_] = [#(#tables),*];
+        /// Exact values of the non-zero entries of [`Self::TABLES`], row by row, per order.
+        pub const TABLES_EXACT: [[&'static [&'static str]; #table_count]; #orders_] = [#(#tables_exact),*];
+        /// Names of the tables in [`Self::TABLES_EXACT`], in order.
+        pub const TABLE_NAMES: [&'static str; #table_count] = [#(#table_names),*];
+    }
+}
+
+/// `m` as a runtime `SparseMatrix` of its entries that are not exactly zero.
+fn sparse(private: &TokenStream, m: &Matrix) -> TokenStream {
+    let mut starts = vec![0u32];
+    let mut columns = Vec::new();
+    let mut values = Vec::new();
+    for row in m.row_iter() {
+        for (j, v) in row.iter().enumerate() {
+            if !v.is_zero() {
+                columns.push(j as u32);
+                values.push(float(v));
+            }
+        }
+        starts.push(columns.len() as u32);
+    }
+    let (rows, cols) = (index(m.rows()), index(m.cols()));
+    quote! {
+        #private::SparseMatrix {
+            rows: #rows, cols: #cols,
+            row_starts: &[#(#starts),*],
+            columns: &[#(#columns),*],
+            values: &[#(#values),*],
+        }
+    }
+}
+
+/// The exact values of the entries [`sparse`] keeps, row by row.
+fn sparse_exact(m: &Matrix) -> TokenStream {
+    let values = m.row_iter().flatten().filter(|v| !v.is_zero()).map(format_rational);
+    quote!(&[#(#values),*])
+}

@@ -1,0 +1,247 @@
+//! The full-order path: ỹ from the window and one step of perception and
+//! action, unrolled into straight-line code in which products by exact zeros
+//! are absent and products by ±1 are plain additions. The action's half is
+//! the same in both update forms; perception is factored or runs one product
+//! with the transition matrix, whose run-time state this module also emits.
+
+use activeinf_exact::{Matrix, Rational};
+use num_traits::One;
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use super::tokens::{balanced_sum, column_terms, elements, index, let_sum, linear, row_terms, scalars};
+use super::Context;
+use crate::cost::{transition_entry, BeliefUpdate};
+
+/// The run-time state an update form adds to the agent, and how it is kept
+/// in step with the learning rates and the reference. Empty for the
+/// factored form.
+#[derive(Default)]
+pub(super) struct FormState {
+    /// Field declarations.
+    pub fields: TokenStream,
+    /// Field initialisers for the default learning rates.
+    pub init: TokenStream,
+    /// Statements run after `self.rates = rates`.
+    pub on_rates: TokenStream,
+    /// Statements run after `self.prior` is formed for a new reference.
+    pub on_reference: TokenStream,
+}
+
+/// The state the chosen update form adds.
+pub(super) fn form_state(cx: &Context) -> FormState {
+    if !matches!(cx.cost.update, BeliefUpdate::Transition { .. }) {
+        return FormState::default();
+    }
+    let [np_, p_] = [cx.np, cx.p].map(index);
+    FormState {
+        fields: quote! {
+            /// `T = I + hD̃ − hα_μ K` for the current perception rate.
+            transition: [[f64; #np_]; #np_],
+            /// `b = (D̃−Ã)ᵀ Π_w ξ̃` for the current reference.
+            prior_force: [f64; #np_],
+        },
+        init: quote! {
+            transition: Self::transition_matrix(Self::DEFAULT_LEARNING_RATES),
+            prior_force: [0.0; #np_],
+        },
+        on_rates: quote!(self.transition = Self::transition_matrix(rates);),
+        on_reference: quote! {
+            let mut weighted = [0.0; #np_];
+            Self::TABLES[#p_].process_precision.mul_into(&self.prior, &mut weighted);
+            self.prior_force = [0.0; #np_];
+            Self::TABLES[#p_].model_error.transpose_mul_add(&weighted, &mut self.prior_force);
+        },
+    }
+}
+
+/// `transition_matrix` (transition form only), `differentiate_full` and
+/// `update_full`.
+pub(super) fn full_order(cx: &Context) -> TokenStream {
+    let private = &cx.private;
+    let [n_, np_, qp_] = [cx.n, cx.np, cx.qp].map(index);
+    let transition_matrix = match cx.cost.update {
+        BeliefUpdate::Transition { .. } => quote! {
+            /// The transition matrix `T = I + hD̃ − hα_μ K` of the perception update
+            /// for the perception rate in `rates`, formed in f64 from
+            /// [`Self::BELIEF_HESSIAN`] (entries that are zero for every rate stay zero).
+            pub fn transition_matrix(rates: #private::LearningRates) -> [[f64; #np_]; #np_] {
+                #private::transition_matrix(&Self::BELIEF_HESSIAN, #n_, Self::SAMPLE_TIME, rates.perception)
+            }
+        },
+        BeliefUpdate::Factored => TokenStream::new(),
+    };
+    let one = Rational::one();
+    let window = elements("window", cx.qw);
+    let differentiate = (0..cx.qp).map(|r| linear(row_terms(&cx.d.full().difference, r, &window, &one)));
+    let update_full = update_full(cx);
+    quote! {
+        #transition_matrix
+
+        /// ỹ = DIFFERENCE · window, unrolled.
+        #[inline]
+        fn differentiate_full(&self) -> [f64; #qp_] {
+            let window = self.window.samples();
+            [#(#differentiate),*]
+        }
+
+        #update_full
+    }
+}
+
+/// Names of the full-order step's operands and intermediate values.
+struct Operands {
+    mu: Vec<TokenStream>,
+    y: Vec<TokenStream>,
+    eps_y: Vec<TokenStream>,
+    pi_eps_y: Vec<TokenStream>,
+    grad_u: Vec<TokenStream>,
+}
+
+/// `update_full`: perception in the chosen form, then the action.
+fn update_full(cx: &Context) -> TokenStream {
+    let ops = Operands {
+        mu: elements("mu", cx.np),
+        y: elements("y", cx.qp),
+        eps_y: scalars("eps_y", cx.qp),
+        pi_eps_y: scalars("pi_eps_y", cx.qp),
+        grad_u: scalars("grad_u", cx.lp),
+    };
+    let action_half = action_half(cx, &ops);
+    let action_euler = (0..cx.lp).map(|r| {
+        let (grad, ri) = (&ops.grad_u[r], index(r));
+        quote!(self.action[#ri] -= dt_alpha_u * #grad;)
+    });
+    let (belief_update, update_doc) = match &cx.cost.update {
+        BeliefUpdate::Factored => (
+            factored_perception(cx, &ops, action_half),
+            "Full-order perception and action, unrolled: the prediction errors \
+             `eps_mu = (D̃−Ã)μ̃ − ξ̃` and `eps_y = ỹ − C̃μ̃` (eq. 5.2), their precision-weighted forms \
+             `pi_eps_mu = Π_w eps_mu` and `pi_eps_y = Π_z eps_y`, the gradients of eq. 5.4 \
+             (`grad_mu = (D̃−Ã)ᵀ pi_eps_mu − C̃ᵀ pi_eps_y`) and eq. 5.5 (`grad_u = G̃ᵀ pi_eps_y`), then \
+             forward Euler.",
+        ),
+        BeliefUpdate::Transition { belief_hessian } => (
+            transition_perception(cx, &ops, action_half, belief_hessian),
+            "Full-order perception and action, unrolled. Perception (eq. 5.4 with forward Euler) is \
+             `μ̃ ← T μ̃ + hα_μ drive` with the transition matrix `t = I + hD̃ − hα_μ BELIEF_HESSIAN` and \
+             `drive = b + C̃ᵀ pi_y`, `pi_y = Π_z ỹ`, `b = (D̃−Ã)ᵀ Π_w ξ̃`: the chain from μ̃ to the next \
+             μ̃ is one product. Action (eq. 5.5): `eps_y = ỹ − C̃μ̃`, `pi_eps_y = Π_z eps_y`, \
+             `grad_u = G̃ᵀ pi_eps_y`, then forward Euler.",
+        ),
+    };
+    quote! {
+        #[doc = #update_doc]
+        #[inline]
+        #[allow(clippy::neg_multiply, clippy::double_neg, unused_variables)]
+        fn update_full(&mut self) {
+            let mu = self.belief;
+            let y = self.output;
+            let dt = Self::SAMPLE_TIME;
+            let dt_alpha_mu = dt * self.rates.perception;
+            let dt_alpha_u = dt * self.rates.action;
+            #belief_update
+            #(#action_euler)*
+        }
+    }
+}
+
+/// The action's half of the step, the same in both forms: `eps_y = ỹ − C̃μ̃`,
+/// `pi_eps_y = Π_z eps_y`, `grad_u = G̃ᵀ pi_eps_y`.
+fn action_half(cx: &Context, ops: &Operands) -> TokenStream {
+    let f = &cx.d.full().factors;
+    let (one, minus_one) = (Rational::one(), -Rational::one());
+    let output_errors = (0..cx.qp).map(|r| {
+        let terms =
+            std::iter::once((one.clone(), ops.y[r].clone())).chain(row_terms(&f.output, r, &ops.mu, &minus_one));
+        let_sum(&ops.eps_y[r], terms)
+    });
+    let weighted_output_errors =
+        (0..cx.qp).map(|r| let_sum(&ops.pi_eps_y[r], row_terms(&f.observation_precision, r, &ops.eps_y, &one)));
+    let action_gradient =
+        (0..cx.lp).map(|r| let_sum(&ops.grad_u[r], column_terms(&f.forward.matrix, r, &ops.pi_eps_y, &one)));
+    quote! {
+        #(#output_errors)*
+        #(#weighted_output_errors)*
+        #(#action_gradient)*
+    }
+}
+
+/// Perception through the sparse factors in turn, with the action's half
+/// between the model errors and their weighting.
+fn factored_perception(cx: &Context, ops: &Operands, action_half: TokenStream) -> TokenStream {
+    let f = &cx.d.full().factors;
+    let (n, np) = (cx.n, cx.np);
+    let (one, minus_one) = (Rational::one(), -Rational::one());
+    let prior = elements("prior", np);
+    let (eps_mu, pi_eps_mu, grad_mu) = (scalars("eps_mu", np), scalars("pi_eps_mu", np), scalars("grad_mu", np));
+    let model_errors = (0..np).map(|r| {
+        let terms = row_terms(&f.model_error, r, &ops.mu, &one).chain([(minus_one.clone(), prior[r].clone())]);
+        let_sum(&eps_mu[r], terms)
+    });
+    let weighted_model_errors =
+        (0..np).map(|r| let_sum(&pi_eps_mu[r], row_terms(&f.process_precision, r, &eps_mu, &one)));
+    let perception_gradient = (0..np).map(|r| {
+        let terms = column_terms(&f.model_error, r, &pi_eps_mu, &one).chain(column_terms(
+            &f.output,
+            r,
+            &ops.pi_eps_y,
+            &minus_one,
+        ));
+        let_sum(&grad_mu[r], terms)
+    });
+    let belief_euler = (0..np).map(|r| {
+        let (grad, ri) = (&grad_mu[r], index(r));
+        if r + n < np {
+            let next = index(r + n);
+            quote!(self.belief[#ri] = mu[#ri] + dt * mu[#next] - dt_alpha_mu * #grad;)
+        } else {
+            quote!(self.belief[#ri] = mu[#ri] - dt_alpha_mu * #grad;)
+        }
+    });
+    quote! {
+        let prior = &self.prior;
+        #(#model_errors)*
+        #action_half
+        #(#weighted_model_errors)*
+        #(#perception_gradient)*
+        #(#belief_euler)*
+    }
+}
+
+/// Perception as `μ̃ ← T μ̃ + hα_μ drive`, each row of `T μ̃` a balanced sum
+/// over the entries of T that can be non-zero.
+fn transition_perception(
+    cx: &Context,
+    ops: &Operands,
+    action_half: TokenStream,
+    belief_hessian: &Matrix,
+) -> TokenStream {
+    let f = &cx.d.full().factors;
+    let (n, np) = (cx.n, cx.np);
+    let one = Rational::one();
+    let (pi_y, drive) = (scalars("pi_y", cx.qp), scalars("drive", np));
+    let force = elements("force", np);
+    let weighted_outputs = (0..cx.qp).map(|r| let_sum(&pi_y[r], row_terms(&f.observation_precision, r, &ops.y, &one)));
+    let drives = (0..np).map(|r| {
+        let terms = std::iter::once((one.clone(), force[r].clone())).chain(column_terms(&f.output, r, &pi_y, &one));
+        let_sum(&drive[r], terms)
+    });
+    let transitions = (0..np).map(|r| {
+        let products = (0..np).filter(|&c| transition_entry(belief_hessian, n, r, c)).map(|c| {
+            let (ri, ci) = (index(r), index(c));
+            quote!(t[#ri][#ci] * mu[#ci])
+        });
+        let sum = balanced_sum(products.collect());
+        let (ri, drive) = (index(r), &drive[r]);
+        quote!(self.belief[#ri] = #sum + dt_alpha_mu * #drive;)
+    });
+    quote! {
+        let force = &self.prior_force;
+        let t = &self.transition;
+        #(#weighted_outputs)*
+        #(#drives)*
+        #action_half
+        #(#transitions)*
+    }
+}

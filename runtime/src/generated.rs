@@ -1,0 +1,126 @@
+//! The parts of every `activeinf!` agent that do not depend on its model:
+//! the sample window and the embedding order it supports, the Taylor
+//! expansion of the action, and the run-time forming of the transition
+//! matrix. The generated type keeps its belief, output and action in plain
+//! fields, which its unrolled full-order update reads directly, and calls
+//! these for the rest.
+
+use crate::sparse::{push_sample, OrderTables};
+
+/// The last output samples of an on-line agent (`LEN = q · WINDOW_LEN`
+/// values, oldest sample first) and the embedding order they support.
+#[derive(Debug, Clone)]
+pub struct SampleWindow<const LEN: usize> {
+    samples: [f64; LEN],
+    filled: usize,
+    order: usize,
+}
+
+impl<const LEN: usize> SampleWindow<LEN> {
+    /// A window that has seen no sample: embedding order 0.
+    pub const EMPTY: Self = SampleWindow { samples: [0.0; LEN], filled: 0, order: 0 };
+
+    /// The samples, oldest first.
+    #[inline]
+    pub fn samples(&self) -> &[f64; LEN] {
+        &self.samples
+    }
+
+    /// The embedding order the samples so far support.
+    #[inline]
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// Pushes the output sample `y` and tells whether the full order (the
+    /// last of `tables`) is active. If it is, the caller forms ỹ with its
+    /// unrolled difference; otherwise ỹ at the active order is written to
+    /// `output` from that order's sparse table.
+    #[inline(always)]
+    pub fn push(&mut self, y: &[f64], tables: &[OrderTables<'_>], output: &mut [f64]) -> bool {
+        push_sample(&mut self.samples, y);
+        // The full order needs the whole window, so once it is reached the
+        // window stays full.
+        self.order == tables.len() - 1 || self.warm_up(y.len(), tables, output)
+    }
+
+    /// Counts the sample while the window fills, raises the order, and forms
+    /// ỹ below the full order. Out of line and cold: it runs for the first
+    /// few samples only, and keeping its code and stack frame out of `push`
+    /// keeps the full-order path lean.
+    #[cold]
+    #[inline(never)]
+    fn warm_up(&mut self, q: usize, tables: &[OrderTables<'_>], output: &mut [f64]) -> bool {
+        let full = tables.len() - 1;
+        if self.filled < tables[full].window_len {
+            self.filled += 1;
+            self.order = tables.iter().rposition(|t| t.window_len <= self.filled).unwrap_or(0);
+        }
+        if self.order == full {
+            return true;
+        }
+        tables[self.order].differentiate(&self.samples, q, output);
+        false
+    }
+
+    /// Runs at embedding order `order` (clamped to the full order) as if
+    /// its window were just full: for an agent handed ỹ directly.
+    pub fn set_order(&mut self, order: usize, tables: &[OrderTables<'_>]) {
+        self.order = order.min(tables.len() - 1);
+        self.filled = tables[self.order].window_len;
+    }
+}
+
+/// `[set_point, 0, …]`: a generalised reference whose higher derivatives are
+/// zero.
+#[inline]
+pub fn set_point_reference<const N: usize, const NP: usize>(set_point: [f64; N]) -> [f64; NP] {
+    let mut reference = [0.0; NP];
+    reference[..N].copy_from_slice(&set_point);
+    reference
+}
+
+/// The first `L` entries of `values` as an array: a sample from a slice,
+/// or the zeroth order of a generalised vector.
+#[inline]
+pub fn leading<const L: usize>(values: &[f64]) -> [f64; L] {
+    let mut first = [0.0; L];
+    first.copy_from_slice(&values[..L]);
+    first
+}
+
+/// The action `τ` seconds after the last update as the Taylor expansion of
+/// the generalised action `ũ` (`L` inputs, orders `0..inverse_factorials.len()`),
+/// `u(t+τ) = Σ_k ũ⁽ᵏ⁾ τ^k/k!`, by Horner's rule from the highest order down.
+#[inline]
+pub fn action_at<const L: usize>(action: &[f64], inverse_factorials: &[f64], tau: f64) -> [f64; L] {
+    let mut u = [0.0; L];
+    for (i, slot) in u.iter_mut().enumerate() {
+        *slot = (0..inverse_factorials.len())
+            .rev()
+            .fold(0.0, |acc, k| acc * tau + inverse_factorials[k] * action[k * L + i]);
+    }
+    u
+}
+
+/// The transition matrix `T = I + hD̃ − hα_μ K` of the perception update for
+/// `states` states, sample time `dt` and perception rate `perception`,
+/// formed in f64 from the Hessian `K` (entries that are zero for every rate
+/// stay zero).
+pub fn transition_matrix<const NP: usize>(
+    hessian: &[[f64; NP]; NP],
+    states: usize,
+    dt: f64,
+    perception: f64,
+) -> [[f64; NP]; NP] {
+    let dt_alpha_mu = dt * perception;
+    let mut t = [[0.0; NP]; NP];
+    for (r, row) in t.iter_mut().enumerate() {
+        for (c, entry) in row.iter_mut().enumerate() {
+            let identity = if r == c { 1.0 } else { 0.0 };
+            let shift = if c == r + states { dt } else { 0.0 };
+            *entry = identity + shift - dt_alpha_mu * hessian[r][c];
+        }
+    }
+    t
+}
