@@ -6,7 +6,7 @@
 
 use std::hint::black_box;
 
-use activeinf::runtime::agent::Agent;
+use activeinf::runtime::agent::Controller;
 use activeinf_exact::{parse_rational, Rational};
 use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
 use activeinf_sim::plant::LtiPlant;

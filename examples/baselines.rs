@@ -18,7 +18,7 @@
 use std::collections::HashMap;
 use std::fmt::Write as _;
 
-use activeinf::runtime::agent::{Agent, LearningRates};
+use activeinf::runtime::agent::{self, Agent, LearningRates};
 use activeinf_exact::agent_model::ObservationPrecision;
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Rational};
@@ -28,7 +28,7 @@ use activeinf_sim::baselines::{
 use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
 use activeinf_sim::plant::LtiPlant;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
-use activeinf_sim::simulation::{run, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_sim::simulation::{run, run_controller, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
 use activeinf_sim::stability::{analyse, transition};
 use num_traits::Zero;
 
@@ -214,7 +214,8 @@ impl Noise {
     }
 }
 
-fn simulate(agent: &mut dyn Agent, w: &NoiseSignal, z: &NoiseSignal) -> Trajectory {
+/// The plant of table 5.1 and the on-line run every score comes from.
+fn setup() -> (LtiPlant, RunSettings) {
     let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).expect("a plant");
     let settings = RunSettings {
         scenario: Scenario::Online,
@@ -224,7 +225,39 @@ fn simulate(agent: &mut dyn Agent, w: &NoiseSignal, z: &NoiseSignal) -> Trajecto
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
         action_delivery: Default::default(),
     };
+    (plant, settings)
+}
+
+fn simulate(agent: &mut dyn Agent, w: &NoiseSignal, z: &NoiseSignal) -> Trajectory {
+    let (plant, settings) = setup();
     run(agent, &plant, w, z, &settings).expect("matching dimensions")
+}
+
+fn simulate_controller(controller: &mut dyn agent::Controller, w: &NoiseSignal, z: &NoiseSignal) -> Trajectory {
+    let (plant, settings) = setup();
+    run_controller(controller, &plant, w, z, &settings).expect("matching dimensions")
+}
+
+/// An LQG controller that records, per sample `k`, its prediction x̂⁻_k
+/// (from `y_0 … y_{k−1}`) and its filtered estimate x̂_k.
+struct RecordedLqg {
+    lqg: Lqg,
+    predicted: Vec<f64>,
+    filtered: Vec<f64>,
+}
+
+impl agent::Controller for RecordedLqg {
+    fn outputs(&self) -> usize {
+        self.lqg.outputs()
+    }
+    fn inputs(&self) -> usize {
+        self.lqg.inputs()
+    }
+    fn step(&mut self, y: &[f64], action: &mut [f64]) {
+        self.predicted.push(self.lqg.prediction());
+        self.lqg.step(y, action);
+        self.filtered.push(self.lqg.estimate());
+    }
 }
 
 /// The scores of one run, with the Kalman prediction x̂⁻ as a second
@@ -264,25 +297,17 @@ impl Prepared {
     fn score(&self, w: &NoiseSignal, z: &NoiseSignal) -> Outcome {
         match self {
             Prepared::Pid(p) => {
-                let t = simulate(&mut p.clone(), w, z);
+                let t = simulate_controller(&mut p.clone(), w, z);
                 diverged(&t)?;
                 Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING, None), prediction: None })
             }
             Prepared::Lqg(l) => {
-                let mut agent = l.clone();
-                let t = simulate(&mut agent, w, z);
+                let mut recorded = RecordedLqg { lqg: l.clone(), predicted: Vec::new(), filtered: Vec::new() };
+                let t = simulate_controller(&mut recorded, w, z);
                 diverged(&t)?;
-                let filtered: Vec<f64> = t.belief.column(0).collect();
-                let u: Vec<f64> = t.action.column(0).collect();
-                // x̂⁻_k = (1 + ha) x̂_{k−1} + hb u_{k−1}, the agent's own prediction step.
-                let mut predicted = vec![0.0; filtered.len()];
-                for k in 1..predicted.len() {
-                    predicted[k] = MODEL.state_gain() * filtered[k - 1] + MODEL.input_gain() * u[k - 1];
-                }
-                debug_assert!((predicted[predicted.len() - 1] - agent.prediction()).abs() < 1e-12);
                 Ok(Scored {
-                    metrics: run_metrics(&t, SET_POINT, SETTLING, Some(&filtered)),
-                    prediction: Some(run_metrics(&t, SET_POINT, SETTLING, Some(&predicted))),
+                    metrics: run_metrics(&t, SET_POINT, SETTLING, Some(&recorded.filtered)),
+                    prediction: Some(run_metrics(&t, SET_POINT, SETTLING, Some(&recorded.predicted))),
                 })
             }
             Prepared::Ai(a) => {

@@ -91,7 +91,7 @@
 //!   `set_learning_rates()`, and `action_at(τ)`, the Taylor expansion
 //!   Σ ũ⁽ᵏ⁾ τ^k/k! of the action τ seconds after the update (for actuators
 //!   that take commands between samples);
-//! - an implementation of [`runtime::Agent`].
+//! - implementations of [`runtime::Controller`] and [`runtime::Agent`].
 //!
 //! Vectors are derivative-major: entry `d·n + i` of the belief is `μ_i^(d)`.
 //!
@@ -109,7 +109,7 @@ pub use activeinf_runtime as runtime;
 /// Paths the generated code uses; not a public API.
 #[doc(hidden)]
 pub mod __private {
-    pub use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
+    pub use activeinf_runtime::agent::{step, Agent, Controller, Dimensions, LearningRates};
     pub use activeinf_runtime::generated::{action_at, leading, set_point_reference, transition_matrix, SampleWindow};
     pub use activeinf_runtime::sparse::{AgentState, OrderTables, SparseMatrix};
 }

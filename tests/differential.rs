@@ -1077,11 +1077,7 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
         let expected = order.constants();
         for (t, values) in order_tables.iter().enumerate() {
             let field = names[t];
-            let name = field.to_uppercase();
-            let name = match name.as_str() {
-                "OUTPUT" => "OUTPUT_MATRIX".to_string(),
-                _ => name,
-            };
+            let name = constant_of_table(field);
             let (_, m, magnitude) =
                 expected.iter().find(|(n, _, _)| *n == name).unwrap_or_else(|| panic!("table {field}"));
             // An entry the reference cannot tell from zero (it cancels to
@@ -1105,13 +1101,21 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
         if k == p {
             // At the full order the tables are the straight-line constants.
             for (t, values) in order_tables.iter().enumerate() {
-                let field = names[t].to_uppercase();
-                let field = if field == "OUTPUT" { "OUTPUT_MATRIX".to_string() } else { field };
+                let field = constant_of_table(names[t]);
                 let exact = consts.iter().find(|(n, _, _)| *n == field).unwrap().2.clone();
                 let nonzero: Vec<&str> = exact.iter().flatten().copied().filter(|s| *s != "0").collect();
                 assert_eq!(values, &nonzero, "full-order table {field} and constant {field}_EXACT differ");
             }
         }
+    }
+}
+
+/// The name of the matrix constant that holds the full-order table `table`.
+fn constant_of_table(table: &str) -> String {
+    match table {
+        "output" => "OUTPUT_MATRIX".to_string(),
+        "model_error" => "STATE_ERROR_OPERATOR".to_string(),
+        _ => table.to_uppercase(),
     }
 }
 

@@ -36,7 +36,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use activeinf_exact::Rational;
-use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
+use activeinf_runtime::agent::{self, Agent, Controller, Dimensions, LearningRates};
 use activeinf_sim::disturbance::read_csv;
 use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
 use activeinf_sim::simulation::{run, summarise, Scenario, Summary, Trajectory};
@@ -264,6 +264,18 @@ impl<'a> Progress<'a> {
                 let _ = w.flush();
             }
         }
+    }
+}
+
+impl Controller for Progress<'_> {
+    fn outputs(&self) -> usize {
+        self.inner.outputs()
+    }
+    fn inputs(&self) -> usize {
+        self.inner.inputs()
+    }
+    fn step(&mut self, y: &[f64], action: &mut [f64]) {
+        agent::step(self, y, action);
     }
 }
 

@@ -1,5 +1,6 @@
-//! The interface every agent implements: the ones `activeinf!` generates and
-//! the run-time-parameter agent.
+//! The interfaces of the loop: [`Controller`], which every controller
+//! implements (the classical baselines too), and [`Agent`], which the agents
+//! `activeinf!` generates and the run-time-parameter agent implement on top.
 
 /// Gradient-descent learning rates of eq. 5.4 (`perception`, α_μ) and
 /// eq. 5.5 (`action`, α_u).
@@ -26,20 +27,33 @@ pub struct Dimensions {
     pub window_len: usize,
 }
 
+/// A discrete-time controller driven one sample at a time: what every
+/// controller has, an Active Inference [`Agent`] or a classical one.
+pub trait Controller {
+    /// Number of outputs q it reads per sample.
+    fn outputs(&self) -> usize;
+    /// Number of inputs l it drives.
+    fn inputs(&self) -> usize;
+    /// One sample period: reads the output sample `y` (length q) and writes
+    /// the action `u` (length l) to apply until the next sample.
+    fn step(&mut self, y: &[f64], action: &mut [f64]);
+}
+
 /// An Active Inference agent in generalised coordinates, driven one sample
 /// at a time (the on-line scenario of thesis §5.4, listing B.9 with `gp = 0`).
 ///
 /// One sample period is [`observe`](Agent::observe) (push `y_k` into the
 /// window and form the generalised output ỹ) followed by
-/// [`update`](Agent::update) (one forward-Euler step of eq. 5.4 and 5.5).
-/// Between the two, [`free_energy`](Agent::free_energy) is the thesis's
+/// [`update`](Agent::update) (one forward-Euler step of eq. 5.4 and 5.5);
+/// its [`Controller::step`] is the two together ([`step`]). Between the
+/// two, [`free_energy`](Agent::free_energy) is the thesis's
 /// `F(μ̃_k, ỹ_k)`. While the window fills, the agent runs at the highest
 /// embedding order the samples so far support; higher orders of μ̃ and ũ keep
 /// their values until then.
 ///
 /// Slices are laid out derivative-major: entry `d·n + i` of the belief is
 /// `μ_i^(d)`.
-pub trait Agent {
+pub trait Agent: Controller {
     /// Sizes of the model.
     fn dimensions(&self) -> Dimensions;
     /// Pushes the output sample `y` (length q) and forms ỹ.
@@ -68,13 +82,14 @@ pub trait Agent {
     fn learning_rates(&self) -> LearningRates;
     /// Changes the learning rates from the next update on.
     fn set_learning_rates(&mut self, rates: LearningRates);
+}
 
-    /// `observe` then `update`; writes the action `u = ũ[0..l]` to apply
-    /// until the next sample.
-    fn step(&mut self, y: &[f64], action: &mut [f64]) {
-        self.observe(y);
-        self.update();
-        let l = self.dimensions().inputs;
-        action[..l].copy_from_slice(&self.generalised_action()[..l]);
-    }
+/// The [`Controller::step`] of an agent: [`observe`](Agent::observe) then
+/// [`update`](Agent::update), and write the action `u = ũ[0..l]` to apply
+/// until the next sample.
+pub fn step<A: Agent + ?Sized>(agent: &mut A, y: &[f64], action: &mut [f64]) {
+    agent.observe(y);
+    agent.update();
+    let l = agent.dimensions().inputs;
+    action[..l].copy_from_slice(&agent.generalised_action()[..l]);
 }

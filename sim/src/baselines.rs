@@ -1,14 +1,17 @@
 //! Classical baselines for the first-order plants of thesis §5.3: a PID
 //! controller and an LQG controller (steady-state Kalman filter plus LQR
-//! with integral action), both implementing [`Agent`] so that
-//! [`simulation::run`](crate::simulation::run) drives them with exactly the
-//! plant, noise and timing it gives an Active Inference agent.
+//! with integral action), both implementing [`Controller`] (and only that:
+//! they have no belief, free energy or learning rates) so that
+//! [`simulation::run_controller`](crate::simulation::run_controller) drives
+//! them with exactly the plant, noise and timing
+//! [`simulation::run`](crate::simulation::run) gives an Active Inference
+//! agent.
 //!
 //! # Timing
 //!
-//! In the on-line scenario the plant emits `y_k`, the controller sees it in
-//! [`observe`](Agent::observe), the plant advances with the `u_k` it holds,
-//! and [`update`](Agent::update) produces `u_{k+1}`. Every controller here
+//! In the on-line scenario the plant emits `y_k`, the controller's
+//! [`step`](Controller::step) reads it and produces `u_{k+1}`, and the plant
+//! advances with the `u_k` it holds. Every controller here
 //! therefore has one sample of computation delay, as the Active Inference
 //! agent has: `u_{k+1}` may depend on `y_0 … y_k` and `u_0 … u_k` only.
 //!
@@ -49,7 +52,7 @@ use core::fmt;
 use std::vec;
 use std::vec::Vec;
 
-use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
+use activeinf_runtime::agent::Controller;
 
 /// The forward-Euler discretisation of a scalar plant `x' = a x + b u + w`,
 /// `y = c x + z` at sample time `h`, as [`LtiPlant::advance`] steps it.
@@ -347,10 +350,6 @@ pub fn kalman_gain(
     Ok((gain.data, p))
 }
 
-/// Dimensions every baseline reports: one state, output and input, no
-/// generalised coordinates.
-const SISO: Dimensions = Dimensions { states: 1, outputs: 1, inputs: 1, order: 0, window_len: 1 };
-
 /// Gains of [`Pid`], in the parallel form
 /// `u = Kp e + Ki ∫e dt − Kd d(y_f)/dt`, `e = r − y`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -379,9 +378,7 @@ pub struct PidGains {
 /// ```
 ///
 /// There is no saturation and hence no anti-windup. The controller keeps
-/// no state estimate: [`belief`](Agent::belief) returns the last
-/// measurement `y_k` so that the trait's contract holds, and it must not be
-/// scored as an estimate.
+/// no state estimate.
 #[derive(Debug, Clone)]
 pub struct Pid {
     gains: PidGains,
@@ -391,25 +388,13 @@ pub struct Pid {
     filtered: f64,
     derivative: f64,
     started: bool,
-    measurement: [f64; 1],
-    action: [f64; 1],
 }
 
 impl Pid {
     /// A controller for set point `set_point` at sample time `h`, with zero
     /// integral and initial action 0 (as the Active Inference agent starts).
     pub fn new(gains: PidGains, set_point: f64, h: f64) -> Self {
-        Pid {
-            gains,
-            set_point,
-            h,
-            integral: 0.0,
-            filtered: 0.0,
-            derivative: 0.0,
-            started: false,
-            measurement: [0.0],
-            action: [0.0],
-        }
+        Pid { gains, set_point, h, integral: 0.0, filtered: 0.0, derivative: 0.0, started: false }
     }
 
     /// The gains in use.
@@ -418,14 +403,19 @@ impl Pid {
     }
 }
 
-impl Agent for Pid {
-    fn dimensions(&self) -> Dimensions {
-        SISO
+impl Controller for Pid {
+    fn outputs(&self) -> usize {
+        1
     }
 
-    fn observe(&mut self, y: &[f64]) {
+    fn inputs(&self) -> usize {
+        1
+    }
+
+    /// Filters `y_k` and differentiates the filtered measurement, integrates
+    /// the error, and writes `u_{k+1}`.
+    fn step(&mut self, y: &[f64], action: &mut [f64]) {
         let y = y[0];
-        self.measurement[0] = y;
         if self.started {
             let previous = self.filtered;
             self.filtered += self.h / (self.gains.filter_time + self.h) * (y - previous);
@@ -437,50 +427,11 @@ impl Agent for Pid {
             self.derivative = 0.0;
             self.started = true;
         }
-    }
-
-    /// Takes `y[0]` as the measurement, as [`observe`](Agent::observe): a
-    /// PID controller has no use for higher orders.
-    fn observe_generalised(&mut self, y: &[f64], _order: usize) {
-        self.observe(&y[..1]);
-    }
-
-    fn update(&mut self) {
         let g = self.gains;
-        let error = self.set_point - self.measurement[0];
+        let error = self.set_point - y;
         self.integral += self.h * error;
-        self.action[0] = g.proportional * error + g.integral * self.integral - g.derivative * self.derivative;
+        action[0] = g.proportional * error + g.integral * self.integral - g.derivative * self.derivative;
     }
-
-    /// The last measurement `y_k`: PID has no state estimate.
-    fn belief(&self) -> &[f64] {
-        &self.measurement
-    }
-
-    fn generalised_output(&self) -> &[f64] {
-        &self.measurement
-    }
-
-    fn generalised_action(&self) -> &[f64] {
-        &self.action
-    }
-
-    /// Not defined for a PID controller: NaN.
-    fn free_energy(&self) -> f64 {
-        f64::NAN
-    }
-
-    fn active_order(&self) -> usize {
-        0
-    }
-
-    /// A PID controller has no learning rates: both are reported as zero.
-    fn learning_rates(&self) -> LearningRates {
-        LearningRates { perception: 0.0, action: 0.0 }
-    }
-
-    /// Does nothing: there are no learning rates.
-    fn set_learning_rates(&mut self, _rates: LearningRates) {}
 }
 
 /// LQR weights of [`Lqg`] on the augmented state `[x − r, ξ]`, where ξ is
@@ -524,10 +475,10 @@ impl WhiteNoiseModel {
 /// Per sample:
 ///
 /// ```text
-/// observe:  x̂_k = x̂⁻_k + K (y_k − c x̂⁻_k)                  (measurement update)
-/// update:   ξ_{k+1}  = ξ_k + h (y_k − c r)                  (integral of the measured error)
-///           x̂⁻_{k+1} = (1 + ha) x̂_k + hb u_k               (prediction: u_k is known)
-///           u_{k+1}  = u_ss − L_x (x̂⁻_{k+1} − r) − L_ξ ξ_{k+1}
+/// x̂_k      = x̂⁻_k + K (y_k − c x̂⁻_k)                      (measurement update)
+/// ξ_{k+1}  = ξ_k + h (y_k − c r)                            (integral of the measured error)
+/// x̂⁻_{k+1} = (1 + ha) x̂_k + hb u_k                         (prediction: u_k is known)
+/// u_{k+1}  = u_ss − L_x (x̂⁻_{k+1} − r) − L_ξ ξ_{k+1}
 /// ```
 ///
 /// with the feedforward `u_ss = −a r / b`. The LQR is designed for the
@@ -543,8 +494,8 @@ impl WhiteNoiseModel {
 /// the model is right. The initial estimate is x̂⁻₀ = 0 (the plant's known
 /// initial state), ξ₀ = 0 and u₀ = 0.
 ///
-/// [`belief`](Agent::belief) is the filtered estimate x̂_k after
-/// [`observe`](Agent::observe). The one-step prediction x̂⁻_k, which like
+/// [`estimate`](Lqg::estimate) is the filtered estimate x̂_k after the
+/// [`step`](Controller::step) with `y_k`. The one-step prediction x̂⁻_k, which like
 /// the Active Inference belief uses only `y_0 … y_{k−1}`, is
 /// [`prediction`](Lqg::prediction).
 #[derive(Debug, Clone)]
@@ -556,9 +507,8 @@ pub struct Lqg {
     feedback: [f64; 2],
     prediction: f64,
     integral: f64,
-    measurement: [f64; 1],
-    estimate: [f64; 1],
-    action: [f64; 1],
+    estimate: f64,
+    action: f64,
 }
 
 impl Lqg {
@@ -586,9 +536,8 @@ impl Lqg {
             feedback: [gain[0], gain[1]],
             prediction: 0.0,
             integral: 0.0,
-            measurement: [0.0],
-            estimate: [0.0],
-            action: [0.0],
+            estimate: 0.0,
+            action: 0.0,
         })
     }
 
@@ -607,61 +556,34 @@ impl Lqg {
     pub fn prediction(&self) -> f64 {
         self.prediction
     }
+
+    /// The filtered estimate x̂_k after the measurement update with `y_k`.
+    pub fn estimate(&self) -> f64 {
+        self.estimate
+    }
 }
 
-impl Agent for Lqg {
-    fn dimensions(&self) -> Dimensions {
-        SISO
+impl Controller for Lqg {
+    fn outputs(&self) -> usize {
+        1
     }
 
-    fn observe(&mut self, y: &[f64]) {
-        self.measurement[0] = y[0];
-        self.estimate[0] = self.prediction + self.kalman * (y[0] - self.model.c * self.prediction);
+    fn inputs(&self) -> usize {
+        1
     }
 
-    /// Takes `y[0]` as the measurement, as [`observe`](Agent::observe).
-    fn observe_generalised(&mut self, y: &[f64], _order: usize) {
-        self.observe(&y[..1]);
-    }
-
-    fn update(&mut self) {
+    /// The measurement update with `y_k`, the integral, the prediction
+    /// x̂⁻_{k+1} and `u_{k+1}`.
+    fn step(&mut self, y: &[f64], action: &mut [f64]) {
         let m = &self.model;
         let r = self.set_point;
-        self.integral += m.h * (self.measurement[0] - m.c * r);
-        self.prediction = m.state_gain() * self.estimate[0] + m.input_gain() * self.action[0];
-        self.action[0] =
-            self.steady_input - self.feedback[0] * (self.prediction - r) - self.feedback[1] * self.integral;
+        let y = y[0];
+        self.estimate = self.prediction + self.kalman * (y - m.c * self.prediction);
+        self.integral += m.h * (y - m.c * r);
+        self.prediction = m.state_gain() * self.estimate + m.input_gain() * self.action;
+        self.action = self.steady_input - self.feedback[0] * (self.prediction - r) - self.feedback[1] * self.integral;
+        action[0] = self.action;
     }
-
-    /// The filtered estimate x̂_k.
-    fn belief(&self) -> &[f64] {
-        &self.estimate
-    }
-
-    fn generalised_output(&self) -> &[f64] {
-        &self.measurement
-    }
-
-    fn generalised_action(&self) -> &[f64] {
-        &self.action
-    }
-
-    /// Not defined for LQG: NaN.
-    fn free_energy(&self) -> f64 {
-        f64::NAN
-    }
-
-    fn active_order(&self) -> usize {
-        0
-    }
-
-    /// LQG has no learning rates: both are reported as zero.
-    fn learning_rates(&self) -> LearningRates {
-        LearningRates { perception: 0.0, action: 0.0 }
-    }
-
-    /// Does nothing: there are no learning rates.
-    fn set_learning_rates(&mut self, _rates: LearningRates) {}
 }
 
 /// A metric over the samples at or after the settling time, and over the
@@ -699,7 +621,8 @@ fn rms(values: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
-/// Scores a run of [`simulation::run`](crate::simulation::run) on its
+/// Scores a run of [`simulation::run`](crate::simulation::run) or
+/// [`simulation::run_controller`](crate::simulation::run_controller) on its
 /// recorded state (first entry), the applied action (first entry of each
 /// action row, i.e. `u_k`) and, if given, an estimate series aligned with
 /// the state rows (e.g. the first belief entry). `settling_time` is in
@@ -728,7 +651,7 @@ mod tests {
     use super::*;
     use crate::noise::NoiseSignal;
     use crate::plant::LtiPlant;
-    use crate::simulation::{run, RunSettings, Scenario, Trajectory};
+    use crate::simulation::{run_controller, RunSettings, Scenario, Trajectory};
     use activeinf_exact::parse_rational;
     use std::boxed::Box;
 
@@ -813,7 +736,7 @@ mod tests {
         assert!(matches!(dare(&[1.0], &[1.0], &[1.0], &[1.0, 0.0], 1, 1), Err(RiccatiError::Shape(_))));
     }
 
-    fn noise_free(agent: &mut dyn Agent, seconds: f64) -> Trajectory {
+    fn noise_free(controller: &mut dyn Controller, seconds: f64) -> Trajectory {
         let steps = (seconds / H).round() as usize + 1;
         let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
         let zeros = NoiseSignal::from_sample_major(1, vec![0.0; steps]).unwrap();
@@ -825,7 +748,7 @@ mod tests {
             divergence_bound: 1e6,
             action_delivery: Default::default(),
         };
-        run(agent, &plant, &zeros, &zeros, &settings).unwrap()
+        run_controller(controller, &plant, &zeros, &zeros, &settings).unwrap()
     }
 
     fn pid() -> Pid {
@@ -862,27 +785,29 @@ mod tests {
     }
 
     /// One noise-free sample period of the on-line loop (as
-    /// `simulation::run` steps it) on the joint state `[x, controller…]`.
-    fn period(x: f64, agent: &mut dyn Agent) -> f64 {
-        let u = agent.generalised_action()[0];
-        agent.observe(&[MODEL.c * x]);
-        let next = MODEL.state_gain() * x + MODEL.input_gain() * u;
-        agent.update();
-        next
+    /// `simulation::run_controller` steps it) from the plant state `x` and
+    /// the action `u` the plant holds: the controller reads `y = c x`, the
+    /// plant advances with `u`. Returns `x_{k+1}` and `u_{k+1}`.
+    fn period(x: f64, u: f64, controller: &mut dyn Controller) -> (f64, f64) {
+        let mut next = [0.0];
+        controller.step(&[MODEL.c * x], &mut next);
+        (MODEL.state_gain() * x + MODEL.input_gain() * u, next[0])
     }
 
+    /// [`period`] on the joint state `[x, I, y_f, u]`.
     fn pid_period(gains: PidGains, state: &[f64]) -> Vec<f64> {
         let mut c = Pid::new(gains, 2.0, H);
-        (c.integral, c.filtered, c.action[0], c.started) = (state[1], state[2], state[3], true);
-        let x = period(state[0], &mut c);
-        vec![x, c.integral, c.filtered, c.action[0]]
+        (c.integral, c.filtered, c.started) = (state[1], state[2], true);
+        let (x, u) = period(state[0], state[3], &mut c);
+        vec![x, c.integral, c.filtered, u]
     }
 
+    /// [`period`] on the joint state `[x, x̂⁻, ξ, u]`.
     fn lqg_period(weights: LqrWeights, state: &[f64]) -> Vec<f64> {
         let mut c = Lqg::new(MODEL, weights, WhiteNoiseModel::from_sigma(0.05, 0.05), 2.0).unwrap();
-        (c.prediction, c.integral, c.action[0]) = (state[1], state[2], state[3]);
-        let x = period(state[0], &mut c);
-        vec![x, c.prediction, c.integral, c.action[0]]
+        (c.prediction, c.integral, c.action) = (state[1], state[2], state[3]);
+        let (x, u) = period(state[0], state[3], &mut c);
+        vec![x, c.prediction, c.integral, u]
     }
 
     /// The linear part M of an affine map on R⁴: column i is `f(e_i) − f(0)`.
@@ -937,9 +862,9 @@ mod tests {
         // And the simulated loops settle as the spectra say: the deviation
         // from (x, u) = (r, u_ss) shrinks by orders of magnitude, not merely
         // stays bounded.
-        let agents: [(&str, Box<dyn Agent>); 2] = [("PID", Box::new(pid())), ("LQG", Box::new(lqg()))];
-        for (name, mut agent) in agents {
-            let t = noise_free(agent.as_mut(), 40.0);
+        let controllers: [(&str, Box<dyn Controller>); 2] = [("PID", Box::new(pid())), ("LQG", Box::new(lqg()))];
+        for (name, mut controller) in controllers {
+            let t = noise_free(controller.as_mut(), 40.0);
             assert!(t.divergence.is_none(), "{name}");
             let (early, late) = (deviation(&t, 10.0), deviation(&t, 30.0));
             assert!(late < 1e-9 && late < 1e-3 * early.max(1e-300) + 1e-12, "{name}: {early:e} then {late:e}");
@@ -948,17 +873,17 @@ mod tests {
 
     #[test]
     fn lqg_estimate_converges_to_the_state_without_noise() {
-        let mut agent = lqg();
-        let t = noise_free(&mut agent, 30.0);
+        let mut controller = lqg();
+        let t = noise_free(&mut controller, 30.0);
         let k = t.state.len() - 1;
-        assert!((t.belief.row(k)[0] - t.state.row(k)[0]).abs() < 1e-9);
-        assert!((agent.prediction() - t.state.row(k)[0]).abs() < 1e-6);
+        assert!((controller.estimate() - t.state.row(k)[0]).abs() < 1e-9);
+        assert!((controller.prediction() - t.state.row(k)[0]).abs() < 1e-6);
     }
 
     #[test]
     fn metrics_of_a_known_series() {
-        let mut agent = pid();
-        let t = noise_free(&mut agent, 2.0);
+        let mut controller = pid();
+        let t = noise_free(&mut controller, 2.0);
         let x: Vec<f64> = t.state.column(0).collect();
         let shifted: Vec<f64> = x.iter().map(|v| v + 0.5).collect();
         let m = run_metrics(&t, 2.0, 1.0, Some(&shifted));

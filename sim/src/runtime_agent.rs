@@ -17,7 +17,7 @@ use activeinf_exact::agent_model::AgentModel;
 use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
-use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
+use activeinf_runtime::agent::{self, Agent, Controller, Dimensions, LearningRates};
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
@@ -252,6 +252,20 @@ fn check_shapes(model: &AgentModel) -> Result<(), ConfigError> {
         return bad("give one process σ per state and one observation σ per output");
     }
     Ok(())
+}
+
+impl Controller for RuntimeAgent {
+    fn outputs(&self) -> usize {
+        self.dimensions.outputs
+    }
+
+    fn inputs(&self) -> usize {
+        self.dimensions.inputs
+    }
+
+    fn step(&mut self, y: &[f64], action: &mut [f64]) {
+        agent::step(self, y, action);
+    }
 }
 
 impl Agent for RuntimeAgent {

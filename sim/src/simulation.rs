@@ -1,5 +1,7 @@
 //! The simulation scenarios of listing B.8/B.9 (`gp` 0–3), run with any
-//! [`Agent`]: the macro-generated one or the run-time one.
+//! [`Agent`]: the macro-generated one or the run-time one; and the on-line
+//! scenario run with any [`Controller`] ([`run_controller`]), for the
+//! classical baselines.
 //!
 //! Per sample `k` (listing B.9): the plant emits `y_k = C x_k + z_k` with the
 //! action `u_k` it holds; it advances `x_{k+1} = x_k + h (A x_k + B u_k + w_k)`;
@@ -12,7 +14,7 @@ use crate::noise::NoiseSignal;
 use crate::plant::{LtiPlant, PlantError};
 use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
 use activeinf_exact::{to_f64, Rational};
-use activeinf_runtime::agent::Agent;
+use activeinf_runtime::agent::{Agent, Controller};
 use activeinf_runtime::sparse::active_order;
 
 /// How the agent gets its generalised output (listing B.8's `gp`).
@@ -289,6 +291,73 @@ pub fn run(
     }
 }
 
+/// Runs a controller in the on-line scenario (`gp = 0`) with the timing of
+/// [`run`]: per sample the plant emits `y_k` with the `u_k` it holds, the
+/// controller's [`step`](Controller::step) reads `y_k` and gives `u_{k+1}`,
+/// and the plant advances with `u_k`. The plant holds `u = 0` until the
+/// first step. What is recorded at `k` is `x_k`, `u_k`, `y_k` (as the
+/// output) and the noise; a controller has no belief or free energy, so
+/// those stay empty. A run stops early once the state, the output or the
+/// action leaves the divergence bound.
+pub fn run_controller(
+    controller: &mut dyn Controller,
+    plant: &LtiPlant,
+    process: &NoiseSignal,
+    observation: &NoiseSignal,
+    settings: &RunSettings,
+) -> Result<Trajectory, SimulationError> {
+    let (n, q, l) = (plant.states(), controller.outputs(), controller.inputs());
+    if plant.outputs() != q || plant.inputs() != l {
+        return Err(SimulationError::Noise(std::format!(
+            "the plant has {} outputs and {} inputs but the controller expects {q} and {l}",
+            plant.outputs(),
+            plant.inputs()
+        )));
+    }
+    if settings.scenario != Scenario::Online {
+        return Err(SimulationError::Settings(std::format!(
+            "a controller runs in the on-line scenario (gp = 0) only, not gp = {}",
+            settings.scenario.gp()
+        )));
+    }
+    for (signal, channels, name) in [(process, n, "process"), (observation, q, "observation")] {
+        if signal.channels() != channels || signal.len() < settings.steps {
+            return Err(SimulationError::Noise(std::format!(
+                "the {name} noise needs {channels} channels and {} samples; it has {} and {}",
+                settings.steps,
+                signal.channels(),
+                signal.len()
+            )));
+        }
+    }
+    let dt = to_f64(&settings.sample_time);
+    let mut plant = plant.clone();
+    let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, 0), n, (n, q));
+    let (mut y, mut u, mut next) = (std::vec![0.0; q], std::vec![0.0; l], std::vec![0.0; l]);
+    for k in 0..settings.steps {
+        let (w, z) = (process.sample(k), observation.sample(k));
+        plant.output_into(&u, z, &mut y).expect("dimensions were checked");
+        controller.step(&y, &mut next);
+        t.state.push(plant.state());
+        t.action.push(&u);
+        t.output.push(&y);
+        t.process_noise.push(w);
+        t.observation_noise.push(z);
+        if k + 1 == settings.steps {
+            break;
+        }
+        plant.advance(&u, w, dt).expect("dimensions were checked");
+        u.copy_from_slice(&next);
+        if let Some(div) =
+            outside(k + 1, dt, settings.divergence_bound, &[("state", plant.state()), ("output", &y), ("action", &u)])
+        {
+            t.divergence = Some(div);
+            break;
+        }
+    }
+    Ok(t)
+}
+
 fn empty_trajectory(
     scenario: Scenario,
     dt: f64,
@@ -422,17 +491,20 @@ fn run_generalised(
 }
 
 fn diverged(step: usize, dt: f64, bound: f64, state: &[f64], agent: &dyn Agent) -> Option<Divergence> {
-    let check = |quantity: &'static str, values: &[f64]| {
+    outside(step, dt, bound, &[("state", state), ("belief", agent.belief()), ("action", agent.generalised_action())])
+}
+
+/// The first value, quantity by quantity, that is not finite or exceeds
+/// `bound` in magnitude at sample `step`.
+fn outside(step: usize, dt: f64, bound: f64, quantities: &[(&'static str, &[f64])]) -> Option<Divergence> {
+    quantities.iter().find_map(|&(quantity, values)| {
         values.iter().find(|v| !v.is_finite() || v.abs() > bound).map(|&value| Divergence {
             step,
             time: step as f64 * dt,
             quantity,
             value,
         })
-    };
-    check("state", state)
-        .or_else(|| check("belief", agent.belief()))
-        .or_else(|| check("action", agent.generalised_action()))
+    })
 }
 
 /// Generalised noise for `gp = 1..3` (listing B.9, "GENERALISED NOISE").

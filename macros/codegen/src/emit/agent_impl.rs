@@ -1,5 +1,5 @@
-//! The implementation of the runtime's `Agent` trait: slices in and out,
-//! forwarded to the inherent methods.
+//! The implementations of the runtime's `Controller` and `Agent` traits:
+//! slices in and out, forwarded to the inherent methods.
 
 use proc_macro2::TokenStream;
 use quote::quote;
@@ -7,12 +7,24 @@ use quote::quote;
 use super::tokens::index;
 use super::Context;
 
-/// `impl Agent for Name`.
+/// `impl Controller for Name` and `impl Agent for Name`.
 pub(super) fn agent_impl(cx: &Context) -> TokenStream {
     let private = &cx.private;
     let name = &cx.d.model.name;
     let [n_, q_, l_, p_, w_, qp_] = [cx.n, cx.q, cx.l, cx.p, cx.w, cx.qp].map(index);
     quote! {
+        impl #private::Controller for #name {
+            fn outputs(&self) -> usize {
+                #q_
+            }
+            fn inputs(&self) -> usize {
+                #l_
+            }
+            fn step(&mut self, y: &[f64], action: &mut [f64]) {
+                #private::step(self, y, action);
+            }
+        }
+
         impl #private::Agent for #name {
             fn dimensions(&self) -> #private::Dimensions {
                 #private::Dimensions { states: #n_, outputs: #q_, inputs: #l_, order: #p_, window_len: #w_ }

@@ -7,7 +7,7 @@
 //! additions, with perception in the form the cost analysis chose
 //! ([`full_order`]); the warm-up orders (while the window fills) run from
 //! sparse tables, out of line ([`warm_up`]). The struct and its public API
-//! ([`api`]) and the `Agent` implementation ([`agent_impl`]) hand what does
+//! ([`api`]) and the `Controller` and `Agent` implementations ([`agent_impl`]) hand what does
 //! not depend on the model to the runtime.
 
 mod agent_impl;

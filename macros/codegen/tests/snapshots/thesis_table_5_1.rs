@@ -710,6 +710,17 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
         self.action[3] -= dt_alpha_u * grad_u_3;
     }
 }
+impl ::activeinf::__private::Controller for Table51 {
+    fn outputs(&self) -> usize {
+        1
+    }
+    fn inputs(&self) -> usize {
+        1
+    }
+    fn step(&mut self, y: &[f64], action: &mut [f64]) {
+        ::activeinf::__private::step(self, y, action);
+    }
+}
 impl ::activeinf::__private::Agent for Table51 {
     fn dimensions(&self) -> ::activeinf::__private::Dimensions {
         ::activeinf::__private::Dimensions {
