@@ -124,3 +124,78 @@ pub fn transition_matrix<const NP: usize>(
     }
     t
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sparse::SparseMatrix;
+
+    const NONE: SparseMatrix<'static> = SparseMatrix { rows: 0, cols: 0, row_starts: &[0], columns: &[], values: &[] };
+
+    /// One output, orders 0 and 1 by backward differences at h = 1/2.
+    fn tables() -> [OrderTables<'static>; 2] {
+        let order = |order, window_len, difference| OrderTables {
+            order,
+            window_len,
+            difference,
+            model_error: NONE,
+            output: NONE,
+            process_precision: NONE,
+            observation_precision: NONE,
+            forward_model: NONE,
+        };
+        [
+            order(0, 1, SparseMatrix { rows: 1, cols: 1, row_starts: &[0, 1], columns: &[0], values: &[1.0] }),
+            order(
+                1,
+                2,
+                SparseMatrix {
+                    rows: 2,
+                    cols: 2,
+                    row_starts: &[0, 1, 3],
+                    columns: &[1, 0, 1],
+                    values: &[1.0, -2.0, 2.0],
+                },
+            ),
+        ]
+    }
+
+    #[test]
+    fn the_window_raises_the_order_as_it_fills() {
+        let tables = tables();
+        let mut window = SampleWindow::<2>::EMPTY;
+        let mut output = [0.0; 2];
+        assert!(!window.push(&[3.0], &tables, &mut output), "one sample supports order 0 only");
+        assert_eq!((window.order(), output), (0, [3.0, 0.0]));
+        assert!(window.push(&[4.0], &tables, &mut output), "two samples support the full order");
+        assert_eq!((window.order(), window.samples()), (1, &[3.0, 4.0]));
+        assert!(window.push(&[5.0], &tables, &mut output));
+        assert_eq!(window.samples(), &[4.0, 5.0]);
+        window.set_order(7, &tables);
+        assert_eq!(window.order(), 1, "clamped to the full order");
+        window.set_order(0, &tables);
+        assert_eq!(window.order(), 0);
+    }
+
+    #[test]
+    fn the_action_is_the_taylor_expansion_of_the_generalised_action() {
+        // Two inputs, orders 0..=2, derivative-major.
+        let action = [1.0, -1.0, 2.0, 0.5, 3.0, 4.0];
+        let inverse_factorials = [1.0, 1.0, 0.5];
+        assert_eq!(action_at::<2>(&action, &inverse_factorials, 0.0), [1.0, -1.0]);
+        assert_eq!(action_at::<2>(&action, &inverse_factorials, 2.0), [1.0 + 4.0 + 6.0, -1.0 + 1.0 + 8.0]);
+    }
+
+    #[test]
+    fn the_transition_matrix_adds_the_shift_and_subtracts_the_scaled_hessian() {
+        let hessian = [[2.0, 0.0], [0.0, 4.0]];
+        let t = transition_matrix(&hessian, 1, 0.5, 0.25);
+        assert_eq!(t, [[1.0 - 0.125 * 2.0, 0.5], [0.0, 1.0 - 0.125 * 4.0]]);
+    }
+
+    #[test]
+    fn a_set_point_is_the_zeroth_order_of_its_reference() {
+        assert_eq!(set_point_reference::<2, 6>([1.0, 2.0]), [1.0, 2.0, 0.0, 0.0, 0.0, 0.0]);
+        assert_eq!(leading::<2>(&[1.0, 2.0, 3.0]), [1.0, 2.0]);
+    }
+}
