@@ -651,7 +651,7 @@ mod tests {
     use super::*;
     use crate::noise::NoiseSignal;
     use crate::plant::LtiPlant;
-    use crate::simulation::{run_controller, RunSettings, Scenario, Trajectory};
+    use crate::simulation::{run_controller, RunSettings, Scenario, SimulationError, Trajectory};
     use activeinf_exact::parse_rational;
     use std::boxed::Box;
 
@@ -736,19 +736,37 @@ mod tests {
         assert!(matches!(dare(&[1.0], &[1.0], &[1.0], &[1.0, 0.0], 1, 1), Err(RiccatiError::Shape(_))));
     }
 
-    fn noise_free(controller: &mut dyn Controller, seconds: f64) -> Trajectory {
+    fn noise_free_in(
+        scenario: Scenario,
+        controller: &mut dyn Controller,
+        seconds: f64,
+    ) -> Result<Trajectory, SimulationError> {
         let steps = (seconds / H).round() as usize + 1;
         let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
         let zeros = NoiseSignal::from_sample_major(1, vec![0.0; steps]).unwrap();
         let settings = RunSettings {
-            scenario: Scenario::Online,
+            scenario,
             steps,
             sample_time: parse_rational("0.001").unwrap(),
             accuracy: 1,
             divergence_bound: 1e6,
             action_delivery: Default::default(),
         };
-        run_controller(controller, &plant, &zeros, &zeros, &settings).unwrap()
+        run_controller(controller, &plant, &zeros, &zeros, &settings)
+    }
+
+    fn noise_free(controller: &mut dyn Controller, seconds: f64) -> Trajectory {
+        noise_free_in(Scenario::Online, controller, seconds).unwrap()
+    }
+
+    #[test]
+    fn a_controller_runs_on_line_and_records_no_belief() {
+        let t = noise_free(&mut pid(), 0.01);
+        assert_eq!((t.state.len(), t.action.len(), t.output.len()), (11, 11, 11));
+        assert_eq!((t.belief.len(), t.free_energy.len()), (0, 0));
+        assert_eq!(t.action.row(0), [0.0], "the plant holds u = 0 until the first step");
+        let generalised = noise_free_in(Scenario::GeneralisedPlantLimited, &mut pid(), 0.01);
+        assert!(matches!(generalised, Err(SimulationError::Settings(_))));
     }
 
     fn pid() -> Pid {
