@@ -8,7 +8,8 @@
 //! cargo run --release --example baselines -- --tune  # repeat every search first, then the tables with what it found
 //! ```
 //!
-//! Every controller runs through `simulation::run` with the same plant and
+//! Every controller runs through `simulation::run` (PID and LQG through
+//! `simulation::run_controller`, with the same timing) with the same plant and
 //! the same noise realisations, so the only difference between rows is the
 //! controller. The settings of every tuned row were chosen on the tuning
 //! seeds ([`TUNING_SEEDS`]) and are scored on the disjoint table seeds
