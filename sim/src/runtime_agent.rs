@@ -18,7 +18,7 @@ use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::spec::{check_agent, AgentSpec, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
-use activeinf_runtime::agent::{Agent, Dimensions, LearningRates};
+use activeinf_runtime::agent::{self, Agent, Controller, Dimensions, LearningRates};
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
@@ -238,6 +238,20 @@ impl RuntimeAgent {
     /// The sample time h the agent integrates with.
     pub fn sample_time(&self) -> f64 {
         self.sample_time
+    }
+}
+
+impl Controller for RuntimeAgent {
+    fn outputs(&self) -> usize {
+        self.dimensions.outputs
+    }
+
+    fn inputs(&self) -> usize {
+        self.dimensions.inputs
+    }
+
+    fn step(&mut self, y: &[f64], action: &mut [f64]) {
+        agent::step(self, y, action);
     }
 }
 

@@ -4,8 +4,10 @@
 //! Data flows one way: tokens → [`parse::Spec`] (syntax) → [`validate::Model`]
 //! (an [`activeinf_exact::spec::AgentSpec`], checked by its one checker) →
 //! [`derive::Derived`] (exact matrices) → [`verify`] (exact proof obligations)
-//! → [`emit`] (tokens).
+//! → [`cost`] (the update form and its multiply-adds) → [`emit`] (tokens,
+//! item by item).
 
+pub mod cost;
 pub mod derive;
 pub mod emit;
 pub mod parse;
