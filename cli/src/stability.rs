@@ -34,7 +34,9 @@ use std::path::PathBuf;
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{format_rational, Rational};
 use activeinf_sim::runtime_agent::AgentConfig;
-use activeinf_sim::stability::{analyse, transition_with_delivery, ActionDelivery, Stability, Transition};
+use activeinf_sim::stability::{
+    analyse, transition_with_delivery, ActionDelivery, AnalysisError, Stability, Transition,
+};
 use clap::Args;
 use serde_json::Value;
 
@@ -169,7 +171,13 @@ pub fn exact_agent(config: &Config) -> Result<ExactAgent, Failure> {
 /// only one left after the checks is a singular A).
 pub fn exact_transition(config: &Config, agent: &ExactAgent) -> Result<Transition, Failure> {
     transition_with_delivery(&agent.agent, &agent.perception, &agent.action, config.action_delivery.value)
-        .map_err(|e| usage(format!("{}: {e} (the forward model needs A⁻¹)", config.place("plant.A", &config.a.origin))))
+        .map_err(|e| transition_failure(config, e))
+}
+
+/// A failed derivation of `config`'s transition matrix, as bad input: after
+/// the checks only a singular A is left, so the error names `plant.A`.
+pub fn transition_failure(config: &Config, e: AnalysisError) -> Failure {
+    usage(format!("{}: {e} (the forward model needs A⁻¹)", config.place("plant.A", &config.a.origin)))
 }
 
 /// The spectrum of a transition matrix; a failure of the eigenvalue

@@ -45,10 +45,9 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
-use activeinf_exact::{parse_rational, to_f64, Matrix, Rational};
-use activeinf_sim::stability::{analyse, Transition};
+use activeinf_exact::{parse_rational, to_f64, Rational};
+use activeinf_sim::stability::{analyse, RateSplit, Transition};
 use clap::Args;
-use num_traits::Zero;
 use rayon::prelude::*;
 use serde_json::Value;
 
@@ -56,7 +55,7 @@ use crate::config::{closest, Config, Origin, Setting};
 use crate::error::{usage, Failure};
 use crate::plot::{find_font, ColourScale, Figure, HeatMap, Panel};
 use crate::simulate::{number, Staging};
-use crate::stability::{exact_agent, exact_transition, ordered, AgentFlags, ExactAgent};
+use crate::stability::{exact_agent, exact_transition, ordered, transition_failure, AgentFlags, ExactAgent};
 
 /// The default x axis: table 5.1's α_μ = 0.2 in the middle of three decades each way.
 pub const DEFAULT_X: &str = "perception-rate=0.02:20:25:log";
@@ -582,25 +581,10 @@ fn radius(t: &Transition) -> f64 {
     analyse(t).map_or(f64::NAN, |s| s.spectral_radius)
 }
 
-/// The transition matrix of a group of points that differ only in their
-/// learning rates, split by them: `M(α_μ, α_u) = M₀ + α_μ M_μ + α_u M_u`.
-struct Affine {
-    base: Transition,
-    perception: Matrix,
-    action: Matrix,
-}
-
 /// ρ at every point, with one set of derivations per group of points that
-/// differ only in their learning rates.
-///
-/// One period of the loop is affine in α_μ (the belief update,
-/// `h α_μ (H ỹ − K μ̃)`) and in α_u (the action update,
-/// `h α_u (G_μ μ̃ − G_y ỹ)`), with no product of the two, so
-/// `M(α_μ, α_u) = M(0,0) + α_μ (M(1,0) − M(0,0)) + α_u (M(0,1) − M(0,0))`
-/// exactly, in rationals: each point's matrix is the one
-/// [`exact_transition`] would build for it (a test checks), at the cost of
-/// three derivations per group instead of one per point. The unread ũ orders do not depend on the rates; a group whose
-/// three matrices disagree on them is computed point by point instead.
+/// differ only in their learning rates: each group's transition matrix is
+/// split by the rates ([`RateSplit`]), which gives each point's exact
+/// matrix. A group the split does not apply to is computed point by point.
 fn shared(config: &Config, x: &Axis, y: &Axis, points: &[Point], done: &AtomicUsize) -> Result<Vec<f64>, Failure> {
     let key = |p: &Point| (if x.parameter.is_rate() { 0 } else { p.i }, if y.parameter.is_rate() { 0 } else { p.j });
     let mut keys: Vec<(usize, usize)> = Vec::new();
@@ -618,75 +602,24 @@ fn shared(config: &Config, x: &Axis, y: &Axis, points: &[Point], done: &AtomicUs
         };
         group_of.push(g);
     }
-    let groups: Vec<Option<Affine>> =
-        representatives.par_iter().map(|agent| Affine::new(config, agent)).collect::<Result<_, Failure>>()?;
+    let groups: Vec<Option<RateSplit>> = representatives
+        .par_iter()
+        .map(|agent| {
+            RateSplit::new(&agent.agent, config.action_delivery.value).map_err(|e| transition_failure(config, e))
+        })
+        .collect::<Result<_, Failure>>()?;
     points
         .par_iter()
         .zip(group_of.par_iter())
         .map(|(point, &g)| {
             let r = match &groups[g] {
                 None => radius(&exact_transition(config, &point.agent)?),
-                Some(affine) => radius(&affine.at(&point.agent.perception, &point.agent.action)),
+                Some(split) => radius(&split.at(&point.agent.perception, &point.agent.action)),
             };
             done.fetch_add(1, Ordering::Relaxed);
             Ok(r)
         })
         .collect()
-}
-
-impl Affine {
-    /// The split of `agent`'s transition matrix, or `None` if the unread ũ
-    /// orders change with the rates (they do not: this is a guard).
-    fn new(config: &Config, agent: &ExactAgent) -> Result<Option<Affine>, Failure> {
-        let corner = |perception: u8, action: u8| {
-            let agent = ExactAgent {
-                perception: Rational::from_integer(perception.into()),
-                action: Rational::from_integer(action.into()),
-                ..agent.clone()
-            };
-            exact_transition(config, &agent)
-        };
-        let (base, (mu, u)) = rayon::join(|| corner(0, 0), || rayon::join(|| corner(1, 0), || corner(0, 1)));
-        let (base, mu, u) = (base?, mu?, u?);
-        if base.unread != mu.unread || base.unread != u.unread {
-            return Ok(None);
-        }
-        let perception = mu.matrix.sub(&base.matrix);
-        let action = u.matrix.sub(&base.matrix);
-        Ok(Some(Affine { base, perception, action }))
-    }
-
-    /// The exact transition matrix at the learning rates `(a_mu, a_u)`.
-    ///
-    /// Each entry is summed as a fraction left unreduced: its value is
-    /// exact, and reducing it (a gcd of large integers per entry) would cost
-    /// more than the rest of the point's analysis, which only rounds each
-    /// entry to the nearest `f64` (correctly, reduced or not).
-    fn at(&self, a_mu: &Rational, a_u: &Rational) -> Transition {
-        let base = &self.base.matrix;
-        let matrix = Matrix::from_fn(base.rows(), base.cols(), |i, j| {
-            let entry = &base[(i, j)];
-            let (mut numer, mut denom) = (entry.numer().clone(), entry.denom().clone());
-            let mut changed = false;
-            // α_μ reaches only μ̃'s rows and α_u only ũ's: skip the zeros.
-            for (part, rate) in [(&self.perception, a_mu), (&self.action, a_u)] {
-                let v = &part[(i, j)];
-                if v.is_zero() || rate.is_zero() {
-                    continue;
-                }
-                let (n, d) = (v.numer() * rate.numer(), v.denom() * rate.denom());
-                numer = &numer * &d + &n * &denom;
-                denom *= d;
-                changed = true;
-            }
-            if changed {
-                Rational::new_raw(numer, denom)
-            } else {
-                entry.clone()
-            }
-        });
-        Transition { matrix, blocks: self.base.blocks.clone(), unread: self.base.unread.clone() }
-    }
 }
 
 /// A progress bar is drawn once the map is expected to take longer than this.
@@ -951,25 +884,6 @@ mod tests {
             assert!(e.contains(expected), "{spec}: {e}");
             assert!(e.starts_with(&format!("error: --x {spec}: ")), "{e}");
             assert!(!e.contains('\n'));
-        }
-    }
-
-    /// Splitting by the learning rates gives each point's exact matrix.
-    #[test]
-    fn the_split_by_rates_is_exact() {
-        for p in [0, 3] {
-            let mut config = Config::table_5_1();
-            config.embedding_order.value = p;
-            let agent = exact_agent(&config).unwrap();
-            let affine = Affine::new(&config, &agent).unwrap().expect("the unread orders do not depend on the rates");
-            for (a_mu, a_u) in [("0.0266638", "7/3"), ("0", "0.1"), ("20", "0")] {
-                let (a_mu, a_u) = (parse_rational(a_mu).unwrap(), parse_rational(a_u).unwrap());
-                let point = ExactAgent { perception: a_mu.clone(), action: a_u.clone(), ..agent.clone() };
-                let direct = exact_transition(&config, &point).unwrap();
-                let split = affine.at(&a_mu, &a_u);
-                assert!(split.matrix == direct.matrix, "p = {p}, α = ({a_mu}, {a_u})");
-                assert_eq!(split.unread, direct.unread);
-            }
         }
     }
 

@@ -180,6 +180,84 @@ pub fn transition_with_delivery(
     Ok(Transition { matrix: m, blocks, unread })
 }
 
+/// The transition matrix of an agent split by its learning rates:
+/// `M(α_μ, α_u) = M₀ + α_μ M_μ + α_u M_u`, exactly.
+///
+/// One period of the loop is affine in α_μ (the belief update,
+/// `h α_μ (H ỹ − K μ̃)`) and in α_u (the action update,
+/// `h α_u (G_μ μ̃ − G_y ỹ)`), with no product of the two, so
+/// `M(α_μ, α_u) = M(0,0) + α_μ (M(1,0) − M(0,0)) + α_u (M(0,1) − M(0,0))`
+/// in rationals: [`RateSplit::at`] gives the matrix
+/// [`transition_with_delivery`] would build at those rates, for three
+/// derivations in all instead of one per pair of rates.
+#[derive(Debug, Clone)]
+pub struct RateSplit {
+    base: Transition,
+    perception: Matrix,
+    action: Matrix,
+}
+
+impl RateSplit {
+    /// The split of `config`'s transition matrix (its own rates are not
+    /// used), or `None` if the unread ũ orders change with the rates (they
+    /// do not: this is a guard).
+    pub fn new(config: &AgentConfig, delivery: ActionDelivery) -> Result<Option<RateSplit>, AnalysisError> {
+        let corner = |perception: u8, action: u8| {
+            let rate = |r: u8| Rational::from_integer(r.into());
+            transition_with_delivery(config, &rate(perception), &rate(action), delivery)
+        };
+        // The three derivations are independent; the two extra ones run on
+        // threads of their own.
+        let (base, mu, u) = std::thread::scope(|scope| {
+            let mu = scope.spawn(|| corner(1, 0));
+            let u = scope.spawn(|| corner(0, 1));
+            let join = |handle: std::thread::ScopedJoinHandle<'_, _>| {
+                handle.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
+            };
+            (corner(0, 0), join(mu), join(u))
+        });
+        let (base, mu, u) = (base?, mu?, u?);
+        if base.unread != mu.unread || base.unread != u.unread {
+            return Ok(None);
+        }
+        let perception = mu.matrix.sub(&base.matrix);
+        let action = u.matrix.sub(&base.matrix);
+        Ok(Some(RateSplit { base, perception, action }))
+    }
+
+    /// The exact transition matrix at the learning rates `(a_mu, a_u)`.
+    ///
+    /// Each entry is summed as a fraction left unreduced: its value is
+    /// exact, and reducing it (a gcd of large integers per entry) would cost
+    /// more than the rest of an analysis, which only rounds each entry to
+    /// the nearest `f64` (correctly, reduced or not).
+    pub fn at(&self, a_mu: &Rational, a_u: &Rational) -> Transition {
+        let base = &self.base.matrix;
+        let matrix = Matrix::from_fn(base.rows(), base.cols(), |i, j| {
+            let entry = &base[(i, j)];
+            let (mut numer, mut denom) = (entry.numer().clone(), entry.denom().clone());
+            let mut changed = false;
+            // α_μ reaches only μ̃'s rows and α_u only ũ's: skip the zeros.
+            for (part, rate) in [(&self.perception, a_mu), (&self.action, a_u)] {
+                let v = &part[(i, j)];
+                if v.is_zero() || rate.is_zero() {
+                    continue;
+                }
+                let (n, d) = (v.numer() * rate.numer(), v.denom() * rate.denom());
+                numer = &numer * &d + &n * &denom;
+                denom *= d;
+                changed = true;
+            }
+            if changed {
+                Rational::new_raw(numer, denom)
+            } else {
+                entry.clone()
+            }
+        });
+        Transition { matrix, blocks: self.base.blocks.clone(), unread: self.base.unread.clone() }
+    }
+}
+
 /// `m[start.., ..] += rows`.
 fn add_rows(m: &mut Matrix, start: usize, rows: &Matrix) {
     for r in 0..rows.rows() {
@@ -499,6 +577,26 @@ mod tests {
         let taylor =
             analyse(&transition_with_delivery(&table_5_1(4), &a_mu, &a_u, ActionDelivery::Taylor).unwrap()).unwrap();
         assert!(taylor.spectral_radius > 40.0, "{}", taylor.spectral_radius);
+    }
+
+    /// Splitting by the learning rates gives each pair's exact matrix, for
+    /// either delivery of ũ.
+    #[test]
+    fn the_split_by_rates_is_exact() {
+        for p in [0, 3] {
+            for delivery in [ActionDelivery::ZeroOrder, ActionDelivery::Taylor] {
+                let config = table_5_1(p);
+                let split =
+                    RateSplit::new(&config, delivery).unwrap().expect("the unread orders do not depend on the rates");
+                for (a_mu, a_u) in [("0.0266638", "7/3"), ("0", "0.1"), ("20", "0")] {
+                    let (a_mu, a_u) = (q(a_mu), q(a_u));
+                    let direct = transition_with_delivery(&config, &a_mu, &a_u, delivery).unwrap();
+                    let at = split.at(&a_mu, &a_u);
+                    assert!(at.matrix == direct.matrix, "p = {p}, {delivery:?}, α = ({a_mu}, {a_u})");
+                    assert_eq!(at.unread, direct.unread);
+                }
+            }
+        }
     }
 
     /// With learning rates zero the agent is inert: the plant's own pole
