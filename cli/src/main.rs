@@ -15,6 +15,7 @@ mod finite_differences;
 mod format;
 mod inspect;
 mod parse;
+mod progress;
 mod simulate;
 mod stability;
 mod stability_map;

@@ -30,7 +30,7 @@
 //! still written.
 
 use std::fs;
-use std::io::{self, BufWriter, IsTerminal, Write};
+use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
@@ -48,6 +48,7 @@ use crate::config::{Config, NoisePlan, NoiseSource, Origin, Plan, Setting};
 use crate::error::{usage, Failure};
 use crate::parse;
 use crate::plot::{find_font, Dash, Figure, LineStyle, Panel, Series as PlotSeries, BLACK_RGB, PALETTE};
+use crate::progress::{Count, ProgressBar};
 
 /// Options of `activeinf simulate`.
 #[derive(Debug, Args)]
@@ -209,61 +210,27 @@ fn noise_signals(plan: &Plan) -> Result<(NoiseSignal, NoiseSignal), Failure> {
 struct Progress<'a> {
     inner: &'a mut dyn Agent,
     done: usize,
-    total: usize,
-    started: Instant,
-    last_draw: Option<Instant>,
-    terminal: Option<&'a mut dyn Write>,
+    bar: ProgressBar<'a>,
 }
 
 /// Observations between clock readings: cheap next to one agent update.
 const CLOCK_EVERY: usize = 1024;
-/// A bar appears once a run is expected to take longer than this.
-const SHOW_AFTER: Duration = Duration::from_secs(1);
 
 impl<'a> Progress<'a> {
     fn new(inner: &'a mut dyn Agent, total: usize, err: &'a mut dyn Write) -> Self {
-        let terminal = if io::stderr().is_terminal() { Some(err) } else { None };
-        Progress { inner, done: 0, total, started: Instant::now(), last_draw: None, terminal }
+        Progress { inner, done: 0, bar: ProgressBar::new(total, Count::Percent, Instant::now(), err) }
     }
 
     fn tick(&mut self) {
         self.done += 1;
-        if self.terminal.is_none() || self.done % CLOCK_EVERY != 0 {
-            return;
-        }
-        let now = Instant::now();
-        let elapsed = now - self.started;
-        // Draw only for runs expected to last long enough, and at most ten
-        // times a second.
-        let expected = elapsed.mul_f64(self.total as f64 / self.done as f64);
-        if expected < SHOW_AFTER || self.last_draw.is_some_and(|t| now - t < Duration::from_millis(100)) {
-            return;
-        }
-        self.last_draw = Some(now);
-        let fraction = self.done as f64 / self.total.max(1) as f64;
-        const WIDTH: usize = 30;
-        let filled = ((fraction * WIDTH as f64) as usize).min(WIDTH);
-        let line = format!(
-            "\r[{}{}] {:3.0}%  {:.1} s",
-            "#".repeat(filled),
-            " ".repeat(WIDTH - filled),
-            100.0 * fraction,
-            elapsed.as_secs_f64()
-        );
-        if let Some(w) = self.terminal.as_mut() {
-            let _ = w.write_all(line.as_bytes());
-            let _ = w.flush();
+        if self.done % CLOCK_EVERY == 0 {
+            self.bar.update(self.done);
         }
     }
 
     /// Clears the bar, if one was drawn.
     fn finish(&mut self) {
-        if self.last_draw.is_some() {
-            if let Some(w) = self.terminal.as_mut() {
-                let _ = w.write_all(b"\r\x1b[K");
-                let _ = w.flush();
-            }
-        }
+        self.bar.finish();
     }
 }
 

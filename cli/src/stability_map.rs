@@ -40,7 +40,7 @@
 //! nothing is written before every grid point has been checked.
 
 use std::fmt::Write as _;
-use std::io::{self, IsTerminal, Write};
+use std::io::{self, Write};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
@@ -54,6 +54,7 @@ use serde_json::Value;
 use crate::config::{closest, Config, Origin, Setting};
 use crate::error::{usage, Failure};
 use crate::plot::{find_font, ColourScale, Figure, HeatMap, Panel};
+use crate::progress::{Count, ProgressBar};
 use crate::simulate::{number, Staging};
 use crate::stability::{exact_agent, exact_transition, ordered, transition_failure, AgentFlags, ExactAgent};
 
@@ -622,12 +623,8 @@ fn shared(config: &Config, x: &Axis, y: &Axis, points: &[Point], done: &AtomicUs
         .collect()
 }
 
-/// A progress bar is drawn once the map is expected to take longer than this.
-const SHOW_AFTER: Duration = Duration::from_secs(1);
-
 /// Runs `work` on another thread while this one draws a progress bar on
-/// stderr, if stderr is a terminal and the work is expected to take longer
-/// than [`SHOW_AFTER`]; `done` counts finished points.
+/// stderr ([`ProgressBar`]); `done` counts finished points.
 fn with_progress<T: Send>(
     done: &AtomicUsize,
     total: usize,
@@ -635,7 +632,8 @@ fn with_progress<T: Send>(
     err: &mut dyn Write,
     work: impl FnOnce() -> T + Send,
 ) -> T {
-    if !io::stderr().is_terminal() {
+    let mut bar = ProgressBar::new(total, Count::OfTotal, started, err);
+    if !bar.can_show() {
         return work();
     }
     std::thread::scope(|scope| {
@@ -645,35 +643,13 @@ fn with_progress<T: Send>(
             main.unpark();
             result
         });
-        let mut drawn = false;
         while !worker.is_finished() {
             std::thread::park_timeout(Duration::from_millis(100));
-            let finished = done.load(Ordering::Relaxed);
-            let elapsed = started.elapsed();
-            if finished == 0 || worker.is_finished() {
-                continue;
+            if !worker.is_finished() {
+                bar.update(done.load(Ordering::Relaxed));
             }
-            let expected = elapsed.mul_f64(total as f64 / finished as f64);
-            if expected < SHOW_AFTER {
-                continue;
-            }
-            const WIDTH: usize = 30;
-            let fraction = finished as f64 / total.max(1) as f64;
-            let filled = ((fraction * WIDTH as f64) as usize).min(WIDTH);
-            let line = format!(
-                "\r[{}{}] {finished}/{total}  {:.1} s",
-                "#".repeat(filled),
-                " ".repeat(WIDTH - filled),
-                elapsed.as_secs_f64()
-            );
-            let _ = err.write_all(line.as_bytes());
-            let _ = err.flush();
-            drawn = true;
         }
-        if drawn {
-            let _ = err.write_all(b"\r\x1b[K");
-            let _ = err.flush();
-        }
+        bar.finish();
         // The worker only returns what `work` returns; a panic there is a
         // bug, and carrying it on is the honest report.
         worker.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic))
