@@ -14,16 +14,16 @@
 
 use activeinf_exact::parse_rational;
 use activeinf_exact::stencil::Stencil;
-use activeinf_sim::finite_difference_study::mse_table;
+use activeinf_sim::finite_difference_study::{mse_table, DURATION, STUDY_MAX_ORDER};
 
 fn main() {
     let dir = std::env::args().nth(1).unwrap_or_else(|| "out/finite_differences".into());
     let cases = [("4.2", "0.01", 1), ("4.3", "0.01", 2), ("4.4", "0.001", 1)];
     for (name, h, accuracy) in cases {
         let h_exact = parse_rational(h).expect("a decimal sampling time");
-        let table = mse_table(&h_exact, accuracy, 10.0, 6);
+        let table = mse_table(&h_exact, accuracy, DURATION, STUDY_MAX_ORDER);
         println!(
-            "Table {name}: h = {h} s, T = 10 s, o = {accuracy}; mean over samples {}..{} of {}",
+            "Table {name}: h = {h} s, T = {DURATION} s, o = {accuracy}; mean over samples {}..{} of {}",
             table.evaluated.start, table.evaluated.end, table.samples
         );
         println!("  d  stencil         MSE   Taylor²  round-off²");

@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 use activeinf_exact::stencil::Stencil;
 use activeinf_exact::{parse_rational, to_f64};
-use activeinf_sim::finite_difference_study::{mse_table, MseTable};
+use activeinf_sim::finite_difference_study::{mse_table, MseTable, DURATION, STUDY_MAX_ORDER};
 use clap::Args;
 use serde_json::Value;
 
@@ -36,11 +36,6 @@ pub struct FiniteDifferencesArgs {
     pub out: Option<PathBuf>,
 }
 
-/// Length of every run in seconds (the thesis's T).
-const DURATION: f64 = 10.0;
-/// Highest derivative order (the thesis's p).
-const MAX_ORDER: usize = 6;
-
 /// One of tables 4.2–4.4 with the values the thesis prints.
 struct Case {
     table: &'static str,
@@ -50,7 +45,7 @@ struct Case {
     units: [i32; 3],
     /// `thesis[d − 1]`: backward, forward, central, in the column's unit,
     /// as printed.
-    thesis: [[&'static str; 3]; 6],
+    thesis: [[&'static str; 3]; STUDY_MAX_ORDER],
     /// What a reader should know when comparing.
     note: Option<&'static str>,
 }
@@ -120,7 +115,7 @@ pub fn run(args: &FiniteDifferencesArgs, out: &mut impl Write, err: &mut impl Wr
         .iter()
         .map(|case| {
             let h = parse_rational(case.h).expect("the sampling times are decimals");
-            (case, mse_table(&h, case.accuracy, DURATION, MAX_ORDER))
+            (case, mse_table(&h, case.accuracy, DURATION, STUDY_MAX_ORDER))
         })
         .collect();
     let json = json_text(&tables);
@@ -406,7 +401,7 @@ mod tests {
     #[test]
     fn json_keeps_the_documented_order() {
         let h = parse_rational("0.01").unwrap();
-        let tables = vec![(&CASES[0], mse_table(&h, 1, 1.0, 6))];
+        let tables = vec![(&CASES[0], mse_table(&h, 1, 1.0, STUDY_MAX_ORDER))];
         let text = json_text(&tables);
         let b = text.find("\"backward\"").unwrap();
         let f = text.find("\"forward\"").unwrap();
@@ -414,7 +409,7 @@ mod tests {
         assert!(b < f && f < c, "{text}");
         let value: Value = serde_json::from_str(&text).unwrap();
         assert_eq!(value["cases"][0]["h"], 0.01);
-        assert_eq!(value["cases"][0]["mse"]["central"].as_array().unwrap().len(), 6);
+        assert_eq!(value["cases"][0]["mse"]["central"].as_array().unwrap().len(), STUDY_MAX_ORDER);
     }
 
     #[test]

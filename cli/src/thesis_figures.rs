@@ -5,15 +5,11 @@
 //! `finite_differences` example.
 
 use activeinf_exact::parse_rational;
-use activeinf_sim::finite_difference_study::{derivative_estimates, DerivativeEstimates};
+use activeinf_sim::finite_difference_study::{derivative_estimates, DerivativeEstimates, DURATION, STUDY_MAX_ORDER};
 use activeinf_sim::noise::{ColouredNoise, NoiseError};
 
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, Series, BLACK_RGB, PALETTE};
 
-/// Length of every run in seconds (the thesis's T).
-const DURATION: f64 = 10.0;
-/// Highest derivative order (the thesis's p).
-const MAX_ORDER: usize = 6;
 /// Seed of the coloured noise of figures 4.3–4.5. One seed for all of them,
 /// so that the figures differ only in σ and s: the same white noise is
 /// filtered with a different kernel or scaled by a different σ.
@@ -27,7 +23,7 @@ pub fn finite_difference_figures() -> Result<Vec<(&'static str, Figure)>, NoiseE
         .map(|spec| {
             let noise =
                 spec.noise.map(|(sigma, s)| ColouredNoise { sigma: vec![sigma], smoothness: s, seed: NOISE_SEED });
-            let study = derivative_estimates(&h, spec.accuracy, DURATION, MAX_ORDER, noise.as_ref())?;
+            let study = derivative_estimates(&h, spec.accuracy, DURATION, STUDY_MAX_ORDER, noise.as_ref())?;
             Ok((spec.stem, derivative_figure(&spec.title, &study, spec.scaled)))
         })
         .collect()

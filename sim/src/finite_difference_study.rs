@@ -58,6 +58,13 @@ use crate::noise::{sample_count, ColouredNoise, NoiseError};
 use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
 use activeinf_exact::{to_f64, Rational};
 
+/// Length T in seconds of every run of the study (tables 4.2–4.4, figures
+/// 4.1–4.5).
+pub const DURATION: f64 = 10.0;
+/// The highest derivative order of tables 4.2–4.4 and figures 4.1–4.5 (the
+/// thesis's p there); not the cap on an agent's embedding order.
+pub const STUDY_MAX_ORDER: usize = 6;
+
 /// The signal of eq. 4.13, `sin t + 3 cos(t/10) + t³/100`, rounded (nearly)
 /// once; see [`sample_signal`].
 pub fn signal(t: f64) -> f64 {
