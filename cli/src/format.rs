@@ -99,11 +99,7 @@ fn spaced(value: &Value) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use activeinf_exact::Rational;
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
+    use crate::test_support::r;
 
     #[test]
     fn columns_are_right_aligned() {

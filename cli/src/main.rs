@@ -19,6 +19,8 @@ mod progress;
 mod simulate;
 mod stability;
 mod stability_map;
+#[cfg(test)]
+mod test_support;
 
 use activeinf_plot as plot;
 use std::io::{self, Write};

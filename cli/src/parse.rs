@@ -197,10 +197,7 @@ impl MatrixParser<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
+    use crate::test_support::r;
 
     fn message(f: Failure) -> String {
         match f {

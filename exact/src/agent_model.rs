@@ -305,10 +305,7 @@ impl AgentFactors {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
+    use crate::test_support::r;
 
     fn random_model(seed: &mut u64, n: usize, q: usize, l: usize, p: usize, feedthrough: bool) -> AgentModel {
         let mut next = || {

@@ -64,10 +64,7 @@ pub fn channel_precision(sigma: &[Rational]) -> Result<Matrix, SingularMatrix> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
+    use crate::test_support::r;
 
     #[test]
     fn zero_lag_derivatives_match_section_3_2_2() {

@@ -324,11 +324,8 @@ mod tests {
     use super::*;
     use crate::covariance::{temporal_covariance, temporal_precision};
     use crate::stencil::Stencil;
+    use crate::test_support::r;
     use crate::{parse_rational, to_f64};
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
 
     fn pow2(e: i32) -> Rational {
         if e >= 0 {

@@ -61,11 +61,7 @@ pub fn forward_model(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Rational;
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
+    use crate::test_support::r;
 
     #[test]
     fn damped_point_mass() {

@@ -20,6 +20,8 @@ extern crate alloc;
 
 mod matrix;
 mod number;
+#[cfg(test)]
+mod test_support;
 
 pub mod agent_model;
 pub mod covariance;

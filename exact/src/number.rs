@@ -156,11 +156,8 @@ pub fn format_rational(q: &Rational) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::r;
     use alloc::format;
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
 
     #[test]
     fn decimals_are_read_exactly() {

@@ -357,11 +357,8 @@ pub fn recursive_matrix(p: usize, h: &Rational) -> Matrix {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::r;
     use alloc::vec;
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
 
     fn ints(v: &[i64]) -> Vec<Rational> {
         v.iter().map(|&x| r(x, 1)).collect()

@@ -492,11 +492,7 @@ pub fn mse_table(h: &Rational, accuracy: usize, duration: f64, max_order: usize)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use activeinf_exact::parse_rational;
-
-    fn r(text: &str) -> Rational {
-        parse_rational(text).unwrap()
-    }
+    use crate::test_support::q;
 
     #[test]
     fn closed_form_derivatives_match_difference_quotients() {
@@ -536,7 +532,7 @@ mod tests {
     fn samples_are_the_correctly_rounded_signal_at_exact_times() {
         // The reference evaluates eq. 4.13 at k/100 in exact arithmetic by
         // Taylor series, independent of the platform's sin and cos.
-        let h = r("1/100");
+        let h = q("1/100");
         let samples = sample_signal(&h, 1001);
         // Every tenth sample: all within an ulp, and most correctly rounded
         // (85 of 101 here, against 55 for plain f64 evaluation).
@@ -560,7 +556,7 @@ mod tests {
         // y = 2t³ − t² + 3t + 1 has y''' = 12 everywhere; the 4-sample backward
         // stencil (o = 1) is exact on cubics, so only rounding remains:
         // ε·Σ|w|·max|y| / h³ with Σ|w| = 8.
-        let h = r("1/100");
+        let h = q("1/100");
         let times = sample_times(&h, 501);
         let samples: Vec<f64> = times.iter().map(|&t| ((2.0 * t - 1.0) * t + 3.0) * t + 1.0).collect();
         let estimator = FloatStencil::new(Stencil::Backward, 3, 1, &h);
@@ -578,7 +574,7 @@ mod tests {
 
     #[test]
     fn first_derivative_mse_is_the_taylor_leading_term() {
-        let table = mse_table(&r("0.01"), 1, 10.0, 6);
+        let table = mse_table(&q("0.01"), 1, DURATION, STUDY_MAX_ORDER);
         let backward = table.mse(Stencil::Backward)[0];
         // Thesis table 4.2: 0.0124·10⁻³.
         assert!(backward > 0.0124e-3 / 2.0 && backward < 0.0124e-3 * 2.0, "{backward}");
@@ -586,7 +582,7 @@ mod tests {
         // mean((h/2 · y'')²) over the same samples, computed here from the
         // closed form alone.
         let h = 0.01;
-        let times = sample_times(&r("0.01"), table.samples);
+        let times = sample_times(&q("0.01"), table.samples);
         let taylor = table.evaluated.clone().map(|k| (h / 2.0 * signal_derivative(2, times[k])).powi(2)).sum::<f64>()
             / table.evaluated.len() as f64;
         assert!((backward / taylor - 1.0).abs() < 0.1, "MSE {backward} vs Taylor {taylor}");
@@ -602,13 +598,13 @@ mod tests {
         assert_eq!(evaluation_range(1001, 6, 2), 7..994);
         assert_eq!(evaluation_range(10001, 6, 1).len(), 9989);
         assert!(evaluation_range(10, 6, 1).is_empty());
-        let table = mse_table(&r("0.01"), 2, 10.0, 6);
+        let table = mse_table(&q("0.01"), 2, DURATION, STUDY_MAX_ORDER);
         assert_eq!((table.samples, table.evaluated.clone()), (1001, 7..994));
     }
 
     #[test]
     fn missing_estimates_are_where_the_stencil_does_not_fit() {
-        let study = derivative_estimates(&r("0.01"), 1, 1.0, 6, None).unwrap();
+        let study = derivative_estimates(&q("0.01"), 1, 1.0, 6, None).unwrap();
         let n = study.times.len();
         assert_eq!(n, 101);
         for column in &study.estimates {
@@ -630,11 +626,11 @@ mod tests {
     #[test]
     fn central_first_order_leading_term() {
         // (y_{k+1} − y_{k−1}) / 2h = y' + h²/6 y''' + …
-        let e = FloatStencil::new(Stencil::Central, 1, 1, &r("0.01"));
+        let e = FloatStencil::new(Stencil::Central, 1, 1, &q("0.01"));
         assert_eq!(e.leading_order, 3);
         assert!((e.leading_coefficient - 1e-4 / 6.0).abs() < 1e-18);
         // Symmetry removes the odd moment: the 3-point second difference is O(h²).
-        let e = FloatStencil::new(Stencil::Central, 2, 1, &r("0.01"));
+        let e = FloatStencil::new(Stencil::Central, 2, 1, &q("0.01"));
         assert_eq!(e.leading_order, 4);
         assert!((e.leading_coefficient - 1e-4 / 12.0).abs() < 1e-18);
     }
@@ -642,8 +638,8 @@ mod tests {
     #[test]
     fn noise_is_added_to_the_samples() {
         let noise = ColouredNoise { sigma: std::vec![1e-3], smoothness: 0.5, seed: 1 };
-        let clean = derivative_estimates(&r("0.01"), 1, 2.0, 2, None).unwrap();
-        let noisy = derivative_estimates(&r("0.01"), 1, 2.0, 2, Some(&noise)).unwrap();
+        let clean = derivative_estimates(&q("0.01"), 1, 2.0, 2, None).unwrap();
+        let noisy = derivative_estimates(&q("0.01"), 1, 2.0, 2, Some(&noise)).unwrap();
         assert_eq!(clean.truth, noisy.truth);
         let z = noise.generate(0.01, 201).unwrap();
         assert_eq!(noisy.samples.len(), 201);

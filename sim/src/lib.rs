@@ -14,3 +14,5 @@ pub mod plant;
 pub mod runtime_agent;
 pub mod simulation;
 pub mod stability;
+#[cfg(test)]
+mod test_support;

@@ -437,14 +437,10 @@ pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) ->
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::q;
 
     use activeinf_exact::agent_model::ObservationPrecision;
-    use activeinf_exact::parse_rational;
     use activeinf_exact::stencil::{Embedding, Stencil};
-
-    fn q(s: &str) -> Rational {
-        parse_rational(s).unwrap()
-    }
 
     fn table_5_1(p: usize) -> AgentConfig {
         AgentConfig::table_5_1(p)
