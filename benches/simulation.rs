@@ -6,66 +6,41 @@
 
 use std::hint::black_box;
 
+#[macro_use]
+#[path = "../tests/support/thesis_model.rs"]
+mod thesis_model;
+
 use activeinf::runtime::agent::Agent;
-use activeinf_exact::{parse_rational, Rational};
-use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
-use activeinf_sim::plant::LtiPlant;
-use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
-use activeinf_sim::simulation::{run, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_sim::noise::ColouredNoise;
+use activeinf_sim::runtime_agent::RuntimeAgent;
+use activeinf_sim::simulation::run;
+use activeinf_sim::thesis::{table_5_1, SEEDS, SET_POINT, STEPS};
 use criterion::{criterion_group, criterion_main, Criterion};
 
-activeinf::activeinf! {
+table_5_1! {
     /// Table 5.1.
-    Table51 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
-}
-
-const STEPS: usize = 5001;
-
-fn q(text: &str) -> Rational {
-    parse_rational(text).unwrap()
-}
-
-fn config() -> AgentConfig {
-    AgentConfig::table_5_1(3)
-}
-
-fn noise(seed: u64) -> NoiseSignal {
-    ColouredNoise { sigma: vec![0.05], smoothness: 0.1, seed }.generate(0.001, STEPS).unwrap()
+    Table51
 }
 
 fn benches(c: &mut Criterion) {
-    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
-    let (w, z) = (noise(4), noise(6));
-    let settings = RunSettings {
-        scenario: Scenario::Online,
-        steps: STEPS,
-        sample_time: q("0.001"),
-        accuracy: 1,
-        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
-        action_delivery: Default::default(),
-    };
-    let cfg = config();
+    let table = table_5_1();
+    let (plant, settings) = (&table.plant, &table.settings);
+    let (w, z) = table.noise_signals(SEEDS);
+    let cfg = &table.agent;
     let mut group = c.benchmark_group("table_5_1_run");
     group.bench_function("generated_agent", |b| {
-        b.iter(|| run(&mut Table51::new([2.0]), black_box(&plant), &w, &z, &settings).unwrap())
+        b.iter(|| run(&mut Table51::new([SET_POINT]), black_box(plant), &w, &z, settings).unwrap())
     });
     group.bench_function("runtime_agent", |b| {
-        b.iter(|| run(&mut RuntimeAgent::new(&cfg, &[2.0]).unwrap(), black_box(&plant), &w, &z, &settings).unwrap())
+        b.iter(|| run(&mut RuntimeAgent::new(cfg, &[SET_POINT]).unwrap(), black_box(plant), &w, &z, settings).unwrap())
     });
     group.bench_function("runtime_agent_construction", |b| {
-        b.iter(|| RuntimeAgent::new(black_box(&cfg), &[2.0]).unwrap())
+        b.iter(|| RuntimeAgent::new(black_box(cfg), &[SET_POINT]).unwrap())
     });
     // The bare loop without recording: plant and agent only.
     group.bench_function("generated_agent_bare_loop", |b| {
         b.iter(|| {
-            let mut agent = Table51::new([2.0]);
+            let mut agent = Table51::new([SET_POINT]);
             let (mut x, mut u) = (0.0f64, 0.0f64);
             for k in 0..STEPS {
                 let y = x + z.sample(k)[0];
@@ -79,13 +54,13 @@ fn benches(c: &mut Criterion) {
     group.finish();
 
     c.bench_function("coloured_noise_5001x2", |b| {
-        let source = ColouredNoise { sigma: vec![0.05, 0.05], smoothness: 0.1, seed: 4 };
-        b.iter(|| black_box(&source).generate(0.001, STEPS).unwrap())
+        let source = ColouredNoise { sigma: table.noise.sigma.repeat(2), ..table.noise.clone() };
+        b.iter(|| black_box(&source).generate(table.dt(), STEPS).unwrap())
     });
 
     let mut group = c.benchmark_group("agent_step_p3");
-    let mut generated = Table51::new([2.0]);
-    let mut runtime = RuntimeAgent::new(&cfg, &[2.0]).unwrap();
+    let mut generated = Table51::new([SET_POINT]);
+    let mut runtime = RuntimeAgent::new(cfg, &[SET_POINT]).unwrap();
     for k in 0..10 {
         generated.step([k as f64 * 0.01]);
         runtime.step(&[k as f64 * 0.01], &mut [0.0]);

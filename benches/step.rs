@@ -31,33 +31,16 @@ use activeinf::activeinf;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
-/// Thesis table 5.1 (n = q = l = 1, p = 3, o = 1) as `$name`, with `$extra`
-/// keys after the model's own.
-macro_rules! thesis {
-    ($(#[$attr:meta])* $name:ident $($extra:tt)*) => {
-        activeinf! {
-            $(#[$attr])*
-            $name {
-                plant: { A: [[-1]], B: [[1]], C: [[1]] },
-                embedding_order: 3,
-                accuracy: 1,
-                stencil: backward,
-                sample_time: 0.001,
-                process_noise: { sigma: [0.05], smoothness: 0.1 },
-                observation_noise: { sigma: [0.05], smoothness: 0.1 },
-                learning_rate: { perception: 0.2, action: 0.1 },
-                $($extra)*
-            }
-        }
-    };
-}
+#[macro_use]
+#[path = "../tests/support/thesis_model.rs"]
+mod thesis_model;
 
-thesis! {
+table_5_1! {
     /// Thesis table 5.1: n = q = l = 1, p = 3, o = 1.
     Thesis
 }
 
-thesis! {
+table_5_1! {
     /// `Thesis` with the perception update in the factored form.
     ThesisFactored update_form: factored,
 }

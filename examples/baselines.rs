@@ -25,27 +25,17 @@ use activeinf_exact::{format_rational, parse_rational, to_f64, Rational};
 use activeinf_sim::baselines::{
     run_metrics, EulerModel, Lqg, LqrWeights, Pid, PidGains, RunMetrics, WhiteNoiseModel, Windowed,
 };
-use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
-use activeinf_sim::plant::LtiPlant;
+use activeinf_sim::noise::NoiseSignal;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
-use activeinf_sim::simulation::{run, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_sim::simulation::{run, Trajectory};
 use activeinf_sim::stability::{analyse, transition};
+use activeinf_sim::thesis::{table_5_1, SETTLING_TIME, SET_POINT};
 use num_traits::Zero;
 
-/// Sample time h as text, so that the agent and the analysis read it exactly.
-const SAMPLE_TIME: &str = "0.001";
-/// h in seconds.
+/// h in seconds, for the classical designs.
 const H: f64 = 0.001;
-/// 5 s at h = 1 ms, listing B.9's `0:dt:T`.
-const STEPS: usize = 5001;
-/// The velocity set point (m/s).
-const SET_POINT: f64 = 2.0;
-/// σ of both noises.
+/// σ of both noises, for the classical designs.
 const SIGMA: f64 = 0.05;
-/// Kernel width s of both noises (s).
-const SMOOTHNESS: f64 = 0.1;
-/// The settled metrics start here (s), as the thesis's RMSE does.
-const SETTLING: f64 = 1.0;
 /// (process, observation) noise seeds of the table: 20 pairs.
 const TABLE_SEEDS: [(u64, u64); 20] = seed_pairs(1000, 2000);
 /// (process, observation) noise seeds every search tunes on: 10 pairs,
@@ -203,28 +193,17 @@ struct Noise {
     tuning: Vec<(NoiseSignal, NoiseSignal)>,
 }
 
-fn coloured(seed: u64) -> NoiseSignal {
-    ColouredNoise { sigma: vec![SIGMA], smoothness: SMOOTHNESS, seed }.generate(H, STEPS).expect("valid noise")
-}
-
 impl Noise {
     fn new() -> Self {
-        let pairs = |seeds: &[(u64, u64)]| seeds.iter().map(|&(w, z)| (coloured(w), coloured(z))).collect();
+        let table = table_5_1();
+        let pairs = |seeds: &[(u64, u64)]| seeds.iter().map(|&pair| table.noise_signals(pair)).collect();
         Noise { table: pairs(&TABLE_SEEDS), tuning: pairs(&TUNING_SEEDS) }
     }
 }
 
 fn simulate(agent: &mut dyn Agent, w: &NoiseSignal, z: &NoiseSignal) -> Trajectory {
-    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).expect("a plant");
-    let settings = RunSettings {
-        scenario: Scenario::Online,
-        steps: STEPS,
-        sample_time: q(SAMPLE_TIME),
-        accuracy: 1,
-        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
-        action_delivery: Default::default(),
-    };
-    run(agent, &plant, w, z, &settings).expect("matching dimensions")
+    let table = table_5_1();
+    run(agent, &table.plant, w, z, &table.settings).expect("matching dimensions")
 }
 
 /// The scores of one run, with the Kalman prediction x̂⁻ as a second
@@ -266,7 +245,7 @@ impl Prepared {
             Prepared::Pid(p) => {
                 let t = simulate(&mut p.clone(), w, z);
                 diverged(&t)?;
-                Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING, None), prediction: None })
+                Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING_TIME, None), prediction: None })
             }
             Prepared::Lqg(l) => {
                 let mut agent = l.clone();
@@ -281,15 +260,15 @@ impl Prepared {
                 }
                 debug_assert!((predicted[predicted.len() - 1] - agent.prediction()).abs() < 1e-12);
                 Ok(Scored {
-                    metrics: run_metrics(&t, SET_POINT, SETTLING, Some(&filtered)),
-                    prediction: Some(run_metrics(&t, SET_POINT, SETTLING, Some(&predicted))),
+                    metrics: run_metrics(&t, SET_POINT, SETTLING_TIME, Some(&filtered)),
+                    prediction: Some(run_metrics(&t, SET_POINT, SETTLING_TIME, Some(&predicted))),
                 })
             }
             Prepared::Ai(a) => {
                 let t = simulate(&mut a.clone(), w, z);
                 diverged(&t)?;
                 let belief: Vec<f64> = t.belief.column(0).collect();
-                Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING, Some(&belief)), prediction: None })
+                Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING_TIME, Some(&belief)), prediction: None })
             }
         }
     }

@@ -13,6 +13,7 @@
 //! SVG and PNG.
 
 #[allow(dead_code)] // each example uses part of the shared code
+#[macro_use]
 mod thesis;
 
 use std::error::Error;
@@ -20,25 +21,16 @@ use std::error::Error;
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, Series as Curve, PALETTE};
 use activeinf_sim::simulation::Scenario;
 
-use thesis::{Noise, Table51, SEEDS, START_UP, TABLE_5_1_NOISE};
+use thesis::{Noise, Table51, SEEDS, START_UP};
 
-activeinf::activeinf! {
+table_5_1! {
     /// Table 5.1 with one more order, p = 4: the thesis's limit exceeded.
-    pub Table51P4 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 4,
-        accuracy: 1,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
+    pub Table51P4 embedding_order: 4,
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
     let dir = thesis::output_dir("out/figure_5_4")?;
-    let noise: Noise = TABLE_5_1_NOISE;
+    let noise: Noise = thesis::table_5_1_noise();
     let t = thesis::simulate(&mut Table51::new([thesis::SET_POINT]), Scenario::Online, noise)?;
     let dt = t.dt;
 

@@ -29,7 +29,7 @@ use std::error::Error;
 use activeinf::runtime::agent::Agent;
 use activeinf_sim::simulation::Scenario;
 
-use thesis::{Metrics, Noise, TABLE_5_1_NOISE};
+use thesis::{Metrics, Noise, Table51};
 
 /// Defines an agent of table 5.1's plant, order and stencil with the given
 /// noise and learning rates: the rows of table 5.2 differ only in those.
@@ -53,7 +53,6 @@ macro_rules! row_agent {
     };
 }
 
-row_agent!("Table 5.1.", Table51, 0.05, 0.1, 0.2, 0.1);
 row_agent!("Table 5.2, row 1: increased σ.", LargerNoise, 0.3, 0.1, 0.2, 0.1);
 row_agent!("Table 5.2, row 2: increased σ, adjusted learning rates.", LargerNoiseFaster, 0.3, 0.1, 0.5, 0.5);
 row_agent!("Table 5.2, row 3: decreased smoothness.", RougherNoise, 0.05, 0.05, 0.2, 0.1);
@@ -84,7 +83,7 @@ fn main() -> Result<(), Box<dyn Error>> {
             figure: "Table 5.1 (figure 5.4a, the reference)",
             stem: "",
             title: "",
-            noise: TABLE_5_1_NOISE,
+            noise: thesis::table_5_1_noise(),
             agent: Box::new(Table51::new(set_point)),
         },
         Row {

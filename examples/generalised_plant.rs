@@ -19,6 +19,7 @@
 //! ```
 
 #[allow(dead_code)] // each example uses part of the shared code
+#[macro_use]
 mod thesis;
 
 use std::error::Error;
@@ -27,21 +28,12 @@ use activeinf_exact::stencil::Stencil;
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, PALETTE};
 use activeinf_sim::simulation::{Scenario, Series, Trajectory};
 
-use thesis::{Metrics, Table51, START_UP, TABLE_5_1_NOISE};
+use thesis::{Metrics, Table51, START_UP};
 
-activeinf::activeinf! {
+table_5_1! {
     /// Table 5.3: table 5.1 with p = 5 (Δt = 1 ms, o = 1,
     /// σ_{w,z} = 0.05 m/s, s_{w,z} = 0.1 s, α_μ = 0.2, α_u = 0.1).
-    pub Table53 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 5,
-        accuracy: 1,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
+    pub Table53 embedding_order: 5,
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
@@ -56,7 +48,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     println!("(noise seeds 4 and 6 from this crate's generator, not Matlab's: another realisation of the same noise)");
     let mut runs: Vec<(String, Trajectory, Metrics)> = Vec::new();
     for scenario in scenarios {
-        let t = thesis::simulate(&mut Table53::new(set_point), scenario, TABLE_5_1_NOISE)?;
+        let t = thesis::simulate(&mut Table53::new(set_point), scenario, thesis::table_5_1_noise())?;
         let m = thesis::metrics(&t);
         println!("gp = {}:", scenario.gp());
         if let Some(d) = &t.divergence {
@@ -65,7 +57,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         thesis::print_metrics(&m);
         runs.push((format!("gp = {}", scenario.gp()), t, m));
     }
-    let online = thesis::simulate(&mut Table51::new(set_point), Scenario::Online, TABLE_5_1_NOISE)?;
+    let online = thesis::simulate(&mut Table51::new(set_point), Scenario::Online, thesis::table_5_1_noise())?;
     let online_metrics = thesis::metrics(&online);
     println!("On-line, table 5.1 (p = 3, §5.4), for comparison:");
     thesis::print_metrics(&online_metrics);

@@ -23,26 +23,22 @@
 //!
 //! `cargo run --release --example stable_high_order`
 
-use activeinf::runtime::agent::{Agent, LearningRates};
-use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_exact::stencil::{Embedding, Stencil};
-use activeinf_exact::{parse_rational, Matrix};
-use activeinf_sim::noise::ColouredNoise;
-use activeinf_sim::plant::LtiPlant;
-use activeinf_sim::runtime_agent::AgentConfig;
-use activeinf_sim::simulation::{run, summarise, ActionDelivery, RunSettings, Scenario, DEFAULT_DIVERGENCE_BOUND};
-use activeinf_sim::stability::{analyse, transition};
+#[macro_use]
+#[path = "../tests/support/thesis_model.rs"]
+mod thesis_model;
 
-activeinf::activeinf! {
+use activeinf::runtime::agent::Agent;
+use activeinf_exact::agent_model::ObservationPrecision;
+use activeinf_exact::parse_rational;
+use activeinf_exact::stencil::{Embedding, Stencil};
+use activeinf_sim::runtime_agent::AgentConfig;
+use activeinf_sim::simulation::{run, summarise, ActionDelivery, RunSettings};
+use activeinf_sim::stability::{analyse, transition};
+use activeinf_sim::thesis::{table_5_1, SETTLING_TIME, SET_POINT};
+
+table_5_1! {
     /// The thesis's table 5.1 agent (p = 3).
-    pub Thesis {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
+    pub Thesis
 }
 
 activeinf::activeinf! {
@@ -105,35 +101,22 @@ activeinf::activeinf! {
     }
 }
 
-const STEPS: usize = 5001;
-
 /// Builds a fresh agent for one run.
 type MakeAgent = dyn Fn() -> Box<dyn Agent>;
 const SEEDS: u64 = 20;
 
 fn rmse_over_seeds(make: &MakeAgent, action_delivery: ActionDelivery) -> (f64, f64, usize) {
-    let plant =
-        LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).expect("valid plant");
-    let settings = RunSettings {
-        scenario: Scenario::Online,
-        steps: STEPS,
-        sample_time: activeinf_exact::parse_rational("0.001").expect("a number"),
-        accuracy: 1,
-        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
-        action_delivery,
-    };
+    let table = table_5_1();
+    let settings = RunSettings { action_delivery, ..table.settings.clone() };
     let mut rmse = Vec::new();
     let mut diverged = 0;
     for seed in 0..SEEDS {
-        let noise = |s| {
-            ColouredNoise { sigma: vec![0.05], smoothness: 0.1, seed: s }.generate(0.001, STEPS).expect("valid noise")
-        };
-        let (w, z) = (noise(1000 + 2 * seed), noise(1001 + 2 * seed));
+        let (w, z) = table.noise_signals((1000 + 2 * seed, 1001 + 2 * seed));
         let mut agent = make();
-        let t = run(agent.as_mut(), &plant, &w, &z, &settings).expect("consistent dimensions");
+        let t = run(agent.as_mut(), &table.plant, &w, &z, &settings).expect("consistent dimensions");
         match t.divergence {
             Some(_) => diverged += 1,
-            None => rmse.push(summarise(&t, &[2.0], 1.0).rmse_x[0]),
+            None => rmse.push(summarise(&t, &[SET_POINT], SETTLING_TIME).rmse_x[0]),
         }
     }
     let mean = rmse.iter().sum::<f64>() / rmse.len().max(1) as f64;
@@ -145,22 +128,10 @@ fn rmse_over_seeds(make: &MakeAgent, action_delivery: ActionDelivery) -> (f64, f
 /// macro input above, built at run time from the same exact numbers).
 fn spectral_radius(order: usize, observation_smoothness: &str, stride: usize, precision: ObservationPrecision) -> f64 {
     let q = |t: &str| parse_rational(t).expect("a number");
-    let one = |v: &str| Matrix::from_rows(vec![vec![q(v)]]);
-    let config = AgentConfig {
-        model: AgentModel {
-            a: one("-1"),
-            b: one("1"),
-            c: one("1"),
-            d: None,
-            order,
-            process: NoiseModel { sigma: vec![q("0.05")], smoothness: q("0.1") },
-            observation: NoiseModel { sigma: vec![q("0.05")], smoothness: q(observation_smoothness) },
-            observation_precision: precision,
-        },
-        embedding: Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride },
-        sample_time: q("0.001"),
-        rates: LearningRates { perception: 0.2, action: 0.1 },
-    };
+    let mut config = AgentConfig::table_5_1(order);
+    config.model.observation.smoothness = q(observation_smoothness);
+    config.model.observation_precision = precision;
+    config.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride };
     let loop_matrix = transition(&config, &q("0.2"), &q("0.1")).expect("a valid model");
     analyse(&loop_matrix).expect("the eigenvalues converge").spectral_radius
 }

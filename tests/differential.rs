@@ -22,6 +22,9 @@
 //! A negative control perturbs one entry of the reference by 1e-6 relative
 //! and requires both comparisons to fail.
 
+#[macro_use]
+mod support;
+
 use activeinf::activeinf;
 use nalgebra::{DMatrix, DVector};
 use num_bigint::BigInt;
@@ -44,28 +47,7 @@ use num_traits::{Signed, ToPrimitive, Zero};
 // overflow before they could be compared.
 // ---------------------------------------------------------------------------
 
-/// Thesis table 5.1 as `$name`, with `$extra` keys after the model's own
-/// (the same model with another `update_form`).
-macro_rules! thesis {
-    ($(#[$attr:meta])* $name:ident $($extra:tt)*) => {
-        activeinf! {
-            $(#[$attr])*
-            $name {
-                plant: { A: [[-1]], B: [[1]], C: [[1]] },
-                embedding_order: 3,
-                accuracy: 1,
-                stencil: backward,
-                sample_time: 0.001,
-                process_noise: { sigma: [0.05], smoothness: 0.1 },
-                observation_noise: { sigma: [0.05], smoothness: 0.1 },
-                learning_rate: { perception: 0.2, action: 0.1 },
-                $($extra)*
-            }
-        }
-    };
-}
-
-thesis! {
+table_5_1! {
     /// Thesis table 5.1: damped point mass.
     Thesis
 }
@@ -154,7 +136,7 @@ four_state! {
 
 // The same two models with the other form of the perception update forced.
 
-thesis! {
+table_5_1! {
     /// `Thesis` in the factored form.
     ThesisFactored update_form: factored,
 }

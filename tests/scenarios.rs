@@ -1,57 +1,33 @@
 //! The thesis's qualitative results (§5.4), with the macro-generated agent
 //! and with the run-time agent, which must agree.
 
+#[macro_use]
+mod support;
+
 use activeinf::runtime::agent::Agent;
-use activeinf_exact::{parse_rational, Rational};
-use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
-use activeinf_sim::plant::LtiPlant;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
-use activeinf_sim::simulation::{run, summarise, RunSettings, Scenario, Trajectory, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_sim::simulation::{run, summarise, RunSettings, Scenario, Trajectory};
+use activeinf_sim::thesis::{table_5_1, SEEDS, STEPS};
+use support::q;
 
-activeinf::activeinf! {
+table_5_1! {
     /// Table 5.1.
-    Table51 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        accuracy: 1,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
-}
-
-const STEPS: usize = 5001; // 5 s at h = 1 ms, listing B.9's `0:dt:T`
-
-fn q(text: &str) -> Rational {
-    parse_rational(text).unwrap()
+    Table51
 }
 
 fn config(order: usize) -> AgentConfig {
     AgentConfig::table_5_1(order)
 }
 
-fn noise(seed: u64) -> NoiseSignal {
-    ColouredNoise { sigma: vec![0.05], smoothness: 0.1, seed }.generate(0.001, STEPS).unwrap()
-}
-
 fn simulate(agent: &mut dyn Agent, seeds: (u64, u64)) -> Trajectory {
-    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
-    let settings = RunSettings {
-        scenario: Scenario::Online,
-        steps: STEPS,
-        sample_time: q("0.001"),
-        accuracy: 1,
-        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
-        action_delivery: Default::default(),
-    };
-    run(agent, &plant, &noise(seeds.0), &noise(seeds.1), &settings).unwrap()
+    let table = table_5_1();
+    let (w, z) = table.noise_signals(seeds);
+    run(agent, &table.plant, &w, &z, &table.settings).unwrap()
 }
 
 #[test]
 fn table_5_1_tracks_two_metres_per_second() {
-    for seeds in [(4, 6), (1, 2), (11, 12)] {
+    for seeds in [SEEDS, (1, 2), (11, 12)] {
         let t = simulate(&mut Table51::new([2.0]), seeds);
         assert!(t.divergence.is_none());
         let summary = summarise(&t, &[2.0], 1.0);
@@ -67,12 +43,12 @@ fn table_5_1_tracks_two_metres_per_second() {
 fn orders_above_three_diverge_on_line() {
     for p in [4, 5] {
         let mut agent = RuntimeAgent::new(&config(p), &[2.0]).unwrap();
-        let t = simulate(&mut agent, (4, 6));
+        let t = simulate(&mut agent, SEEDS);
         let div = t.divergence.expect("the thesis reports divergence for p ≥ 4");
         assert!(div.time < 5.0, "{div:?}");
     }
     let mut agent = RuntimeAgent::new(&config(3), &[2.0]).unwrap();
-    assert!(simulate(&mut agent, (4, 6)).divergence.is_none());
+    assert!(simulate(&mut agent, SEEDS).divergence.is_none());
 }
 
 /// The run-time agent and the generated one share every f64 factor (both
@@ -88,9 +64,9 @@ fn orders_above_three_diverge_on_line() {
 /// action). We allow 1e-8.
 #[test]
 fn runtime_agent_matches_generated_agent() {
-    let generated = simulate(&mut Table51::new([2.0]), (4, 6));
+    let generated = simulate(&mut Table51::new([2.0]), SEEDS);
     let mut runtime = RuntimeAgent::new(&config(3), &[2.0]).unwrap();
-    assert_same_trajectories(&generated, &simulate(&mut runtime, (4, 6)));
+    assert_same_trajectories(&generated, &simulate(&mut runtime, SEEDS));
 }
 
 activeinf::activeinf! {
@@ -142,22 +118,22 @@ fn embedding_options_agree_between_macro_and_runtime() {
     let mut strided = AgentConfig::table_5_1(5);
     strided.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 40 };
     strided.model.observation.smoothness = q("0.01");
-    let generated = simulate(&mut Strided::new([2.0]), (4, 6));
+    let generated = simulate(&mut Strided::new([2.0]), SEEDS);
     assert!(generated.divergence.is_none());
-    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&strided, &[2.0]).unwrap(), (4, 6)));
+    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&strided, &[2.0]).unwrap(), SEEDS));
 
     let mut smoothed = AgentConfig::table_5_1(3);
     smoothed.embedding = Embedding::LeastSquares { degree: 4, window: 100 };
-    let generated = simulate(&mut Smoothed::new([2.0]), (4, 6));
+    let generated = simulate(&mut Smoothed::new([2.0]), SEEDS);
     assert!(generated.divergence.is_none());
-    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&smoothed, &[2.0]).unwrap(), (4, 6)));
+    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&smoothed, &[2.0]).unwrap(), SEEDS));
 
     let mut estimated = AgentConfig::table_5_1(4);
     estimated.embedding = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 40 };
     estimated.model.observation_precision = activeinf_exact::agent_model::ObservationPrecision::Estimator;
-    let generated = simulate(&mut Estimated::new([2.0]), (4, 6));
+    let generated = simulate(&mut Estimated::new([2.0]), SEEDS);
     assert!(generated.divergence.is_none());
-    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&estimated, &[2.0]).unwrap(), (4, 6)));
+    assert_same_trajectories(&generated, &simulate(&mut RuntimeAgent::new(&estimated, &[2.0]).unwrap(), SEEDS));
     // The estimator precision is not the ideal one: the constant differs.
     let ideal = RuntimeAgent::new(&AgentConfig::table_5_1(4), &[2.0]).unwrap();
     assert_eq!(ideal.dimensions().order, 4);
@@ -217,25 +193,21 @@ fn action_at_is_the_taylor_expansion_of_the_generalised_action() {
 #[test]
 fn taylor_delivered_action_runs() {
     use activeinf_sim::simulation::ActionDelivery;
-    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
-    let settings = |scenario| RunSettings {
-        scenario,
-        steps: STEPS,
-        sample_time: q("0.001"),
-        accuracy: 1,
-        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
-        action_delivery: ActionDelivery::Taylor,
-    };
+    let table = table_5_1();
+    let plant = &table.plant;
+    let (w, z) = table.noise_signals(SEEDS);
+    let settings =
+        |scenario| RunSettings { scenario, action_delivery: ActionDelivery::Taylor, ..table.settings.clone() };
     let mut held = Table51::new([2.0]);
     let mut taylor = Table51::new([2.0]);
-    let t_held = simulate(&mut held, (4, 6));
-    let t_taylor = run(&mut taylor, &plant, &noise(4), &noise(6), &settings(Scenario::Online)).unwrap();
+    let t_held = simulate(&mut held, SEEDS);
+    let t_taylor = run(&mut taylor, plant, &w, &z, &settings(Scenario::Online)).unwrap();
     assert!(t_taylor.divergence.is_none());
     let (a, b) = (t_held.state.row(STEPS - 1)[0], t_taylor.state.row(STEPS - 1)[0]);
     assert!(a != b && (a - b).abs() < 0.5, "held {a}, Taylor {b}");
     let mut p4 = RuntimeAgent::new(&config(4), &[2.0]).unwrap();
-    assert!(run(&mut p4, &plant, &noise(4), &noise(6), &settings(Scenario::Online)).unwrap().divergence.is_some());
+    assert!(run(&mut p4, plant, &w, &z, &settings(Scenario::Online)).unwrap().divergence.is_some());
     let generalised = settings(Scenario::GeneralisedPlantLimited);
-    let e = run(&mut Table51::new([2.0]), &plant, &noise(4), &noise(6), &generalised).unwrap_err();
+    let e = run(&mut Table51::new([2.0]), plant, &w, &z, &generalised).unwrap_err();
     assert!(e.to_string().contains("is for the on-line scenario"), "{e}");
 }

@@ -2,17 +2,16 @@
 //! configurations, those predicted unstable diverge in a noise-free run and
 //! those predicted stable do not.
 
-use activeinf::runtime::agent::LearningRates;
-use activeinf_exact::{parse_rational, to_f64, Rational};
-use activeinf_sim::noise::NoiseSignal;
-use activeinf_sim::plant::LtiPlant;
-use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
-use activeinf_sim::simulation::{run, ActionDelivery, RunSettings, Scenario};
-use activeinf_sim::stability::{analyse, transition, transition_with_delivery};
+mod support;
 
-fn q(text: &str) -> Rational {
-    parse_rational(text).unwrap()
-}
+use activeinf::runtime::agent::LearningRates;
+use activeinf_exact::{to_f64, Rational};
+use activeinf_sim::noise::NoiseSignal;
+use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
+use activeinf_sim::simulation::{run, ActionDelivery, RunSettings};
+use activeinf_sim::stability::{analyse, transition, transition_with_delivery};
+use activeinf_sim::thesis::table_5_1;
+use support::q;
 
 fn config(p: usize, perception: &Rational, action: &Rational) -> AgentConfig {
     AgentConfig {
@@ -24,17 +23,10 @@ fn config(p: usize, perception: &Rational, action: &Rational) -> AgentConfig {
 /// Noise-free run of `steps` samples; returns whether it diverged.
 fn diverges(cfg: &AgentConfig, steps: usize, action_delivery: ActionDelivery) -> bool {
     let mut agent = RuntimeAgent::new(cfg, &[2.0]).unwrap();
-    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0]).unwrap();
+    let table = table_5_1();
     let zeros = NoiseSignal::from_sample_major(1, vec![0.0; steps]).unwrap();
-    let settings = RunSettings {
-        scenario: Scenario::Online,
-        steps,
-        sample_time: cfg.sample_time.clone(),
-        accuracy: 1,
-        divergence_bound: 1e6,
-        action_delivery,
-    };
-    run(&mut agent, &plant, &zeros, &zeros, &settings).unwrap().divergence.is_some()
+    let settings = RunSettings { steps, sample_time: cfg.sample_time.clone(), action_delivery, ..table.settings };
+    run(&mut agent, &table.plant, &zeros, &zeros, &settings).unwrap().divergence.is_some()
 }
 
 #[test]

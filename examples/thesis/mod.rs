@@ -7,38 +7,22 @@ use std::error::Error;
 use std::path::{Path, PathBuf};
 
 use activeinf::runtime::agent::Agent;
-use activeinf_exact::parse_rational;
 use activeinf_plot::{find_font, thin, Dash, Figure, Font, LineStyle, Panel, Series as Curve, BLACK_RGB, PALETTE};
 use activeinf_sim::noise::ColouredNoise;
-use activeinf_sim::plant::LtiPlant;
-use activeinf_sim::simulation::{run, summarise, RunSettings, Scenario, Series, Trajectory, DEFAULT_DIVERGENCE_BOUND};
+use activeinf_sim::simulation::{run, summarise, RunSettings, Scenario, Series, Trajectory};
+use activeinf_sim::thesis::table_5_1;
+pub use activeinf_sim::thesis::{SEEDS, SETTLING_TIME, SET_POINT, STEPS};
 
-activeinf::activeinf! {
+#[macro_use]
+#[path = "../../tests/support/thesis_model.rs"]
+mod thesis_model;
+
+table_5_1! {
     /// Table 5.1: Δt = 1 ms, p = 3, o = 1, σ_{w,z} = 0.05 m/s,
     /// s_{w,z} = 0.1 s, α_μ = 0.2, α_u = 0.1.
-    pub Table51 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        accuracy: 1,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
+    pub Table51
 }
 
-/// Δt of every table, as the agents' `sample_time` spells it.
-pub const SAMPLE_TIME: &str = "0.001";
-/// Listing B.9's `0:dt:T` with T = 5 s.
-pub const STEPS: usize = 5001;
-/// The desired velocity, 2 m/s.
-pub const SET_POINT: f64 = 2.0;
-/// Start of the window over which the RMSE of x is taken: after the rise.
-pub const SETTLING_TIME: f64 = 1.0;
-/// Matlab's seeds for w and z (figure 5.3). The generator here is not
-/// Matlab's, so these give a different realisation of the same noise.
-pub const SEEDS: (u64, u64) = (4, 6);
 /// The window at the start of a run in which the start-up peaks of the
 /// generalised output occur (a few stencil windows, far below 1 s).
 pub const START_UP: f64 = 0.1;
@@ -54,32 +38,24 @@ pub struct Noise {
 }
 
 /// Table 5.1 (and 5.3): σ = 0.05 m/s, s = 0.1 s.
-pub const TABLE_5_1_NOISE: Noise = Noise { sigma: 0.05, smoothness: 0.1 };
-
-fn dt() -> f64 {
-    SAMPLE_TIME.parse().expect("a decimal")
+pub fn table_5_1_noise() -> Noise {
+    let noise = table_5_1().noise;
+    Noise { sigma: noise.sigma[0], smoothness: noise.smoothness }
 }
 
 /// Runs `agent` on the damped point mass of §5.3 (A = −1, B = C = 1,
 /// x₀ = 0) for 5 s, with noise seeded [`SEEDS`].
 pub fn simulate(agent: &mut dyn Agent, scenario: Scenario, noise: Noise) -> Result<Trajectory, Box<dyn Error>> {
+    let table = table_5_1();
     let order = agent.dimensions().order;
     // A generalised plant with every order from the start (gp = 1) reads a
     // stencil window of samples beyond the last step.
-    let samples = scenario.noise_samples(STEPS, order, 1);
-    let signal =
-        |seed| ColouredNoise { sigma: vec![noise.sigma], smoothness: noise.smoothness, seed }.generate(dt(), samples);
+    let samples = scenario.noise_samples(STEPS, order, table.settings.accuracy);
+    let noise = ColouredNoise { sigma: vec![noise.sigma], smoothness: noise.smoothness, ..table.noise.clone() };
+    let signal = |seed| ColouredNoise { seed, ..noise.clone() }.generate(table.dt(), samples);
     let (w, z) = (signal(SEEDS.0)?, signal(SEEDS.1)?);
-    let plant = LtiPlant::new(vec![vec![-1.0]], vec![vec![1.0]], vec![vec![1.0]], None, vec![0.0])?;
-    let settings = RunSettings {
-        scenario,
-        steps: STEPS,
-        sample_time: parse_rational(SAMPLE_TIME)?,
-        accuracy: 1,
-        divergence_bound: DEFAULT_DIVERGENCE_BOUND,
-        action_delivery: Default::default(),
-    };
-    Ok(run(agent, &plant, &w, &z, &settings)?)
+    let settings = RunSettings { scenario, ..table.settings };
+    Ok(run(agent, &table.plant, &w, &z, &settings)?)
 }
 
 /// Sample times of a trajectory.

@@ -1,7 +1,7 @@
 //! Simulation around [activeinf](https://docs.rs/activeinf) agents: plants,
 //! coloured noise, disturbances, the thesis's scenarios, the run-time-parameter
 //! agent, closed-loop stability analysis, classical baselines and the
-//! finite-difference study of thesis §4.2.
+//! finite-difference study of thesis §4.2, and the settings of thesis table 5.1.
 #![warn(missing_docs)]
 
 extern crate alloc;
@@ -16,3 +16,4 @@ pub mod simulation;
 pub mod stability;
 #[cfg(test)]
 mod test_support;
+pub mod thesis;
