@@ -1,6 +1,7 @@
-//! What the examples reproducing the thesis's chapter 5 share: the plant,
-//! noise and run settings of tables 5.1–5.3, the numbers they print and the
-//! figures they draw. Not an example itself (cargo builds
+//! What the examples reproducing the thesis's chapter 5 share: the table
+//! 5.1 agent, runs with the plant and settings of `activeinf_sim::thesis`
+//! and the noise of tables 5.1–5.3, the numbers they print and the figures
+//! they draw. Not an example itself (cargo builds
 //! `examples/*/main.rs` and `examples/*.rs` only).
 
 use std::error::Error;

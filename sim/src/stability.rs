@@ -17,7 +17,9 @@
 //! rationals the agent is built from) decides stability: the loop converges
 //! iff every eigenvalue of `M` lies inside the unit circle, apart from the
 //! modes of ũ's orders above zero, which nothing reads back (they are exact
-//! eigenvalues 1 and are reported separately as marginal).
+//! eigenvalues 1 and are reported separately as marginal). `M` is affine in
+//! the learning rates; [`RateSplit`] splits it by them, exactly, so that a
+//! sweep over the rates derives the agent three times, not once per point.
 
 use std::string::String;
 use std::vec::Vec;

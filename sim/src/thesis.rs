@@ -25,13 +25,14 @@ pub const SETTLING_TIME: f64 = 1.0;
 /// Matlab's, so they give another realisation of the same noise.
 pub const SEEDS: (u64, u64) = (4, 6);
 
-/// Everything a simulation of table 5.1 needs besides the agent itself.
+/// Everything a simulation of table 5.1 needs: the run-time agent, the plant,
+/// the noise and the run settings.
 ///
 /// The plant and the noise are the ones the agent assumes: they are made
-/// from [`Table51::agent`]'s exact model, each number rounded once, so the
+/// from [`Setup::agent`]'s exact model, each number rounded once, so the
 /// table's numbers are written in one place.
 #[derive(Debug, Clone)]
-pub struct Table51 {
+pub struct Setup {
     /// The run-time agent at the table's embedding order.
     pub agent: AgentConfig,
     /// The plant the agent models, at rest (x₀ = 0).
@@ -43,7 +44,7 @@ pub struct Table51 {
 }
 
 /// Table 5.1 (figure 5.4).
-pub fn table_5_1() -> Table51 {
+pub fn table_5_1() -> Setup {
     let agent = AgentConfig::table_5_1(ORDER);
     let model = &agent.model;
     let rows = |m: &Matrix| -> Vec<Vec<f64>> { m.row_iter().map(|row| row.iter().map(to_f64).collect()).collect() };
@@ -62,16 +63,16 @@ pub fn table_5_1() -> Table51 {
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
         action_delivery: Default::default(),
     };
-    Table51 { agent, plant, noise, settings }
+    Setup { agent, plant, noise, settings }
 }
 
-impl Table51 {
+impl Setup {
     /// The sample time h in seconds.
     pub fn dt(&self) -> f64 {
         to_f64(&self.settings.sample_time)
     }
 
-    /// [`Table51::noise`] with `seed`, `samples` long.
+    /// [`Setup::noise`] with `seed`, `samples` long.
     pub fn noise_signal(&self, seed: u64, samples: usize) -> Result<NoiseSignal, NoiseError> {
         ColouredNoise { seed, ..self.noise.clone() }.generate(self.dt(), samples)
     }
