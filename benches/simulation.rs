@@ -7,8 +7,8 @@
 use std::hint::black_box;
 
 #[macro_use]
-#[path = "../tests/support/thesis_model.rs"]
-mod thesis_model;
+#[path = "../tests/support/models.rs"]
+mod models;
 
 use activeinf::runtime::agent::Agent;
 use activeinf_sim::noise::ColouredNoise;

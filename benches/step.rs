@@ -27,13 +27,12 @@
 use std::hint::black_box;
 use std::time::Duration;
 
-use activeinf::activeinf;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 
 #[macro_use]
-#[path = "../tests/support/thesis_model.rs"]
-mod thesis_model;
+#[path = "../tests/support/models.rs"]
+mod models;
 
 table_5_1! {
     /// Thesis table 5.1: n = q = l = 1, p = 3, o = 1.
@@ -45,22 +44,9 @@ table_5_1! {
     ThesisFactored update_form: factored,
 }
 
-activeinf! {
+four_state! {
     /// MIMO: n = 4, q = 2, l = 2, p = 5, o = 2 (the `FourState` model of tests/differential.rs).
-    Mimo {
-        plant: {
-            A: [[-3.0, 0.4, 0.5, 0.5], [-0.4, -1.5, -0.1, 0.1], [-0.1, 0.1, -1.0, 0.2], [-0.3, -0.2, 0.1, -1.5]],
-            B: [[0.9, 0.3], [0.8, 0.8], [0.9, -0.8], [-0.2, -0.7]],
-            C: [[-0.9, 0.4, -0.2, -0.4], [0.5, 0.5, -1.0, 0.8]],
-        },
-        embedding_order: 5,
-        accuracy: 2,
-        stencil: backward,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.1, 0.1, 0.1, 0.1], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05, 0.05], smoothness: 0.02 },
-        learning_rate: { perception: 0.05, action: 0.001 },
-    }
+    Mimo
 }
 
 /// The constants of one generated type as dense matrices, and the folded

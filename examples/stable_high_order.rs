@@ -24,8 +24,8 @@
 //! `cargo run --release --example stable_high_order`
 
 #[macro_use]
-#[path = "../tests/support/thesis_model.rs"]
-mod thesis_model;
+#[path = "../tests/support/models.rs"]
+mod models;
 
 use activeinf::runtime::agent::Agent;
 use activeinf_exact::agent_model::ObservationPrecision;

@@ -105,30 +105,6 @@ activeinf! {
     }
 }
 
-/// The four-state model as `$name`, with `$extra` keys after its own.
-macro_rules! four_state {
-    ($(#[$attr:meta])* $name:ident $($extra:tt)*) => {
-        activeinf! {
-            $(#[$attr])*
-            $name {
-                plant: {
-                    A: [[-3.0, 0.4, 0.5, 0.5], [-0.4, -1.5, -0.1, 0.1], [-0.1, 0.1, -1.0, 0.2], [-0.3, -0.2, 0.1, -1.5]],
-                    B: [[0.9, 0.3], [0.8, 0.8], [0.9, -0.8], [-0.2, -0.7]],
-                    C: [[-0.9, 0.4, -0.2, -0.4], [0.5, 0.5, -1.0, 0.8]],
-                },
-                embedding_order: 5,
-                accuracy: 2,
-                stencil: backward,
-                sample_time: 0.001,
-                process_noise: { sigma: [0.1, 0.1, 0.1, 0.1], smoothness: 0.1 },
-                observation_noise: { sigma: [0.05, 0.05], smoothness: 0.02 },
-                learning_rate: { perception: 0.05, action: 0.001 },
-                $($extra)*
-            }
-        }
-    };
-}
-
 four_state! {
     /// n = 4, q = 2, l = 2, p = 5, o = 2 at h = 1 ms: the MIMO model of the step benchmark.
     FourState

@@ -15,8 +15,8 @@ use activeinf_sim::thesis::table_5_1;
 pub use activeinf_sim::thesis::{SEEDS, SETTLING_TIME, SET_POINT, STEPS};
 
 #[macro_use]
-#[path = "../../tests/support/thesis_model.rs"]
-mod thesis_model;
+#[path = "../../tests/support/models.rs"]
+mod models;
 
 table_5_1! {
     /// Table 5.1: Δt = 1 ms, p = 3, o = 1, σ_{w,z} = 0.05 m/s,

@@ -6,7 +6,7 @@
 use activeinf_exact::{parse_rational, Rational};
 
 #[macro_use]
-mod thesis_model;
+mod models;
 
 /// The number `text` spells, exactly (`"0.05"` is 1/20).
 pub fn q(text: &str) -> Rational {
