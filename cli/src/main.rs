@@ -15,9 +15,12 @@ mod finite_differences;
 mod format;
 mod inspect;
 mod parse;
+mod progress;
 mod simulate;
 mod stability;
 mod stability_map;
+#[cfg(test)]
+mod test_support;
 
 use activeinf_plot as plot;
 use std::io::{self, Write};

@@ -61,10 +61,7 @@ pub fn matrix(option: &str, text: &str) -> Result<Matrix, Failure> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn r(n: i64, d: i64) -> Rational {
-        Rational::new(n.into(), d.into())
-    }
+    use crate::test_support::r;
 
     fn message(f: Failure) -> String {
         match f {
