@@ -60,7 +60,7 @@ struct Constants {
     dt_alpha_mu: f64,
     dt_alpha_u: f64,
     difference: DMatrix<f64>,
-    model_error: DMatrix<f64>,
+    state_error_operator: DMatrix<f64>,
     output: DMatrix<f64>,
     process_precision: DMatrix<f64>,
     observation_precision: DMatrix<f64>,
@@ -112,7 +112,7 @@ macro_rules! constants {
             action_output_gain: g.transpose() * &pz,
             action_belief_gain: g.transpose() * &pz * &c,
             prior_force: me.transpose() * &pw * &prior,
-            model_error: me,
+            state_error_operator: me,
             output: c,
             process_precision: pw,
             observation_precision: pz,
@@ -151,7 +151,8 @@ struct Dense {
 
 impl Dense {
     fn new(k: &Constants, form: Form) -> Self {
-        let (np, qp, lp, qw) = (k.model_error.nrows(), k.output.nrows(), k.forward_model.ncols(), k.difference.ncols());
+        let (np, qp, lp, qw) =
+            (k.state_error_operator.nrows(), k.output.nrows(), k.forward_model.ncols(), k.difference.ncols());
         Dense {
             form,
             k: k.clone(),
@@ -202,12 +203,12 @@ impl Dense {
             }
             Form::Factored => {
                 self.eps_mu.copy_from(&k.prior);
-                self.eps_mu.gemv(1.0, &k.model_error, &self.mu, -1.0);
+                self.eps_mu.gemv(1.0, &k.state_error_operator, &self.mu, -1.0);
                 self.eps_y.copy_from(&self.y);
                 self.eps_y.gemv(-1.0, &k.output, &self.mu, 1.0);
                 self.pi_eps_mu.gemv(1.0, &k.process_precision, &self.eps_mu, 0.0);
                 self.pi_eps_y.gemv(1.0, &k.observation_precision, &self.eps_y, 0.0);
-                self.r.gemv_tr(1.0, &k.model_error, &self.pi_eps_mu, 0.0);
+                self.r.gemv_tr(1.0, &k.state_error_operator, &self.pi_eps_mu, 0.0);
                 self.r.gemv_tr(-1.0, &k.output, &self.pi_eps_y, 1.0);
                 self.g.gemv_tr(1.0, &k.forward_model, &self.pi_eps_y, 0.0);
             }
@@ -239,9 +240,12 @@ impl Dense {
                 &k.action_output_gain * &y - &k.action_belief_gain * &self.mu,
             ),
             Form::Factored => {
-                let pi_eps_mu = &k.process_precision * (&k.model_error * &self.mu - &k.prior);
+                let pi_eps_mu = &k.process_precision * (&k.state_error_operator * &self.mu - &k.prior);
                 let pi_eps_y = &k.observation_precision * (y - &k.output * &self.mu);
-                (k.model_error.tr_mul(&pi_eps_mu) - k.output.tr_mul(&pi_eps_y), k.forward_model.tr_mul(&pi_eps_y))
+                (
+                    k.state_error_operator.tr_mul(&pi_eps_mu) - k.output.tr_mul(&pi_eps_y),
+                    k.forward_model.tr_mul(&pi_eps_y),
+                )
             }
             Form::Transition => {
                 let g = &k.action_output_gain * &y - &k.action_belief_gain * &self.mu;
@@ -274,7 +278,7 @@ struct Static<
     dt_alpha_mu: f64,
     dt_alpha_u: f64,
     e: SMatrix<f64, QP, QW>,
-    model_error: SMatrix<f64, NP, NP>,
+    state_error_operator: SMatrix<f64, NP, NP>,
     output: SMatrix<f64, QP, NP>,
     process_precision: SMatrix<f64, NP, NP>,
     observation_precision: SMatrix<f64, QP, QP>,
@@ -303,7 +307,15 @@ impl<
 {
     fn new(k: &Constants, form: Form) -> Self {
         assert_eq!(
-            (k.n, k.q, k.l, k.model_error.nrows(), k.output.nrows(), k.forward_model.ncols(), k.difference.ncols()),
+            (
+                k.n,
+                k.q,
+                k.l,
+                k.state_error_operator.nrows(),
+                k.output.nrows(),
+                k.forward_model.ncols(),
+                k.difference.ncols()
+            ),
             (N, Q, L, NP, QP, LP, QW)
         );
         fn fixed<const R: usize, const C: usize>(m: &DMatrix<f64>) -> SMatrix<f64, R, C> {
@@ -315,7 +327,7 @@ impl<
             dt_alpha_mu: k.dt_alpha_mu,
             dt_alpha_u: k.dt_alpha_u,
             e: fixed(&k.difference),
-            model_error: fixed(&k.model_error),
+            state_error_operator: fixed(&k.state_error_operator),
             output: fixed(&k.output),
             process_precision: fixed(&k.process_precision),
             observation_precision: fixed(&k.observation_precision),
@@ -344,10 +356,10 @@ impl<
                 self.action_output_gain * y - self.action_belief_gain * self.mu,
             ),
             Form::Factored => {
-                let pi_eps_mu = self.process_precision * (self.model_error * self.mu - self.prior);
+                let pi_eps_mu = self.process_precision * (self.state_error_operator * self.mu - self.prior);
                 let pi_eps_y = self.observation_precision * (y - self.output * self.mu);
                 (
-                    self.model_error.tr_mul(&pi_eps_mu) - self.output.tr_mul(&pi_eps_y),
+                    self.state_error_operator.tr_mul(&pi_eps_mu) - self.output.tr_mul(&pi_eps_y),
                     self.forward_model.tr_mul(&pi_eps_y),
                 )
             }

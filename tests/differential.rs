@@ -539,7 +539,7 @@ struct Order {
     /// `D ⊗ I_n`.
     shift: DMatrix<f64>,
     /// `D − Ã`.
-    model_error: DMatrix<f64>,
+    state_error_operator: DMatrix<f64>,
     /// `C̃`.
     output: DMatrix<f64>,
     /// G̃ of eq. 5.7.
@@ -589,7 +589,7 @@ impl Order {
         Order {
             window_len: len,
             difference: e.kronecker(&DMatrix::identity(q, q)),
-            model_error: &shift - a_tilde,
+            state_error_operator: &shift - a_tilde,
             shift,
             output,
             forward,
@@ -604,19 +604,19 @@ impl Order {
     /// values, the size that the entry's rounding errors are relative to
     /// (an entry that cancels is only that accurate).
     fn constants(&self) -> Vec<(&'static str, DMatrix<f64>, DMatrix<f64>)> {
-        let (x, c, g) = (&self.model_error, &self.output, &self.forward);
+        let (x, c, g) = (&self.state_error_operator, &self.output, &self.forward);
         let plain = |m: &DMatrix<f64>| (m.clone(), abs(m));
         let (difference, difference_m) = plain(&self.difference);
-        let (model_error, model_error_m) = plain(x);
+        let (state_error_operator, state_error_operator_m) = plain(x);
         let (output, output_m) = plain(c);
         let (pi_w, pi_w_m) = plain(&self.pi_w);
         let (pi_z, pi_z_m) = plain(&self.pi_z);
         // K = (D−Ã)ᵀ Π_w (D−Ã) + C̃ᵀ Π_z C̃, the Hessian of F in μ̃.
         let belief_hessian = x.transpose() * &self.pi_w * x + c.transpose() * &self.pi_z * c;
-        let belief_hessian_m = x_m_t(&model_error_m, &pi_w_m) + x_m_t(&output_m, &pi_z_m);
+        let belief_hessian_m = x_m_t(&state_error_operator_m, &pi_w_m) + x_m_t(&output_m, &pi_z_m);
         vec![
             ("DIFFERENCE", difference, difference_m),
-            ("STATE_ERROR_OPERATOR", model_error, model_error_m),
+            ("STATE_ERROR_OPERATOR", state_error_operator, state_error_operator_m),
             ("OUTPUT_MATRIX", output, output_m),
             ("PROCESS_PRECISION", pi_w, pi_w_m),
             ("OBSERVATION_PRECISION", pi_z, pi_z_m),
@@ -706,10 +706,10 @@ impl Reference {
         let (nk, qk) = (m.n() * (k + 1), m.q() * (k + 1));
         let mu = self.mu.rows(0, nk).clone_owned();
         let mu_ref = self.mu_ref.rows(0, nk).clone_owned();
-        let eps_mu = &order.model_error * &mu - &order.model_error * &mu_ref;
+        let eps_mu = &order.state_error_operator * &mu - &order.state_error_operator * &mu_ref;
         let eps_y = self.y.rows(0, qk) - &order.output * &mu;
         let value = 0.5 * (eps_mu.dot(&(&order.pi_w * &eps_mu)) + eps_y.dot(&(&order.pi_z * &eps_y)));
-        let x_abs = abs(&order.model_error);
+        let x_abs = abs(&order.state_error_operator);
         let eps_mu_mag = &x_abs * mu.abs() + &x_abs * mu_ref.abs();
         let eps_y_mag = self.magnitude_y.rows(0, qk) + abs(&order.output) * mu.abs();
         let magnitude =
@@ -747,12 +747,12 @@ impl Reference {
         let mu = self.mu.rows(0, nk).clone_owned();
         let mu_ref = self.mu_ref.rows(0, nk).clone_owned();
         let y = self.y.rows(0, qk).clone_owned();
-        let xi = &order.model_error * &mu_ref;
-        let eps_mu = &order.model_error * &mu - &xi;
+        let xi = &order.state_error_operator * &mu_ref;
+        let eps_mu = &order.state_error_operator * &mu - &xi;
         let eps_y = &y - &order.output * &mu;
         let mudot = &order.shift * &mu
             - m.alpha_mu
-                * (order.model_error.transpose() * (&order.pi_w * &eps_mu)
+                * (order.state_error_operator.transpose() * (&order.pi_w * &eps_mu)
                     - order.output.transpose() * (&order.pi_z * &eps_y));
         let udot = -m.alpha_u * (order.forward.transpose() * (&order.pi_z * &eps_y));
         let new_mu = &mu + m.h * &mudot;
@@ -761,7 +761,7 @@ impl Reference {
         // The same expressions with every operand replaced by its absolute
         // value, ỹ by the magnitude of its own sum, and the prior by |D−Ã||μ̃_ref|.
         let (x_abs, pw_abs, pz_abs, c_abs) =
-            (abs(&order.model_error), abs(&order.pi_w), abs(&order.pi_z), abs(&order.output));
+            (abs(&order.state_error_operator), abs(&order.pi_w), abs(&order.pi_z), abs(&order.output));
         let mu_abs = mu.abs();
         let y_mag = self.magnitude_y.rows(0, qk).clone_owned();
         let eps_mu_mag = &x_abs * &mu_abs + &x_abs * mu_ref.abs();
@@ -1072,7 +1072,7 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
 fn constant_of_table(table: &str) -> String {
     match table {
         "output" => "OUTPUT_MATRIX".to_string(),
-        "model_error" => "STATE_ERROR_OPERATOR".to_string(),
+        "state_error_operator" => "STATE_ERROR_OPERATOR".to_string(),
         _ => table.to_uppercase(),
     }
 }

@@ -117,7 +117,7 @@ pub struct AgentFactors {
     /// `D̃ = D ⊗ I_n`.
     pub shift: Matrix,
     /// `D̃ − Ã`.
-    pub model_error: Matrix,
+    pub state_error_operator: Matrix,
     /// `C̃ = I ⊗ C`.
     pub output: Matrix,
     /// G̃ and its parts.
@@ -195,7 +195,7 @@ impl AgentModel {
             observation_temporal_precision: sz,
             process_channel_precision: w,
             observation_channel_precision: z,
-            model_error: shift_n.sub(&identity_p.kron(&self.a)),
+            state_error_operator: shift_n.sub(&identity_p.kron(&self.a)),
             shift: shift_n,
             output: identity_p.kron(&self.c),
             forward: forward_model(&self.a, &self.b, &self.c, self.d.as_ref(), p)?,
@@ -288,12 +288,13 @@ fn block_columns_times(m: &Matrix, q: usize, c: &Matrix, p: usize) -> Matrix {
 impl AgentFactors {
     /// The prior `ξ̃ = (D̃ − Ã) μ̃_ref` that steers the belief to `μ̃_ref`.
     pub fn prior(&self, reference: &[Rational]) -> Vec<Rational> {
-        self.model_error.mul_vec(reference)
+        self.state_error_operator.mul_vec(reference)
     }
 
     /// Free energy of eq. 5.3: `½ (ε_μᵀ Π_w ε_μ + ε_yᵀ Π_z ε_y)`.
     pub fn free_energy(&self, belief: &[Rational], output: &[Rational], prior: &[Rational]) -> Rational {
-        let eps_mu: Vec<Rational> = self.model_error.mul_vec(belief).iter().zip(prior).map(|(a, b)| a - b).collect();
+        let eps_mu: Vec<Rational> =
+            self.state_error_operator.mul_vec(belief).iter().zip(prior).map(|(a, b)| a - b).collect();
         let eps_y: Vec<Rational> = output.iter().zip(self.output.mul_vec(belief)).map(|(a, b)| a - b).collect();
         let quad =
             |m: &Matrix, v: &[Rational]| m.mul_vec(v).iter().zip(v).fold(Rational::zero(), |acc, (a, b)| acc + a * b);
@@ -340,19 +341,22 @@ mod tests {
             let m = random_model(&mut seed, n, q, l, p, ft);
             let f = m.fold().unwrap();
             let dense_a = Matrix::identity(p + 1).kron(&m.a);
-            let model_error = shift(p).kron(&Matrix::identity(n)).sub(&dense_a);
+            let state_error_operator = shift(p).kron(&Matrix::identity(n)).sub(&dense_a);
             let c_tilde = Matrix::identity(p + 1).kron(&m.c);
             let pw = f.factors.process_precision.clone();
             let pz = f.factors.observation_precision.clone();
             let g = &f.factors.forward.matrix;
-            let expect_k =
-                model_error.transpose().mul(&pw).mul(&model_error).add(&c_tilde.transpose().mul(&pz).mul(&c_tilde));
+            let expect_k = state_error_operator
+                .transpose()
+                .mul(&pw)
+                .mul(&state_error_operator)
+                .add(&c_tilde.transpose().mul(&pz).mul(&c_tilde));
             assert_eq!(f.belief_hessian, expect_k);
-            assert_eq!(f.prior_gain, model_error.transpose().mul(&pw));
+            assert_eq!(f.prior_gain, state_error_operator.transpose().mul(&pw));
             assert_eq!(f.output_gain, c_tilde.transpose().mul(&pz));
             assert_eq!(f.action_output_gain, g.transpose().mul(&pz));
             assert_eq!(f.action_belief_gain, g.transpose().mul(&pz).mul(&c_tilde));
-            assert_eq!(f.factors.model_error, model_error);
+            assert_eq!(f.factors.state_error_operator, state_error_operator);
         }
     }
 

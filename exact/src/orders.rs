@@ -26,13 +26,20 @@ pub struct ExactOrder {
 /// Names of the tables of [`ExactOrder::tables`], in order; they are the
 /// field names of `sparse::OrderTables`.
 pub const TABLE_NAMES: [&str; 6] =
-    ["difference", "model_error", "output", "process_precision", "observation_precision", "forward_model"];
+    ["difference", "state_error_operator", "output", "process_precision", "observation_precision", "forward_model"];
 
 impl ExactOrder {
     /// The six matrices an order runs from, in [`TABLE_NAMES`] order.
     pub fn tables(&self) -> [&Matrix; 6] {
         let f = &self.factors;
-        [&self.difference, &f.model_error, &f.output, &f.process_precision, &f.observation_precision, &f.forward.matrix]
+        [
+            &self.difference,
+            &f.state_error_operator,
+            &f.output,
+            &f.process_precision,
+            &f.observation_precision,
+            &f.forward.matrix,
+        ]
     }
 
     /// The folded products of this order's factors; `model` is the model

@@ -138,7 +138,7 @@ mod tests {
             order,
             window_len,
             difference,
-            model_error: NONE,
+            state_error_operator: NONE,
             output: NONE,
             process_precision: NONE,
             observation_precision: NONE,

@@ -57,7 +57,7 @@ impl SparseMatrix<'_> {
 }
 
 /// The constant matrices of one embedding order `k` (see
-/// `activeinf_runtime::exact::agent_model` for their definitions).
+/// `activeinf_exact::agent_model` for their definitions).
 #[derive(Debug, Clone, Copy)]
 pub struct OrderTables<'a> {
     /// The embedding order k.
@@ -67,7 +67,7 @@ pub struct OrderTables<'a> {
     /// `E_k ⊗ I_q` with rows divided by `h^d`.
     pub difference: SparseMatrix<'a>,
     /// `D̃ − Ã`.
-    pub model_error: SparseMatrix<'a>,
+    pub state_error_operator: SparseMatrix<'a>,
     /// `C̃`.
     pub output: SparseMatrix<'a>,
     /// `Π_w`.
@@ -112,7 +112,7 @@ impl OrderTables<'_> {
     }
 
     /// One forward-Euler step of eq. 5.4–5.5 at this order with time step
-    /// `dt`, in the factored form of `exact::agent_model`; entries of μ̃ and ũ
+    /// `dt`, in the factored form of `activeinf_exact::agent_model`; entries of μ̃ and ũ
     /// above this order are left as they are.
     pub fn update(&self, state: AgentState<'_>, rates: crate::agent::LearningRates, dt: f64) {
         let n = state.states;
@@ -120,7 +120,7 @@ impl OrderTables<'_> {
         let q_k = self.output.rows;
         let l_k = state.inputs * (self.order + 1);
         let (deviation, rest) = state.scratch.split_at_mut(n_k);
-        let (weighted_model_error, rest) = rest.split_at_mut(n_k);
+        let (weighted_state_error, rest) = rest.split_at_mut(n_k);
         let (output_error, rest) = rest.split_at_mut(q_k);
         let (weighted_output_error, rest) = rest.split_at_mut(q_k);
         let (belief_gradient, rest) = rest.split_at_mut(n_k);
@@ -132,8 +132,8 @@ impl OrderTables<'_> {
         for ((d, mu), r) in deviation.iter_mut().zip(belief).zip(state.reference) {
             *d = mu - r;
         }
-        self.model_error.mul_into(deviation, belief_gradient);
-        self.process_precision.mul_into(belief_gradient, weighted_model_error);
+        self.state_error_operator.mul_into(deviation, belief_gradient);
+        self.process_precision.mul_into(belief_gradient, weighted_state_error);
         for (r, e) in output_error.iter_mut().enumerate() {
             *e = state.output[r] - self.output.row_dot(r, belief);
         }
@@ -144,7 +144,7 @@ impl OrderTables<'_> {
         }
         // ∂F/∂μ̃ = (D̃−Ã)ᵀ Π_w ε_μ − C̃ᵀ Π_z ε_y and −∂F/∂ũ = −G̃ᵀ Π_z ε_y.
         belief_gradient.fill(0.0);
-        self.model_error.transpose_mul_add(weighted_model_error, belief_gradient);
+        self.state_error_operator.transpose_mul_add(weighted_state_error, belief_gradient);
         self.output.transpose_mul_add(weighted_output_error, belief_gradient);
         action_gradient.fill(0.0);
         self.forward_model.transpose_mul_add(weighted_output_error, action_gradient);
@@ -173,7 +173,8 @@ impl OrderTables<'_> {
         let (eps_mu, rest) = scratch.split_at_mut(n_k);
         let eps_y = &mut rest[..q_k];
         for (r, e) in eps_mu.iter_mut().enumerate() {
-            *e = self.model_error.row_dot(r, &belief[..n_k]) - self.model_error.row_dot(r, &reference[..n_k]);
+            *e = self.state_error_operator.row_dot(r, &belief[..n_k])
+                - self.state_error_operator.row_dot(r, &reference[..n_k]);
         }
         for (r, e) in eps_y.iter_mut().enumerate() {
             *e = output[r] - self.output.row_dot(r, belief);

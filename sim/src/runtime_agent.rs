@@ -148,7 +148,7 @@ impl OwnedTables {
             order: self.order,
             window_len: self.window_len,
             difference: t[0].view(),
-            model_error: t[1].view(),
+            state_error_operator: t[1].view(),
             output: t[2].view(),
             process_precision: t[3].view(),
             observation_precision: t[4].view(),

@@ -27,8 +27,8 @@ fn table_5_1_with_the_estimator_precision() {
         let ideal = temporal_precision(p, &s).unwrap();
         let d = shift(p);
         // D̃ − Ã with Ã = −I, and its Π_w-weighted square.
-        let model_error = d.add(&Matrix::identity(p + 1));
-        let process = model_error.transpose().mul(&ideal.scale(&inverse_variance)).mul(&model_error);
+        let state_error_operator = d.add(&Matrix::identity(p + 1));
+        let process = state_error_operator.transpose().mul(&ideal.scale(&inverse_variance)).mul(&state_error_operator);
         // Right-half-plane roots, and the largest real part of an
         // eigenvalue (f64 Schur), bracketed exactly: the number of
         // eigenvalues right of σ is the number of right-half-plane roots

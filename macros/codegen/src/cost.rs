@@ -51,7 +51,7 @@ pub struct StepCost {
 /// Chooses the update form of `d` (its `update_form`, or the cheaper one) and
 /// counts the multiply-adds of its full-order step.
 pub fn analyse(d: &Derived) -> StepCost {
-    let np = d.full().factors.model_error.rows();
+    let np = d.full().factors.state_error_operator.rows();
     let transition = match d.model.update_form {
         Some(form) => form == UpdateForm::Transition,
         None => transition_multiply_adds(d, np * np) <= factored_multiply_adds(d),
@@ -85,10 +85,10 @@ fn factored_multiply_adds(d: &Derived) -> usize {
     let full = d.full();
     let f = &full.factors;
     let n = d.model.agent.states();
-    let np = f.model_error.rows();
+    let np = f.state_error_operator.rows();
     let lp = f.forward.matrix.cols();
     full.difference.nonzeros()
-        + 2 * f.model_error.nonzeros()
+        + 2 * f.state_error_operator.nonzeros()
         + 2 * f.output.nonzeros()
         + f.process_precision.nonzeros()
         + f.observation_precision.nonzeros()
@@ -105,7 +105,7 @@ fn factored_multiply_adds(d: &Derived) -> usize {
 fn transition_multiply_adds(d: &Derived, transition_entries: usize) -> usize {
     let full = d.full();
     let f = &full.factors;
-    let np = f.model_error.rows();
+    let np = f.state_error_operator.rows();
     let lp = f.forward.matrix.cols();
     full.difference.nonzeros()
         + 2 * f.output.nonzeros()

@@ -78,7 +78,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
 
         /// Changes the generalised reference `μ̃_ref` (and so the prior ξ̃).
         pub fn set_reference(&mut self, reference: [f64; #np_]) {
-            Self::TABLES[#p_].model_error.mul_into(&reference, &mut self.prior);
+            Self::TABLES[#p_].state_error_operator.mul_into(&reference, &mut self.prior);
             #on_reference
             self.reference = reference;
         }

@@ -123,7 +123,7 @@ fn matrix_constants(cx: &Context) -> TokenStream {
         const_matrix(
             "STATE_ERROR_OPERATOR",
             "`D̃ − Ã`: maps μ̃ to the model prediction error before the prior (eq. 5.2).",
-            &f.model_error,
+            &f.state_error_operator,
         ),
         const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
         const_matrix("FORWARD_MODEL", "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).", &f.forward.matrix),

@@ -50,7 +50,7 @@ pub(super) fn form_state(cx: &Context) -> FormState {
             let mut weighted = [0.0; #np_];
             Self::TABLES[#p_].process_precision.mul_into(&self.prior, &mut weighted);
             self.prior_force = [0.0; #np_];
-            Self::TABLES[#p_].model_error.transpose_mul_add(&weighted, &mut self.prior_force);
+            Self::TABLES[#p_].state_error_operator.transpose_mul_add(&weighted, &mut self.prior_force);
         },
     }
 }
@@ -168,21 +168,21 @@ fn action_half(cx: &Context, ops: &Operands) -> TokenStream {
 }
 
 /// Perception through the sparse factors in turn, with the action's half
-/// between the model errors and their weighting.
+/// between the state errors and their weighting.
 fn factored_perception(cx: &Context, ops: &Operands, action_half: TokenStream) -> TokenStream {
     let f = &cx.d.full().factors;
     let (n, np) = (cx.n, cx.np);
     let (one, minus_one) = (Rational::one(), -Rational::one());
     let prior = elements("prior", np);
     let (eps_mu, pi_eps_mu, grad_mu) = (scalars("eps_mu", np), scalars("pi_eps_mu", np), scalars("grad_mu", np));
-    let model_errors = (0..np).map(|r| {
-        let terms = row_terms(&f.model_error, r, &ops.mu, &one).chain([(minus_one.clone(), prior[r].clone())]);
+    let state_errors = (0..np).map(|r| {
+        let terms = row_terms(&f.state_error_operator, r, &ops.mu, &one).chain([(minus_one.clone(), prior[r].clone())]);
         let_sum(&eps_mu[r], terms)
     });
-    let weighted_model_errors =
+    let weighted_state_errors =
         (0..np).map(|r| let_sum(&pi_eps_mu[r], row_terms(&f.process_precision, r, &eps_mu, &one)));
     let perception_gradient = (0..np).map(|r| {
-        let terms = column_terms(&f.model_error, r, &pi_eps_mu, &one).chain(column_terms(
+        let terms = column_terms(&f.state_error_operator, r, &pi_eps_mu, &one).chain(column_terms(
             &f.output,
             r,
             &ops.pi_eps_y,
@@ -201,9 +201,9 @@ fn factored_perception(cx: &Context, ops: &Operands, action_half: TokenStream) -
     });
     quote! {
         let prior = &self.prior;
-        #(#model_errors)*
+        #(#state_errors)*
         #action_half
-        #(#weighted_model_errors)*
+        #(#weighted_state_errors)*
         #(#perception_gradient)*
         #(#belief_euler)*
     }

@@ -264,7 +264,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
                 columns: &[0u32],
                 values: &[1.0],
             },
-            model_error: ::activeinf::__private::SparseMatrix {
+            state_error_operator: ::activeinf::__private::SparseMatrix {
                 rows: 1,
                 cols: 1,
                 row_starts: &[0u32, 1u32],
@@ -310,7 +310,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
                 columns: &[1u32, 0u32, 1u32],
                 values: &[1.0, -1000.0, 1000.0],
             },
-            model_error: ::activeinf::__private::SparseMatrix {
+            state_error_operator: ::activeinf::__private::SparseMatrix {
                 rows: 2,
                 cols: 2,
                 row_starts: &[0u32, 2u32, 3u32],
@@ -356,7 +356,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
                 columns: &[2u32, 1u32, 2u32, 0u32, 1u32, 2u32],
                 values: &[1.0, -1000.0, 1000.0, 1000000.0, -2000000.0, 1000000.0],
             },
-            model_error: ::activeinf::__private::SparseMatrix {
+            state_error_operator: ::activeinf::__private::SparseMatrix {
                 rows: 3,
                 cols: 3,
                 row_starts: &[0u32, 2u32, 4u32, 5u32],
@@ -413,7 +413,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
                     1000000000.0,
                 ],
             },
-            model_error: ::activeinf::__private::SparseMatrix {
+            state_error_operator: ::activeinf::__private::SparseMatrix {
                 rows: 4,
                 cols: 4,
                 row_starts: &[0u32, 2u32, 4u32, 6u32, 7u32],
@@ -492,7 +492,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     /// Names of the tables in [`Self::TABLES_EXACT`], in order.
     pub const TABLE_NAMES: [&'static str; 6] = [
         "difference",
-        "model_error",
+        "state_error_operator",
         "output",
         "process_precision",
         "observation_precision",
@@ -521,11 +521,13 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     }
     /// Changes the generalised reference `μ̃_ref` (and so the prior ξ̃).
     pub fn set_reference(&mut self, reference: [f64; 4]) {
-        Self::TABLES[3].model_error.mul_into(&reference, &mut self.prior);
+        Self::TABLES[3].state_error_operator.mul_into(&reference, &mut self.prior);
         let mut weighted = [0.0; 4];
         Self::TABLES[3].process_precision.mul_into(&self.prior, &mut weighted);
         self.prior_force = [0.0; 4];
-        Self::TABLES[3].model_error.transpose_mul_add(&weighted, &mut self.prior_force);
+        Self::TABLES[3]
+            .state_error_operator
+            .transpose_mul_add(&weighted, &mut self.prior_force);
         self.reference = reference;
     }
     /// Starts the belief at `μ = state` (higher orders zero), as listing B.9 does with x₀.
