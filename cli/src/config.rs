@@ -399,7 +399,7 @@ impl Config {
 
     /// An error of the checker, at the setting its key names.
     fn spec_error(&self, error: &SpecError) -> Failure {
-        let (key, origin) = self.setting_of(error.key.as_str());
+        let (key, origin) = self.setting_of(error.key.list());
         usage(format!("{}: {error}", self.place(&key, origin)))
     }
 

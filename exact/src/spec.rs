@@ -215,7 +215,8 @@ pub fn check_parts(parts: &SpecParts) -> Vec<SpecError> {
 }
 
 /// The dotted path of a key, as written in the macro input and in
-/// configuration files: `embedding_order`, `plant.A`, `process_noise.sigma`.
+/// configuration files: `embedding_order`, `plant.A`, `process_noise.sigma`;
+/// `process_noise.sigma[1]` names one entry of a list.
 #[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub struct KeyPath(String);
 
@@ -223,6 +224,15 @@ impl KeyPath {
     /// The path as text.
     pub fn as_str(&self) -> &str {
         &self.0
+    }
+
+    /// The path of the key itself, without a list entry's `[i]`: for front
+    /// ends that locate keys, not entries.
+    pub fn list(&self) -> &str {
+        match self.0.strip_suffix(']').and_then(|s| s.rsplit_once('[')) {
+            Some((key, index)) if !index.is_empty() && index.bytes().all(|b| b.is_ascii_digit()) => key,
+            _ => &self.0,
+        }
     }
 }
 
@@ -464,9 +474,10 @@ pub fn check_sigma(table: &str, sigma: &[Rational], channels: Option<usize>) -> 
             ));
         }
     }
-    for value in sigma {
-        positive_sigma(&key, value)?;
-        check_f64(&key, value)?;
+    for (i, value) in sigma.iter().enumerate() {
+        let entry = format!("{key}[{i}]");
+        positive_sigma(&entry, value)?;
+        check_f64(&entry, value)?;
     }
     Ok(())
 }
@@ -861,6 +872,15 @@ mod tests {
         for (text, expected) in cases {
             assert_eq!(shown(&q(text)), expected);
         }
+    }
+
+    #[test]
+    fn a_bad_sigma_names_its_entry() {
+        let error = check_sigma("observation_noise", &[q("0.05"), q("-0.05")], Some(2)).unwrap_err();
+        assert_eq!(error.key.as_str(), "observation_noise.sigma[1]");
+        assert_eq!(error.key.list(), "observation_noise.sigma");
+        assert_eq!(KeyPath::from("plant.A").list(), "plant.A");
+        assert_eq!(KeyPath::from("odd[x]").list(), "odd[x]");
     }
 
     #[test]

@@ -212,14 +212,35 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
 /// The values read for each key path, so that an error of the checker
 /// points at the value it is about.
 struct Places<'a> {
-    values: Vec<(String, &'a Value)>,
+    values: Vec<(String, Place<'a>)>,
     /// Where errors about keys that were not given point: the agent's name.
     fallback: Span,
 }
 
+/// What a key path names: a key's value, or one entry of a list
+/// (`process_noise.sigma[1]`).
+#[derive(Clone, Copy)]
+enum Place<'a> {
+    Value(&'a Value),
+    Entry(&'a Number),
+}
+
+impl Locate for Place<'_> {
+    fn error(&self, message: String) -> syn::Error {
+        match self {
+            Place::Value(value) => value.error(message),
+            Place::Entry(number) => number.error(message),
+        }
+    }
+}
+
 impl<'a> Places<'a> {
     fn push(&mut self, path: &str, value: &'a Value) {
-        self.values.push((path.to_string(), value));
+        self.values.push((path.to_string(), Place::Value(value)));
+    }
+
+    fn push_entry(&mut self, path: String, number: &'a Number) {
+        self.values.push((path, Place::Entry(number)));
     }
 
     /// Records `value` under `path` and reads it with `read`.
@@ -234,16 +255,19 @@ impl<'a> Places<'a> {
         read(value, path, errors)
     }
 
-    fn find(&self, path: &str) -> Option<&'a Value> {
+    fn find(&self, path: &str) -> Option<Place<'a>> {
         self.values.iter().find(|(p, _)| p == path).map(|(_, v)| *v)
     }
 
-    /// Pushes `error` at the value of its key. A least-squares degree that
-    /// is not given is the embedding order, so an error about it points
-    /// there.
+    /// Pushes `error` at the value of its key (or at the list entry it
+    /// names, when that was recorded). A least-squares degree that is not
+    /// given is the embedding order, so an error about it points there.
     fn report(&self, error: SpecError, errors: &mut Errors) {
         let key = error.key.as_str();
-        let value = self.find(key).or_else(|| (key == "degree").then(|| self.find("embedding_order")).flatten());
+        let value = self
+            .find(key)
+            .or_else(|| self.find(error.key.list()))
+            .or_else(|| (key == "degree").then(|| self.find("embedding_order")).flatten());
         match value {
             Some(value) => errors.push(value, error),
             None => errors.push(self.fallback, error),
@@ -451,7 +475,12 @@ fn noise<'a>(
                         ListItem::Number(n) => Some(n),
                         ListItem::Row { .. } => None,
                     });
-                    numbers.map(|n| exact(n, &sigma_key, errors)).collect::<Option<Vec<_>>>()
+                    let mut sigma = Vec::new();
+                    for (i, n) in numbers.enumerate() {
+                        places.push_entry(format!("{sigma_key}[{i}]"), n);
+                        sigma.push(exact(n, &sigma_key, errors));
+                    }
+                    sigma.into_iter().collect::<Option<Vec<_>>>()
                 }
                 Value::Number(_) => {
                     errors.push(v, "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`");

@@ -1,14 +1,14 @@
-// A standard deviation must be positive.
+// A standard deviation must be positive; the error points at the entry.
 activeinf::activeinf! {
     /// Test agent.
     pub Agent {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        plant: { A: [[-1, 0], [0, -2]], B: [[1], [1]], C: [[1, 0], [0, 1]] },
         embedding_order: 3,
         accuracy: 1,
         stencil: backward,
         sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [-0.05], smoothness: 0.1 },
+        process_noise: { sigma: [0.05, 0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05, -0.05], smoothness: 0.1 },
         learning_rate: { perception: 0.2, action: 0.1 },
     }
 }
