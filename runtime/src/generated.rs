@@ -32,25 +32,22 @@ impl<const LEN: usize> SampleWindow<LEN> {
         self.order
     }
 
-    /// Pushes the output sample `y` and tells whether the full order (the
-    /// last of `tables`) is active. If it is, the caller forms ỹ with its
-    /// unrolled difference; otherwise ỹ at the active order is written to
-    /// `output` from that order's sparse table.
+    /// Pushes the output sample `y` (oldest sample out).
     #[inline(always)]
-    pub fn push(&mut self, y: &[f64], tables: &[OrderTables<'_>], output: &mut [f64]) -> bool {
+    pub fn push(&mut self, y: &[f64]) {
         push_sample(&mut self.samples, y);
-        // The full order needs the whole window, so once it is reached the
-        // window stays full.
-        self.order == tables.len() - 1 || self.warm_up(y.len(), tables, output)
     }
 
-    /// Counts the sample while the window fills, raises the order, and forms
-    /// ỹ below the full order. Out of line and cold: it runs for the first
-    /// few samples only, and keeping its code and stack frame out of `push`
-    /// keeps the full-order path lean.
+    /// After a [`push`](Self::push) below the full order (the last of
+    /// `tables`): counts the sample, raises the order, and tells whether
+    /// the full order is now active. If it is, the caller forms ỹ with its
+    /// unrolled difference; otherwise ỹ at the active order is written to
+    /// `output` from that order's sparse table. Out of line and cold: it
+    /// runs for the first few samples only, and keeping its code and stack
+    /// frame out of the caller's full-order path keeps that path lean.
     #[cold]
     #[inline(never)]
-    fn warm_up(&mut self, q: usize, tables: &[OrderTables<'_>], output: &mut [f64]) -> bool {
+    pub fn warm_up(&mut self, q: usize, tables: &[OrderTables<'_>], output: &mut [f64]) -> bool {
         let full = tables.len() - 1;
         if self.filled < tables[full].window_len {
             self.filled += 1;
@@ -165,11 +162,13 @@ mod tests {
         let tables = tables();
         let mut window = SampleWindow::<2>::EMPTY;
         let mut output = [0.0; 2];
-        assert!(!window.push(&[3.0], &tables, &mut output), "one sample supports order 0 only");
+        window.push(&[3.0]);
+        assert!(!window.warm_up(1, &tables, &mut output), "one sample supports order 0 only");
         assert_eq!((window.order(), output), (0, [3.0, 0.0]));
-        assert!(window.push(&[4.0], &tables, &mut output), "two samples support the full order");
+        window.push(&[4.0]);
+        assert!(window.warm_up(1, &tables, &mut output), "two samples support the full order");
         assert_eq!((window.order(), window.samples()), (1, &[3.0, 4.0]));
-        assert!(window.push(&[5.0], &tables, &mut output));
+        window.push(&[5.0]);
         assert_eq!(window.samples(), &[4.0, 5.0]);
         window.set_order(7, &tables);
         assert_eq!(window.order(), 1, "clamped to the full order");

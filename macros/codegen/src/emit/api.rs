@@ -112,7 +112,19 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         /// Pushes the output sample `y` into the window and forms ỹ at the
         /// highest embedding order the samples so far support.
         pub fn observe(&mut self, y: [f64; #q_]) {
-            if self.window.push(&y, &Self::TABLES, &mut self.output) {
+            self.window.push(&y);
+            if self.window.order() == #p_ {
+                self.output = self.differentiate_full();
+            } else {
+                self.observe_warm_up();
+            }
+        }
+
+        /// ỹ while the window fills; out of line, as the runtime's part is.
+        #[cold]
+        #[inline(never)]
+        fn observe_warm_up(&mut self) {
+            if self.window.warm_up(#q_, &Self::TABLES, &mut self.output) {
                 self.output = self.differentiate_full();
             }
         }

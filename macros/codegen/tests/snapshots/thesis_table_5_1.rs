@@ -558,7 +558,18 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     /// Pushes the output sample `y` into the window and forms ỹ at the
     /// highest embedding order the samples so far support.
     pub fn observe(&mut self, y: [f64; 1]) {
-        if self.window.push(&y, &Self::TABLES, &mut self.output) {
+        self.window.push(&y);
+        if self.window.order() == 3 {
+            self.output = self.differentiate_full();
+        } else {
+            self.observe_warm_up();
+        }
+    }
+    /// ỹ while the window fills; out of line, as the runtime's part is.
+    #[cold]
+    #[inline(never)]
+    fn observe_warm_up(&mut self) {
+        if self.window.warm_up(1, &Self::TABLES, &mut self.output) {
             self.output = self.differentiate_full();
         }
     }
