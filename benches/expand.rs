@@ -116,7 +116,9 @@ fn report_largest() {
     }
     eprintln!("n=q=l={n} p={p}: factors per order (ms){line}; sum {:.0} ms", sum.as_secs_f64() * 1e3);
     let start = Instant::now();
-    black_box(activeinf_exact::forward::forward_model(&agent.a, &agent.b, &agent.c, None, p).unwrap());
+    black_box(
+        activeinf_exact::forward::forward_model(agent.forward_model, &agent.a, &agent.b, &agent.c, None, p).unwrap(),
+    );
     eprintln!("n=q=l={n} p={p}: forward model G̃ alone {:.0} ms", start.elapsed().as_secs_f64() * 1e3);
     let code = try_expand(tokens(n, p, 1)).unwrap();
     let (mut strings, mut total) = (0usize, 0usize);

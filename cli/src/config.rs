@@ -14,6 +14,7 @@
 //! | `stencil` | `diffmethod` | `"backward"` |
 //! | `accuracy` | `o` | `1` |
 //! | `embedding_order` | `p` | `3` |
+//! | `forward_model` | — (`"steady_state"`, eq. 5.7, or `"markov"`) | `"steady_state"` |
 //! | `[learning_rate] perception`, `action` | `alpha_mu`, `alpha_u` | `0.2`, `0.1` |
 //! | `sample_time`, `duration` | `dt`, `T` | `0.001`, `5` |
 //! | `settling_time` | — (RMSE from this time on) | `1` |
@@ -47,7 +48,7 @@
 use std::path::{Path, PathBuf};
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_exact::spec::{self, AgentSpec, SpecError, StencilName};
+use activeinf_exact::spec::{self, AgentSpec, ForwardModelKind, SpecError, StencilName};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
 use activeinf_sim::noise::{gaussian_kernel, KERNEL_CUTOFF};
@@ -153,6 +154,8 @@ pub struct Config {
     pub degree: Option<Setting<usize>>,
     /// Embedding order p.
     pub embedding_order: Setting<usize>,
+    /// The agent's forward model G̃.
+    pub forward_model: Setting<ForwardModelKind>,
     /// α_μ.
     pub perception_rate: Setting<Rational>,
     /// α_u.
@@ -212,6 +215,7 @@ impl Config {
             window: None,
             degree: None,
             embedding_order: Setting::fallback(3, "3"),
+            forward_model: Setting::fallback(ForwardModelKind::SteadyState, "\"steady_state\""),
             perception_rate: Setting::fallback(q("0.2"), "0.2"),
             action_rate: Setting::fallback(q("0.1"), "0.1"),
             sample_time: Setting::fallback(q("0.001"), "0.001"),
@@ -415,6 +419,7 @@ impl Config {
             "plant.C" => &self.c.origin,
             "plant.D" => self.d.as_ref().map_or(&self.a.origin, |d| &d.origin),
             "embedding_order" => &self.embedding_order.origin,
+            "forward_model" => &self.forward_model.origin,
             "accuracy" => &self.accuracy.origin,
             "stride" => &self.stride.origin,
             "stencil" => &self.stencil.origin,
@@ -460,6 +465,7 @@ impl Config {
                     .agent_precision
                     .as_ref()
                     .map_or_else(ObservationPrecision::default, |setting| setting.value),
+                forward_model: self.forward_model.value,
             },
             // Outside scenario 1 the stencil is backward (checked in
             // `check_embedding`); in scenario 1 the plant delivers ỹ and the
@@ -714,6 +720,7 @@ const TOP_KEYS: &[&str] = &[
     "window",
     "degree",
     "embedding_order",
+    "forward_model",
     "learning_rate",
     "sample_time",
     "duration",
@@ -885,6 +892,13 @@ impl<'t> Reader<'t> {
                 "degree" => config.degree = Some(Setting { value: self.count(name, value)?, origin: at }),
                 "accuracy" => config.accuracy = Setting { value: self.count(name, value)?, origin: at },
                 "embedding_order" => config.embedding_order = Setting { value: self.count(name, value)?, origin: at },
+                "forward_model" => {
+                    let Some(text) = value.get_ref().as_str() else {
+                        return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
+                    };
+                    let kind = ForwardModelKind::from_name(text).or_else(|e| self.fail(line, name, e))?;
+                    config.forward_model = Setting { value: kind, origin: at };
+                }
                 "learning_rate" => {
                     for (key, value) in self.table("learning_rate", key, value, RATE_KEYS)? {
                         let sub = key.get_ref().as_ref();
@@ -1202,6 +1216,24 @@ mod tests {
         let e = read("[process_noise]\nagent_precision = \"estimator\"\n").unwrap().agent_config().unwrap_err();
         let e = e.to_string();
         assert!(e.contains("c.toml:2: key 'process_noise.agent_precision': only the observation noise"), "{e}");
+    }
+
+    #[test]
+    fn forward_model_is_read_and_checked() {
+        let singular = "[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\nC = [[1, 0]]\n";
+        let c = read(&format!("forward_model = \"markov\"\nset_point = [1, 0]\n{singular}")).unwrap();
+        assert_eq!(c.agent_config().unwrap().model.forward_model, ForwardModelKind::Markov);
+        assert_eq!(read("").unwrap().agent_config().unwrap().model.forward_model, ForwardModelKind::SteadyState);
+        let e = read(&format!("set_point = [1, 0]\n{singular}")).unwrap().agent_config().unwrap_err().to_string();
+        assert!(
+            e.contains("c.toml:3: key 'plant.A': A is singular") && e.contains("forward_model = \"markov\""),
+            "{e}"
+        );
+        let e = read("forward_model = \"markow\"\n").unwrap_err();
+        assert!(e.contains("c.toml:1: key 'forward_model': unknown forward model `markow`"), "{e}");
+        assert!(e.contains("did you mean `markov`?"), "{e}");
+        let e = read("forward_model = 1\n").unwrap_err();
+        assert!(e.contains("expected a string"), "{e}");
     }
 
     #[test]

@@ -1,12 +1,13 @@
 //! Inspection of the exact matrices the macro derives: finite-difference
 //! coefficients (thesis eq. 4.9–4.11), temporal covariance and precision
-//! (eq. 3.12–3.14) and the generalised forward model (eq. 5.6–5.7).
+//! (eq. 3.12–3.14) and the generalised forward model (eq. 5.6–5.7, or the
+//! Markov parameters of the generalised motion).
 
 use std::io::Write;
 
 use activeinf_exact::covariance::{channel_precision, temporal_covariance, temporal_precision};
 use activeinf_exact::forward::forward_model;
-use activeinf_exact::spec;
+use activeinf_exact::spec::{self, ForwardModelKind};
 use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
 use activeinf_exact::{format_rational, Matrix};
 use clap::{Args, ValueEnum};
@@ -36,6 +37,25 @@ impl From<StencilArg> for Stencil {
             StencilArg::Backward => Stencil::Backward,
             StencilArg::Central => Stencil::Central,
             StencilArg::Forward => Stencil::Forward,
+        }
+    }
+}
+
+/// The forward-model names accepted on the command line.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ValueEnum)]
+pub enum ForwardModelArg {
+    /// The thesis's steady-state relation (eq. 5.7): needs an invertible A.
+    #[default]
+    SteadyState,
+    /// The Markov parameters C A^k B of the generalised motion from rest: any A.
+    Markov,
+}
+
+impl From<ForwardModelArg> for ForwardModelKind {
+    fn from(kind: ForwardModelArg) -> Self {
+        match kind {
+            ForwardModelArg::SteadyState => ForwardModelKind::SteadyState,
+            ForwardModelArg::Markov => ForwardModelKind::Markov,
         }
     }
 }
@@ -77,7 +97,7 @@ pub struct PrecisionArgs {
 /// Options of `activeinf forward-model`.
 #[derive(Debug, Args)]
 pub struct ForwardModelArgs {
-    /// State matrix A (n×n, invertible), e.g. '[[-1, 0], [1/3, -2]]'.
+    /// State matrix A (n×n; invertible for the steady-state model), e.g. '[[-1, 0], [1/3, -2]]'.
     #[arg(long = "a", alias = "A", value_name = "MATRIX", allow_hyphen_values = true)]
     pub a: String,
     /// Input matrix B (n×l).
@@ -92,6 +112,9 @@ pub struct ForwardModelArgs {
     /// Embedding order: G̃ is q(p+1)×l(p+1).
     #[arg(short = 'p', long = "order", value_name = "P")]
     pub order: usize,
+    /// Which forward model: the steady-state G̃ of eq. 5.7 or the Markov parameters.
+    #[arg(long, value_enum, default_value_t = ForwardModelArg::SteadyState, value_name = "KIND")]
+    pub forward_model: ForwardModelArg,
     /// Print JSON with exact strings instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -165,7 +188,7 @@ pub fn precision(args: &PrecisionArgs, out: &mut impl Write) -> Result<(), Failu
     Ok(())
 }
 
-/// `activeinf forward-model`: G̃ of eq. 5.6–5.7.
+/// `activeinf forward-model`: G̃ of eq. 5.6–5.7 or of the Markov parameters.
 pub fn forward(args: &ForwardModelArgs, out: &mut impl Write) -> Result<(), Failure> {
     let p = parse::check_order(args.order)?;
     let a = parse::matrix("--a", &args.a)?;
@@ -173,8 +196,9 @@ pub fn forward(args: &ForwardModelArgs, out: &mut impl Write) -> Result<(), Fail
     let c = parse::matrix("--c", &args.c)?;
     let d = args.d.as_deref().map(|text| parse::matrix("--d", text)).transpose()?;
     check_shapes(&a, &b, &c, d.as_ref())?;
-    spec::check_invertible(&a).map_err(|e| parse::flag_error("--a", &e))?;
-    let model = forward_model(&a, &b, &c, d.as_ref(), p).map_err(|e| usage(format!("--a: {e}")))?;
+    let kind = ForwardModelKind::from(args.forward_model);
+    spec::check_forward_model(&a, kind).map_err(|e| parse::flag_error("--a", &e))?;
+    let model = forward_model(kind, &a, &b, &c, d.as_ref(), p).map_err(|e| usage(format!("--a: {e}")))?;
     if args.json {
         writeln!(out, "{}", json_object(&[("forward_model", json_matrix(&model.matrix))]))?;
         return Ok(());

@@ -127,6 +127,37 @@ fn forward_model_feedthrough_is_on_the_diagonal() {
 }
 
 #[test]
+fn markov_forward_model_of_the_double_integrator() {
+    // CB = 0, CAB = 1, CA²B = 0: y'' = u and y''' = u', nothing else; no A⁻¹ needed.
+    let plant = ["--a", "[[0,1],[0,0]]", "--b", "[[0],[1]]", "--c", "[[1,0]]", "-p", "3"];
+    let v = json(&activeinf(&[&["forward-model"], &plant[..], &["--forward-model", "markov", "--json"]].concat()));
+    assert_eq!(strings(&v["forward_model"]), ints(&[&[0, 0, 0, 0], &[0, 0, 0, 0], &[1, 0, 0, 0], &[0, 1, 0, 0]]));
+    let needles = ["--a: A is singular", "--forward-model markov"];
+    assert_usage_error(&[&["forward-model"], &plant[..]].concat(), &needles);
+    // D on the diagonal, CA^(k−1−j)B below it (A = −1, B = C = 1: (−1)^(k−1−j)).
+    let v = json(&activeinf(&[
+        "forward-model",
+        "--a",
+        "[[-1]]",
+        "--b",
+        "[[1]]",
+        "--c",
+        "[[1]]",
+        "--d",
+        "[[1/2]]",
+        "-p",
+        "2",
+        "--forward-model",
+        "markov",
+        "--json",
+    ]));
+    assert_eq!(
+        strings(&v["forward_model"]),
+        vec![vec!["1/2", "0", "0"], vec!["1", "1/2", "0"], vec!["-1", "1", "1/2"]]
+    );
+}
+
+#[test]
 fn bad_input_exits_2_with_one_line() {
     let coeff = |extra: &[&str]| -> Vec<String> {
         let mut args = vec!["coefficients", "--stencil", "backward"];
@@ -177,7 +208,7 @@ fn bad_input_exits_2_with_one_line() {
         (fm("[[-1]]", "[[1], [1]]", "[[1]]", None), "--b: B has 2 rows but A has 1 state"),
         (fm("[[-1]]", "[[1]]", "[[1, 1]]", None), "--c: C has 2 columns but A has 1 state"),
         (fm("[[-1]]", "[[1]]", "[[1]]", Some("[[1, 1]]")), "--d: D is 1 × 2"),
-        (fm("[[1, 2], [2, 4]]", "[[1], [0]]", "[[1, 0]]", None), "--a: A is singular: the generalised forward model"),
+        (fm("[[1, 2], [2, 4]]", "[[1], [0]]", "[[1, 0]]", None), "--a: A is singular: the steady-state forward model"),
     ];
     for (args, needle) in cases {
         let args: Vec<&str> = args.iter().map(String::as_str).collect();

@@ -31,6 +31,7 @@ use num_traits::{One, Zero};
 
 use super::covariance::{channel_precision, temporal_precision};
 use super::forward::{forward_model, ForwardModel};
+use super::spec::ForwardModelKind;
 use super::{Matrix, Rational, SingularMatrix};
 
 /// Coloured-noise parameters of one noise source: σ per channel and the
@@ -78,7 +79,8 @@ impl ObservationPrecision {
 /// Everything that defines the agent's generalised model.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct AgentModel {
-    /// State matrix, `n × n` (invertible).
+    /// State matrix, `n × n` (invertible for the steady-state forward
+    /// model).
     pub a: Matrix,
     /// Input matrix, `n × l`.
     pub b: Matrix,
@@ -94,6 +96,8 @@ pub struct AgentModel {
     pub observation: NoiseModel,
     /// The temporal precision given to ỹ.
     pub observation_precision: ObservationPrecision,
+    /// Which forward model G̃ the action update uses.
+    pub forward_model: ForwardModelKind,
 }
 
 /// The constant factors of eq. 5.2–5.5 at one embedding order: the
@@ -171,8 +175,8 @@ impl AgentModel {
     /// The factors of eq. 5.2–5.5 with the ideal derivative precisions
     /// `S(s²)⁻¹` of both noises, whatever [`AgentModel::observation_precision`]
     /// says (the estimator precision needs the embedding:
-    /// `exact::orders::derive_order` applies it). Fails only if `A` is singular or a σ is
-    /// zero.
+    /// `exact::orders::derive_order` applies it). Fails only if a σ is zero
+    /// or `A` is singular and the forward model is the steady-state one.
     pub fn factors(&self) -> Result<AgentFactors, SingularMatrix> {
         self.factors_with(temporal_precision(self.order, &self.observation.smoothness)?)
     }
@@ -198,12 +202,12 @@ impl AgentModel {
             state_error_operator: shift_n.sub(&identity_p.kron(&self.a)),
             shift: shift_n,
             output: identity_p.kron(&self.c),
-            forward: forward_model(&self.a, &self.b, &self.c, self.d.as_ref(), p)?,
+            forward: forward_model(self.forward_model, &self.a, &self.b, &self.c, self.d.as_ref(), p)?,
         })
     }
 
-    /// Folds eq. 5.4–5.5 into constant matrices. Fails only if `A` is
-    /// singular or a σ is zero.
+    /// Folds eq. 5.4–5.5 into constant matrices. Fails as
+    /// [`AgentModel::factors`] does.
     pub fn fold(&self) -> Result<FoldedAgent, SingularMatrix> {
         Ok(self.fold_factors(self.factors()?))
     }
@@ -233,37 +237,33 @@ impl AgentModel {
         let belief_hessian = process_part.add(&sz.kron(&ct_z.mul(&self.c)));
         let prior_gain = dt_sw.kron(w).sub(&sw.kron(&a_t.mul(w)));
         let output_gain = sz.kron(&ct_z);
-        let action_output_gain =
-            forward_transpose_times_precision(&factors.forward, self.d.as_ref(), &self.c, sz, z, p);
+        let action_output_gain = forward_transpose_times_precision(&factors.forward, sz, z, p);
         let action_belief_gain = block_columns_times(&action_output_gain, q, &self.c, p);
 
         FoldedAgent { factors, belief_hessian, prior_gain, output_gain, action_output_gain, action_belief_gain }
     }
 }
 
-/// `G̃ᵀ (S⁻¹ ⊗ Z)` block by block: block `(a, b)` is
-/// `(Σ_{d ≤ a} S⁻¹[d][b] · G_{a−d}ᵀ) Z`, where `G_k = C M_{k+1}` (+ D for k = 0).
-fn forward_transpose_times_precision(
-    forward: &ForwardModel,
-    d: Option<&Matrix>,
-    c: &Matrix,
-    sz: &Matrix,
-    z: &Matrix,
-    p: usize,
-) -> Matrix {
-    let mut toeplitz: Vec<Matrix> = forward.state_gains.iter().map(|m| c.mul(m).transpose()).collect();
-    if let Some(d) = d {
-        toeplitz[0] = toeplitz[0].add(&d.transpose());
-    }
+/// `G̃ᵀ (S⁻¹ ⊗ Z)` block by block. With `H_m` the Toeplitz blocks of G̃
+/// ([`ForwardModel::toeplitz_block`]), block `(a, b)` is
+/// `(Σ_{d ≤ a} S⁻¹[d][b] · H_{a−d}ᵀ) Z` for the upper-triangular
+/// steady-state G̃ and `(Σ_{d ≥ a} S⁻¹[d][b] · H_{d−a}ᵀ) Z` for the
+/// lower-triangular Markov G̃.
+fn forward_transpose_times_precision(forward: &ForwardModel, sz: &Matrix, z: &Matrix, p: usize) -> Matrix {
+    let toeplitz: Vec<Matrix> = (0..=p).map(|m| forward.toeplitz_block(m).transpose()).collect();
     let (l, q) = (toeplitz[0].rows(), toeplitz[0].cols());
     let mut out = Matrix::zeros(l * (p + 1), q * (p + 1));
     for a in 0..=p {
         for b in 0..=p {
             let mut block = Matrix::zeros(l, q);
-            for dd in 0..=a {
+            let terms = match forward.kind {
+                ForwardModelKind::SteadyState => 0..a + 1,
+                ForwardModelKind::Markov => a..p + 1,
+            };
+            for dd in terms {
                 let weight = &sz[(dd, b)];
                 if !weight.is_zero() {
-                    block = block.add(&toeplitz[a - dd].scale(weight));
+                    block = block.add(&toeplitz[dd.abs_diff(a)].scale(weight));
                 }
             }
             if !block.is_zero() {
@@ -328,17 +328,28 @@ mod tests {
             process: NoiseModel { sigma: (0..n).map(|i| r(1 + i as i64, 20)).collect(), smoothness: r(1, 10) },
             observation: NoiseModel { sigma: (0..q).map(|i| r(2 + i as i64, 30)).collect(), smoothness: r(1, 5) },
             observation_precision: ObservationPrecision::Ideal,
+            forward_model: ForwardModelKind::SteadyState,
         }
     }
 
-    /// The structured products equal the naive dense products.
+    /// The structured products equal the naive dense products, for both
+    /// forward models (the Markov one with a singular A).
     #[test]
     fn folding_equals_dense_products() {
         let mut seed = 0x1234_5678_9abc_def1;
-        for (n, q, l, p, ft) in
-            [(1, 1, 1, 3, false), (2, 1, 1, 2, true), (3, 2, 2, 3, false), (2, 3, 1, 4, true), (4, 2, 3, 1, false)]
+        let cases =
+            [(1, 1, 1, 3, false), (2, 1, 1, 2, true), (3, 2, 2, 3, false), (2, 3, 1, 4, true), (4, 2, 3, 1, false)];
+        for ((n, q, l, p, ft), kind) in
+            cases.into_iter().flat_map(|case| [(case, ForwardModelKind::SteadyState), (case, ForwardModelKind::Markov)])
         {
-            let m = random_model(&mut seed, n, q, l, p, ft);
+            let mut m = random_model(&mut seed, n, q, l, p, ft);
+            if kind == ForwardModelKind::Markov {
+                m.forward_model = kind;
+                for j in 0..n {
+                    m.a[(n - 1, j)] = if n == 1 { r(0, 1) } else { m.a[(0, j)].clone() };
+                }
+                assert!(m.a.inverse().is_err());
+            }
             let f = m.fold().unwrap();
             let dense_a = Matrix::identity(p + 1).kron(&m.a);
             let state_error_operator = shift(p).kron(&Matrix::identity(n)).sub(&dense_a);
@@ -374,6 +385,7 @@ mod tests {
             process: noise.clone(),
             observation: noise,
             observation_precision: ObservationPrecision::Ideal,
+            forward_model: ForwardModelKind::SteadyState,
         };
         let f = m.factors().unwrap();
         let reference = [r(2, 1), r(0, 1), r(0, 1), r(0, 1)];

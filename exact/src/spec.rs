@@ -78,6 +78,53 @@ impl UpdateForm {
     }
 }
 
+/// How the agent predicts its generalised output from its generalised
+/// action (`forward_model`): the matrix `G̃` of `ỹ = G̃ ũ`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum ForwardModelKind {
+    /// The thesis's steady-state relation (eq. 5.7): every order at rest,
+    /// upper block-triangular, needs `A⁻¹`.
+    #[default]
+    SteadyState,
+    /// The noise-free generalised motion from rest: block `(k, j)` is the
+    /// Markov parameter `C A^{k−1−j} B` below the diagonal and `D` on it,
+    /// lower block-triangular, for any `A`.
+    Markov,
+}
+
+/// The forward-model names, as written.
+pub const FORWARD_MODEL_NAMES: [&str; 2] = ["steady_state", "markov"];
+
+impl ForwardModelKind {
+    /// The name used in the macro input and in configuration files.
+    pub fn name(self) -> &'static str {
+        match self {
+            ForwardModelKind::SteadyState => "steady_state",
+            ForwardModelKind::Markov => "markov",
+        }
+    }
+
+    /// The kind called `name`, or the error for key `forward_model`.
+    pub fn from_name(name: &str) -> Result<Self, SpecError> {
+        match name {
+            "steady_state" => Ok(ForwardModelKind::SteadyState),
+            "markov" => Ok(ForwardModelKind::Markov),
+            _ => {
+                let hint =
+                    closest(name, FORWARD_MODEL_NAMES).map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
+                Err(SpecError::new(
+                    "forward_model",
+                    format!("unknown forward model `{name}`"),
+                    format!(
+                        "`steady_state` (the thesis's eq. 5.7, needs A⁻¹) or `markov` (the Markov parameters \
+                         C A^k B of the generalised motion, any A){hint}"
+                    ),
+                ))
+            }
+        }
+    }
+}
+
 /// An agent and its plant, exactly: everything the macro input and a
 /// configuration file describe about the agent.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -130,6 +177,8 @@ pub struct SpecParts<'a> {
     pub c: Option<&'a Matrix>,
     /// Plant D, if given.
     pub d: Option<&'a Matrix>,
+    /// The forward model (a steady-state one needs an invertible A).
+    pub forward_model: Option<ForwardModelKind>,
     /// Embedding order p.
     pub order: Option<usize>,
     /// The embedding (its least-squares degree depends on p).
@@ -158,6 +207,7 @@ impl<'a> SpecParts<'a> {
             b: Some(&agent.b),
             c: Some(&agent.c),
             d: agent.d.as_ref(),
+            forward_model: Some(agent.forward_model),
             order: Some(agent.order),
             embedding: Some(embedding),
             sample_time: Some(sample_time),
@@ -182,8 +232,8 @@ pub fn check_parts(parts: &SpecParts) -> Vec<SpecError> {
         // Without B or C only A's own shape can be checked.
         errors.extend(check_plant_shapes(shape(a), (a.rows(), 0), (0, a.rows()), None));
     }
-    if let Some(a) = parts.a.filter(|a| a.rows() == a.cols()) {
-        errors.extend(check_invertible(a).err());
+    if let (Some(a), Some(kind)) = (parts.a.filter(|a| a.rows() == a.cols()), parts.forward_model) {
+        errors.extend(check_forward_model(a, kind).err());
     }
     if let Some(p) = parts.order {
         errors.extend(check_order(p).err());
@@ -324,15 +374,17 @@ pub fn check_plant_shapes(a: Shape, b: Shape, c: Shape, d: Option<Shape>) -> Vec
     errors
 }
 
-/// A must be invertible: the generalised forward model needs A⁻¹.
-pub fn check_invertible(a: &Matrix) -> Result<(), SpecError> {
-    match a.inverse() {
-        Ok(_) => Ok(()),
-        Err(_) => Err(SpecError::new(
+/// A forward model of this kind exists for `a`: the steady-state one needs
+/// `A⁻¹`, the Markov one any A.
+pub fn check_forward_model(a: &Matrix, kind: ForwardModelKind) -> Result<(), SpecError> {
+    match kind {
+        ForwardModelKind::SteadyState if a.inverse().is_err() => Err(SpecError::new(
             "plant.A",
-            "A is singular: the generalised forward model (eq. 5.7) is a steady-state relation and needs A⁻¹",
-            "an invertible A",
+            "A is singular: the steady-state forward model (eq. 5.7) needs A⁻¹",
+            "an invertible A, or `forward_model: markov` (`forward_model = \"markov\"` in a configuration file, \
+             `--forward-model markov` on the command line): the Markov forward model needs no A⁻¹",
         )),
+        _ => Ok(()),
     }
 }
 
@@ -892,6 +944,36 @@ mod tests {
         assert_eq!(keys, ["process_noise.sigma", "process_noise.smoothness"]);
         let ls = Embedding::LeastSquares { degree: 3, window: 3 };
         assert_eq!(check_embedding(&ls, 4).len(), 2);
+    }
+
+    #[test]
+    fn a_singular_a_needs_the_markov_forward_model() {
+        let singular = Matrix::from_rows(alloc::vec![alloc::vec![q("0"), q("1")], alloc::vec![q("0"), q("0")]]);
+        let e = check_forward_model(&singular, ForwardModelKind::SteadyState).unwrap_err();
+        assert_eq!(e.key.as_str(), "plant.A");
+        let text = e.to_string();
+        assert!(text.contains("`forward_model: markov`") && text.contains("forward_model = \"markov\""), "{text}");
+        assert!(check_forward_model(&singular, ForwardModelKind::Markov).is_ok());
+        assert!(check_forward_model(&Matrix::identity(2), ForwardModelKind::SteadyState).is_ok());
+        let parts = |kind| SpecParts { a: Some(&singular), forward_model: kind, ..SpecParts::default() };
+        assert_eq!(check_parts(&parts(Some(ForwardModelKind::SteadyState))).len(), 1);
+        assert!(check_parts(&parts(Some(ForwardModelKind::Markov))).is_empty());
+        // An unknown forward model was reported by its reader: nothing to add.
+        assert!(check_parts(&parts(None)).is_empty());
+    }
+
+    #[test]
+    fn forward_model_names() {
+        for kind in [ForwardModelKind::SteadyState, ForwardModelKind::Markov] {
+            assert_eq!(ForwardModelKind::from_name(kind.name()), Ok(kind));
+        }
+        assert_eq!(ForwardModelKind::default(), ForwardModelKind::SteadyState);
+        let e = ForwardModelKind::from_name("markow").unwrap_err();
+        assert_eq!(e.key.as_str(), "forward_model");
+        assert!(
+            e.to_string().contains("unknown forward model `markow`")
+                && e.to_string().contains("did you mean `markov`?")
+        );
     }
 
     #[test]

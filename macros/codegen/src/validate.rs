@@ -5,7 +5,7 @@
 use std::ops::Deref;
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_exact::spec::{self, check_parts, AgentSpec, SpecError, SpecParts, StencilName};
+use activeinf_exact::spec::{self, check_parts, AgentSpec, ForwardModelKind, SpecError, SpecParts, StencilName};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::Signed;
@@ -63,6 +63,7 @@ const TOP_KEYS: &[&str] = &[
     "observation_noise",
     "learning_rate",
     "update_form",
+    "forward_model",
 ];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
@@ -157,6 +158,11 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
             None
         }
     });
+    // Not given: the thesis's steady-state model; None: invalid (reported).
+    let forward_model = match top.get("forward_model") {
+        None => Some(ForwardModelKind::default()),
+        Some(value) => ForwardModelKind::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok(),
+    };
 
     check_sizes(a.as_ref(), b.as_ref(), c.as_ref(), order, &places, &mut errors);
     let parts = SpecParts {
@@ -164,6 +170,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         b: b.as_ref(),
         c: c.as_ref(),
         d: d.as_ref(),
+        forward_model,
         order,
         embedding: embedding.as_ref().map(|(embedding, _)| embedding),
         sample_time: sample_time.as_ref(),
@@ -190,6 +197,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
                 process: process?.model()?,
                 observation_precision: observation.precision?,
                 observation: observation.model()?,
+                forward_model: forward_model?,
             },
             embedding: embedding.filter(|(_, named)| *named)?.0,
             sample_time: sample_time?,

@@ -4,6 +4,7 @@
 use activeinf_exact::agent_model::ObservationPrecision;
 use activeinf_exact::covariance::temporal_covariance;
 use activeinf_exact::estimator::estimator_covariance;
+use activeinf_exact::spec::ForwardModelKind;
 use activeinf_exact::stencil::DifferenceMatrix;
 use activeinf_exact::{format_rational, to_f64, Matrix, Rational};
 use num_bigint::BigInt;
@@ -53,7 +54,7 @@ fn verify_order(
         ObservationPrecision::Estimator => estimator_covariance(&order.stencil, h, &model.observation.smoothness),
     };
     inverse_identity("observation", &observation_covariance, &order.factors.observation_temporal_precision)?;
-    steady_state_relations(order, model)?;
+    forward_model_relations(order, model)?;
     representable(order)
 }
 
@@ -119,6 +120,55 @@ pub fn inverse_identity(which: &str, covariance: &Matrix, precision: &Matrix) ->
         Ok(())
     } else {
         Err(Violation(format!("S·S⁻¹ ≠ I for the {which} noise temporal precision")))
+    }
+}
+
+/// The relations that define the Markov G̃, checked column by column: the
+/// generalised motion from rest, `x^(0) = 0`, `x^(k+1) = A x^(k) + B u^(k)`,
+/// `y^(k) = C x^(k) + D u^(k)`, driven by each unit generalised input
+/// `ũ = e_(j, i)`, gives column `j·l + i` of G̃.
+pub fn markov_relations(order: &ExactOrder, model: &activeinf_exact::agent_model::AgentModel) -> Result<(), Violation> {
+    let g = &order.factors.forward.matrix;
+    let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), order.order);
+    for column in 0..l * (p + 1) {
+        let (input_order, input) = (column / l, column % l);
+        let mut state = vec![Rational::zero(); n];
+        for k in 0..=p {
+            let unit = |j: usize| if k == input_order && j == input { Rational::one() } else { Rational::zero() };
+            let u: Vec<Rational> = (0..l).map(unit).collect();
+            let mut y = model.c.mul_vec(&state);
+            if let Some(d) = &model.d {
+                y.iter_mut().zip(d.mul_vec(&u)).for_each(|(y, du)| *y += du);
+            }
+            for (i, y) in y.iter().enumerate() {
+                if g[(k * q + i, column)] != *y {
+                    return Err(Violation(format!(
+                        "G̃[{}][{column}] is not the response of y^({k}) to u^({input_order}) in the generalised \
+                         motion from rest (the Markov forward model)",
+                        k * q + i
+                    )));
+                }
+            }
+            let bu = model.b.mul_vec(&u);
+            state = model.a.mul_vec(&state).into_iter().zip(bu).map(|(ax, bu)| ax + bu).collect();
+        }
+    }
+    Ok(())
+}
+
+/// The relations that define G̃, of the kind the input names.
+pub fn forward_model_relations(
+    order: &ExactOrder,
+    model: &activeinf_exact::agent_model::AgentModel,
+) -> Result<(), Violation> {
+    match (order.factors.forward.kind, model.forward_model) {
+        (ForwardModelKind::SteadyState, ForwardModelKind::SteadyState) => steady_state_relations(order, model),
+        (ForwardModelKind::Markov, ForwardModelKind::Markov) => markov_relations(order, model),
+        (built, named) => Err(Violation(format!(
+            "G̃ was built as the {} forward model but the input names `forward_model: {}`",
+            built.name(),
+            named.name()
+        ))),
     }
 }
 
@@ -234,6 +284,36 @@ mod tests {
         let mut d = derived();
         d.orders[2].factors.forward.state_gains[1][(0, 0)] += r(1, 2);
         assert!(verify(&d).unwrap_err().to_string().contains("eq. 5.6"));
+    }
+
+    fn derived_markov() -> Derived {
+        let spec = crate::parse::parse(quote! {
+            T {
+                plant: { A: [[0, 1], [0, 0]], B: [[0], [1]], C: [[1, 0]], D: [[1/4]] },
+                embedding_order: 3,
+                sample_time: 0.01,
+                process_noise: { sigma: [0.05, 0.1], smoothness: 0.1 },
+                observation_noise: { sigma: [0.05], smoothness: 0.2 },
+                learning_rate: { perception: 0.2, action: 0.1 },
+                forward_model: markov,
+            }
+        })
+        .unwrap();
+        derive(crate::validate::validate(spec).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_markov_forward_model_is_verified() {
+        verify(&derived_markov()).unwrap();
+        for (row, col) in [(2, 0), (0, 0), (0, 3), (3, 1)] {
+            let mut d = derived_markov();
+            d.orders[3].factors.forward.matrix[(row, col)] += r(1, 5);
+            let err = verify(&d).unwrap_err().to_string();
+            assert!(err.contains(&format!("G̃[{row}][{col}]")) && err.contains("from rest"), "{err}");
+        }
+        let mut d = derived_markov();
+        d.orders[2].factors.forward.kind = ForwardModelKind::SteadyState;
+        assert!(verify(&d).unwrap_err().to_string().contains("built as the steady_state forward model"));
     }
 
     #[test]
