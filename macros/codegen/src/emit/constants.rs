@@ -3,6 +3,7 @@
 //! `_EXACT` twin; and the sparse tables of every order.
 
 use activeinf_exact::orders::TABLE_NAMES;
+use activeinf_exact::spec::ForwardModelKind;
 use activeinf_exact::{format_rational, Matrix, Rational};
 use num_traits::{One, Zero};
 use proc_macro2::TokenStream;
@@ -21,6 +22,17 @@ pub(super) fn constants(cx: &Context) -> TokenStream {
         #scalars
         #matrices
         #tables
+    }
+}
+
+/// What `FORWARD_MODEL` is, by the kind the input names.
+fn forward_model_doc(kind: ForwardModelKind) -> &'static str {
+    match kind {
+        ForwardModelKind::SteadyState => "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).",
+        ForwardModelKind::Markov => {
+            "Generalised forward model G̃ of the Markov parameters (`ỹ = G̃ ũ`, `forward_model: markov`): block \
+             (k, j) is `C A^(k−1−j) B` below the diagonal and D on it."
+        }
     }
 }
 
@@ -126,7 +138,7 @@ fn matrix_constants(cx: &Context) -> TokenStream {
             &f.state_error_operator,
         ),
         const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
-        const_matrix("FORWARD_MODEL", "Generalised forward model G̃ of eq. 5.7 (`ỹ = G̃ ũ`).", &f.forward.matrix),
+        const_matrix("FORWARD_MODEL", forward_model_doc(f.forward.kind), &f.forward.matrix),
     ]);
     if let BeliefUpdate::Transition { belief_hessian } = &cx.cost.update {
         matrices.push(const_matrix(
