@@ -327,3 +327,25 @@ fn other_bad_values_are_refused() {
     refuses(&scratch, &["--perception-rate", "-1"], &["--perception-rate", "must not be negative"]);
     refuses(&scratch, &["--settling-time", "x"], &["--settling-time", "not a number"]);
 }
+
+#[test]
+fn the_markov_forward_model_is_simulated_from_the_configuration() {
+    let scratch = Scratch::new("markov");
+    // On table 5.1's plant the loop with the Markov G̃ is unstable (see the stability
+    // analysis): the run stops as diverged, with its summary.
+    let markov = scratch.write("markov.toml", "forward_model = \"markov\"\n");
+    let o = activeinf(&["simulate", "--json", &markov]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let summary = json_ignoring_status(&o);
+    assert_eq!(summary["diverged"], Value::Bool(true));
+    assert_eq!(summary["embedding_order"], 3);
+    // A double integrator runs with it.
+    let integrator = scratch.write(
+        "integrator.toml",
+        "forward_model = \"markov\"\nset_point = [1, 0]\n[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\n\
+         C = [[1, 0]]\n[process_noise]\nsigma = [0.05, 0.05]\n",
+    );
+    let o = activeinf(&["simulate", "--json", &integrator]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(json(&o)["dimensions"]["states"], 2);
+}

@@ -178,3 +178,23 @@ fn map_points_off_the_thesis_values_are_exact_decimals() {
     let single = json(&activeinf(&["stability", "--json", "--perception-rate", "0.0632456", "--embedding-order", "3"]));
     assert_eq!(single["spectral_radius"].as_f64().unwrap(), map_rho);
 }
+
+#[test]
+fn the_markov_forward_model_is_analysed_from_the_configuration() {
+    let scratch = Scratch::new("markov");
+    let markov = scratch.write("markov.toml", "forward_model = \"markov\"\n");
+    let v = json(&activeinf(&["stability", "--json", &markov]));
+    let default = json(&activeinf(&["stability", "--json"]));
+    assert_eq!(v["dimension"], default["dimension"]);
+    assert_ne!(v["spectral_radius"], default["spectral_radius"], "another G̃, another loop");
+    // Table 5.1's plant has no feedthrough: y⁽⁰⁾ does not depend on ũ, and the loop is unstable.
+    assert_eq!(v["stable"], false);
+    assert!(v["spectral_radius"].as_f64().unwrap() > 1.0);
+    // A singular A is analysed with it and refused without it.
+    let plant = "set_point = [1, 0]\n[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\nC = [[1, 0]]\n\
+                 [process_noise]\nsigma = [0.05, 0.05]\n";
+    let integrator = scratch.write("integrator.toml", &format!("forward_model = \"markov\"\n{plant}"));
+    assert_eq!(json(&activeinf(&["stability", "--json", &integrator]))["dimension"], 2 + 3 + 8 + 4);
+    let refused = scratch.write("refused.toml", plant);
+    assert_usage_error(&["stability", &refused], &["refused.toml:3: key 'plant.A': A is singular", "\"markov\""]);
+}
