@@ -17,8 +17,14 @@
 //! decimal literal (with optional exponent), optionally `/` another one, and
 //! is read exactly (`0.05` is 1/20, `1/3` is one third, `-1` is minus one).
 //! Keys may come in any order; `accuracy`, `stencil`, `stride`,
-//! `update_form`, `precision` and `D` are optional.
+//! `update_form`, `forward_model`, `precision` and `D` are optional.
 //!
+//! - `forward_model: markov` replaces the thesis's steady-state G̃ (eq. 5.7,
+//!   default `steady_state`, which needs A⁻¹) by the Markov parameters of
+//!   the noise-free generalised motion from rest: block `(k, j)` of G̃ is
+//!   `C A^(k−1−j) B` for `j < k`, `D` (or 0) for `j = k` and 0 above, so A
+//!   may be singular (integrators). It is verified exactly before emission
+//!   against that motion driven by each unit generalised input.
 //! - `stride: k` makes the stencil read every k-th sample, so the estimate of
 //!   `y^(d)` amplifies sample errors by `1/(k h)^d` instead of `1/h^d`; the
 //!   window then holds `(p + o − 1)·k + 1` samples.
@@ -41,8 +47,9 @@
 //!
 //! Bad input is a compile error at the offending token that says what is
 //! wrong and what would be right: ragged or mis-shaped matrices, a singular A
-//! (the forward model needs A⁻¹), `accuracy: 0`, orders or sizes beyond the
-//! caps, unknown stencils, non-positive sample time, σ or smoothness, the
+//! with the steady-state forward model (it needs A⁻¹; `forward_model: markov`
+//! does not), `accuracy: 0`, orders or sizes beyond the
+//! caps, unknown stencils or forward models, non-positive sample time, σ or smoothness, the
 //! wrong number of σ, non-numbers, and duplicate, missing or misspelt keys
 //! (with the closest known key suggested). All errors of an invocation are
 //! reported together. A failed exact verification is a compile error too,
