@@ -1220,7 +1220,8 @@ mod tests {
 
     #[test]
     fn forward_model_is_read_and_checked() {
-        let singular = "[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\nC = [[1, 0]]\n";
+        let singular =
+            "[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\nC = [[1, 0]]\n[process_noise]\nsigma = [0.05, 0.05]\n";
         let c = read(&format!("forward_model = \"markov\"\nset_point = [1, 0]\n{singular}")).unwrap();
         assert_eq!(c.agent_config().unwrap().model.forward_model, ForwardModelKind::Markov);
         assert_eq!(read("").unwrap().agent_config().unwrap().model.forward_model, ForwardModelKind::SteadyState);
