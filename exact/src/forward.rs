@@ -67,7 +67,7 @@ pub fn forward_model(
 }
 
 /// The steady-state G̃ (eq. 5.7). Fails if `A` is singular.
-pub fn steady_state_forward_model(
+fn steady_state_forward_model(
     a: &Matrix,
     b: &Matrix,
     c: &Matrix,
@@ -94,7 +94,7 @@ pub fn steady_state_forward_model(
 }
 
 /// The Markov G̃ of the generalised motion from rest; any `A`.
-pub fn markov_forward_model(a: &Matrix, b: &Matrix, c: &Matrix, d: Option<&Matrix>, p: usize) -> ForwardModel {
+fn markov_forward_model(a: &Matrix, b: &Matrix, c: &Matrix, d: Option<&Matrix>, p: usize) -> ForwardModel {
     let mut state_gains = Vec::with_capacity(p);
     let mut gain = b.clone();
     for _ in 0..p {
