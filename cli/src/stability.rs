@@ -177,7 +177,10 @@ pub fn exact_transition(config: &Config, agent: &ExactAgent) -> Result<Transitio
 /// A failed derivation of `config`'s transition matrix, as bad input: after
 /// the checks only a singular A is left, so the error names `plant.A`.
 pub fn transition_failure(config: &Config, e: AnalysisError) -> Failure {
-    usage(format!("{}: {e} (the forward model needs A⁻¹)", config.place("plant.A", &config.a.origin)))
+    usage(format!(
+        "{}: {e} (the steady-state forward model needs A⁻¹; `forward_model = \"markov\"` does not)",
+        config.place("plant.A", &config.a.origin)
+    ))
 }
 
 /// The spectrum of a transition matrix; a failure of the eigenvalue

@@ -51,7 +51,7 @@ impl ExactOrder {
 
 /// Orders `0..=model.order` for the output `embedding` at sample time `h`,
 /// with the observation precision `model.observation_precision` asks for.
-/// Fails only if A is singular or a σ is zero. `h` and the smoothnesses
+/// Fails only if A is singular (with the steady-state forward model) or a σ is zero. `h` and the smoothnesses
 /// must be positive.
 pub fn derive_orders(
     model: &AgentModel,

@@ -109,8 +109,12 @@ pub fn transition_with_delivery(
 ) -> Result<Transition, AnalysisError> {
     let model = &config.model;
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
-    let full = derive_order(model, &config.embedding, &config.sample_time, p)
-        .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
+    let full = derive_order(model, &config.embedding, &config.sample_time, p).map_err(|_| {
+        AnalysisError(
+            "a matrix of the model is singular: A with the steady-state forward model, or a covariance with a zero σ"
+                .into(),
+        )
+    })?;
     let f = full.fold(model);
     let h = &config.sample_time;
     let w = full.stencil.window_len();
@@ -429,8 +433,12 @@ pub fn right_half_plane_roots(c: &[Rational]) -> Option<usize> {
 /// rate can make the loop converge: the belief's own dynamics diverge.
 pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) -> Result<Option<usize>, AnalysisError> {
     let model = &config.model;
-    let full = derive_order(model, &config.embedding, &config.sample_time, model.order)
-        .map_err(|_| AnalysisError("A is singular or a σ is zero".into()))?;
+    let full = derive_order(model, &config.embedding, &config.sample_time, model.order).map_err(|_| {
+        AnalysisError(
+            "a matrix of the model is singular: A with the steady-state forward model, or a covariance with a zero σ"
+                .into(),
+        )
+    })?;
     let folded = full.fold(model);
     let flow = folded.factors.shift.sub(&folded.belief_hessian.scale(perception));
     Ok(right_half_plane_roots(&characteristic_polynomial(&flow)))
