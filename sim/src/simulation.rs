@@ -271,15 +271,7 @@ pub fn run(
         )));
     }
     let needed = settings.scenario.noise_samples(settings.steps, p, settings.accuracy);
-    for (signal, channels, name) in [(process, n, "process"), (observation, q, "observation")] {
-        if signal.channels() != channels || signal.len() < needed {
-            return Err(SimulationError::Noise(std::format!(
-                "the {name} noise needs {channels} channels and {needed} samples; it has {} and {}",
-                signal.channels(),
-                signal.len()
-            )));
-        }
-    }
+    check_noise(process, observation, (n, q), needed)?;
     let dt = to_f64(&settings.sample_time);
     match settings.scenario {
         Scenario::Online => Ok(run_online(agent, plant.clone(), process, observation, settings, dt)),
@@ -320,16 +312,7 @@ pub fn run_controller(
             settings.scenario.gp()
         )));
     }
-    for (signal, channels, name) in [(process, n, "process"), (observation, q, "observation")] {
-        if signal.channels() != channels || signal.len() < settings.steps {
-            return Err(SimulationError::Noise(std::format!(
-                "the {name} noise needs {channels} channels and {} samples; it has {} and {}",
-                settings.steps,
-                signal.channels(),
-                signal.len()
-            )));
-        }
-    }
+    check_noise(process, observation, (n, q), settings.steps)?;
     let dt = to_f64(&settings.sample_time);
     let mut plant = plant.clone();
     let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, 0), n, (n, q));
@@ -356,6 +339,26 @@ pub fn run_controller(
         }
     }
     Ok(t)
+}
+
+/// The process noise has one channel per state, the observation noise one
+/// per output, and both at least `needed` samples.
+fn check_noise(
+    process: &NoiseSignal,
+    observation: &NoiseSignal,
+    (states, outputs): (usize, usize),
+    needed: usize,
+) -> Result<(), SimulationError> {
+    for (signal, channels, name) in [(process, states, "process"), (observation, outputs, "observation")] {
+        if signal.channels() != channels || signal.len() < needed {
+            return Err(SimulationError::Noise(std::format!(
+                "the {name} noise needs {channels} channels and {needed} samples; it has {} and {}",
+                signal.channels(),
+                signal.len()
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn empty_trajectory(
