@@ -15,6 +15,7 @@
 //! | `accuracy` | `o` | `1` |
 //! | `embedding_order` | `p` | `3` |
 //! | `forward_model` | — (`"steady_state"`, eq. 5.7, or `"markov"`) | `"steady_state"` |
+//! | `prior_dynamics` | — (`A_prior` of the prior `x' = A_prior (x − x_ref)`, Hurwitz) | the plant's A |
 //! | `[learning_rate] perception`, `action` | `alpha_mu`, `alpha_u` | `0.2`, `0.1` |
 //! | `sample_time`, `duration` | `dt`, `T` | `0.001`, `5` |
 //! | `settling_time` | — (RMSE from this time on) | `1` |
@@ -156,6 +157,8 @@ pub struct Config {
     pub embedding_order: Setting<usize>,
     /// The agent's forward model G̃.
     pub forward_model: Setting<ForwardModelKind>,
+    /// The prior's own dynamics matrix; `None` is the plant's A.
+    pub prior_dynamics: Option<Setting<Matrix>>,
     /// α_μ.
     pub perception_rate: Setting<Rational>,
     /// α_u.
@@ -216,6 +219,7 @@ impl Config {
             degree: None,
             embedding_order: Setting::fallback(3, "3"),
             forward_model: Setting::fallback(ForwardModelKind::SteadyState, "\"steady_state\""),
+            prior_dynamics: None,
             perception_rate: Setting::fallback(q("0.2"), "0.2"),
             action_rate: Setting::fallback(q("0.1"), "0.1"),
             sample_time: Setting::fallback(q("0.001"), "0.001"),
@@ -420,6 +424,7 @@ impl Config {
             "plant.D" => self.d.as_ref().map_or(&self.a.origin, |d| &d.origin),
             "embedding_order" => &self.embedding_order.origin,
             "forward_model" => &self.forward_model.origin,
+            "prior_dynamics" => self.prior_dynamics.as_ref().map_or(&self.a.origin, |m| &m.origin),
             "accuracy" => &self.accuracy.origin,
             "stride" => &self.stride.origin,
             "stencil" => &self.stencil.origin,
@@ -466,6 +471,7 @@ impl Config {
                     .as_ref()
                     .map_or_else(ObservationPrecision::default, |setting| setting.value),
                 forward_model: self.forward_model.value,
+                prior_dynamics: self.prior_dynamics.as_ref().map(|m| m.value.clone()),
             },
             // Outside scenario 1 the stencil is backward (checked in
             // `check_embedding`); in scenario 1 the plant delivers ỹ and the
@@ -721,6 +727,7 @@ const TOP_KEYS: &[&str] = &[
     "degree",
     "embedding_order",
     "forward_model",
+    "prior_dynamics",
     "learning_rate",
     "sample_time",
     "duration",
@@ -898,6 +905,9 @@ impl<'t> Reader<'t> {
                     };
                     let kind = ForwardModelKind::from_name(text).or_else(|e| self.fail(line, name, e))?;
                     config.forward_model = Setting { value: kind, origin: at };
+                }
+                "prior_dynamics" => {
+                    config.prior_dynamics = Some(Setting { value: self.matrix(name, value)?, origin: at })
                 }
                 "learning_rate" => {
                     for (key, value) in self.table("learning_rate", key, value, RATE_KEYS)? {

@@ -67,6 +67,13 @@ pub struct AgentFlags {
     /// Degree of the least-squares fit (overrides `degree`; default: the embedding order).
     #[arg(long, value_name = "M")]
     pub least_squares_degree: Option<usize>,
+    /// The agent's forward model G̃ (overrides `forward_model`).
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub forward_model: Option<crate::inspect::ForwardModelArg>,
+    /// The prior's own dynamics A_prior, n × n and Hurwitz, e.g. '[[0, 1], [-4, -4]]' (overrides
+    /// `prior_dynamics`; default: the plant's A).
+    #[arg(long, value_name = "MATRIX", allow_hyphen_values = true)]
+    pub prior_dynamics: Option<String>,
 }
 
 impl AgentFlags {
@@ -103,6 +110,13 @@ impl AgentFlags {
         if let Some(m) = self.least_squares_degree {
             config.degree = Some(Setting { value: m, origin: Origin::Flag("--least-squares-degree") });
         }
+        if let Some(kind) = self.forward_model {
+            config.forward_model = Setting { value: kind.into(), origin: Origin::Flag("--forward-model") };
+        }
+        if let Some(text) = &self.prior_dynamics {
+            let flag = "--prior-dynamics";
+            config.prior_dynamics = Some(Setting { value: parse::matrix(flag, text)?, origin: Origin::Flag(flag) });
+        }
         Ok(())
     }
 
@@ -116,6 +130,8 @@ impl AgentFlags {
             "learning_rate.action" => self.action_rate.is_some().then_some("--action-rate"),
             "stride" => self.stride.is_some().then_some("--stride"),
             "window" => self.least_squares_window.is_some().then_some("--least-squares-window"),
+            "forward_model" => self.forward_model.is_some().then_some("--forward-model"),
+            "prior_dynamics" => self.prior_dynamics.is_some().then_some("--prior-dynamics"),
             // How the samples are chosen: a stride, or a least-squares fit.
             "embedding" => {
                 self.stride.map(|_| "--stride").or_else(|| self.least_squares_window.map(|_| "--least-squares-window"))

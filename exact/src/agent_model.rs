@@ -98,6 +98,12 @@ pub struct AgentModel {
     pub observation_precision: ObservationPrecision,
     /// Which forward model G̃ the action update uses.
     pub forward_model: ForwardModelKind,
+    /// The matrix of the agent's prior dynamics `x' = A_prior (x − x_ref)`,
+    /// if it is not the plant's A (the thesis's prior). A Hurwitz `A_prior`
+    /// draws the belief to the set point along every state, which the
+    /// plant's own A cannot do when it has an integrator; `A − BK` for a
+    /// stabilising K is the closed loop one wants to see.
+    pub prior_dynamics: Option<Matrix>,
 }
 
 /// The constant factors of eq. 5.2–5.5 at one embedding order: the
@@ -166,6 +172,12 @@ impl AgentModel {
         self.b.cols()
     }
 
+    /// The matrix of the prior dynamics: [`AgentModel::prior_dynamics`],
+    /// or the plant's A.
+    pub fn prior_matrix(&self) -> &Matrix {
+        self.prior_dynamics.as_ref().unwrap_or(&self.a)
+    }
+
     /// The same model at another embedding order (the warm-up orders of the
     /// on-line scenario use this).
     pub fn with_order(&self, order: usize) -> AgentModel {
@@ -199,7 +211,7 @@ impl AgentModel {
             observation_temporal_precision: sz,
             process_channel_precision: w,
             observation_channel_precision: z,
-            state_error_operator: shift_n.sub(&identity_p.kron(&self.a)),
+            state_error_operator: shift_n.sub(&identity_p.kron(self.prior_matrix())),
             shift: shift_n,
             output: identity_p.kron(&self.c),
             forward: forward_model(self.forward_model, &self.a, &self.b, &self.c, self.d.as_ref(), p)?,
@@ -222,7 +234,8 @@ impl AgentModel {
         let sz = &factors.observation_temporal_precision;
         let w = &factors.process_channel_precision;
         let z = &factors.observation_channel_precision;
-        let a_t = self.a.transpose();
+        let a = self.prior_matrix();
+        let a_t = a.transpose();
         let c_t = self.c.transpose();
 
         // (D⊗I − I⊗A)ᵀ (S⁻¹⊗W) (D⊗I − I⊗A), expanded by the mixed-product rule.
@@ -230,9 +243,9 @@ impl AgentModel {
         let process_part = dt_sw
             .mul(&d)
             .kron(w)
-            .sub(&dt_sw.kron(&w.mul(&self.a)))
+            .sub(&dt_sw.kron(&w.mul(a)))
             .sub(&sw.mul(&d).kron(&a_t.mul(w)))
-            .add(&sw.kron(&a_t.mul(w).mul(&self.a)));
+            .add(&sw.kron(&a_t.mul(w).mul(a)));
         let ct_z = c_t.mul(z);
         let belief_hessian = process_part.add(&sz.kron(&ct_z.mul(&self.c)));
         let prior_gain = dt_sw.kron(w).sub(&sw.kron(&a_t.mul(w)));
@@ -329,20 +342,30 @@ mod tests {
             observation: NoiseModel { sigma: (0..q).map(|i| r(2 + i as i64, 30)).collect(), smoothness: r(1, 5) },
             observation_precision: ObservationPrecision::Ideal,
             forward_model: ForwardModelKind::SteadyState,
+            prior_dynamics: None,
         }
     }
 
     /// The structured products equal the naive dense products, for both
-    /// forward models (the Markov one with a singular A).
+    /// forward models (the Markov one with a singular A), with the plant's
+    /// A as the prior's dynamics and with a prior of its own.
     #[test]
     fn folding_equals_dense_products() {
         let mut seed = 0x1234_5678_9abc_def1;
         let cases =
             [(1, 1, 1, 3, false), (2, 1, 1, 2, true), (3, 2, 2, 3, false), (2, 3, 1, 4, true), (4, 2, 3, 1, false)];
-        for ((n, q, l, p, ft), kind) in
-            cases.into_iter().flat_map(|case| [(case, ForwardModelKind::SteadyState), (case, ForwardModelKind::Markov)])
+        let variants = [
+            (ForwardModelKind::SteadyState, false),
+            (ForwardModelKind::Markov, false),
+            (ForwardModelKind::Markov, true),
+        ];
+        for ((n, q, l, p, ft), (kind, own_prior)) in
+            cases.into_iter().flat_map(|case| variants.map(|variant| (case, variant)))
         {
             let mut m = random_model(&mut seed, n, q, l, p, ft);
+            if own_prior {
+                m.prior_dynamics = Some(random_model(&mut seed, n, 1, 1, 0, false).a);
+            }
             if kind == ForwardModelKind::Markov {
                 m.forward_model = kind;
                 for j in 0..n {
@@ -351,7 +374,7 @@ mod tests {
                 assert!(m.a.inverse().is_err());
             }
             let f = m.fold().unwrap();
-            let dense_a = Matrix::identity(p + 1).kron(&m.a);
+            let dense_a = Matrix::identity(p + 1).kron(m.prior_dynamics.as_ref().unwrap_or(&m.a));
             let state_error_operator = shift(p).kron(&Matrix::identity(n)).sub(&dense_a);
             let c_tilde = Matrix::identity(p + 1).kron(&m.c);
             let pw = f.factors.process_precision.clone();
@@ -386,6 +409,7 @@ mod tests {
             observation: noise,
             observation_precision: ObservationPrecision::Ideal,
             forward_model: ForwardModelKind::SteadyState,
+            prior_dynamics: None,
         };
         let f = m.factors().unwrap();
         let reference = [r(2, 1), r(0, 1), r(0, 1), r(0, 1)];
@@ -398,5 +422,40 @@ mod tests {
             f.free_energy(&zero, &zero, &f.prior(&reference)),
             r(800, 1) * &f.process_temporal_precision[(0, 0)]
         );
+    }
+
+    #[test]
+    fn a_prior_of_its_own_draws_a_double_integrator_to_its_set_point() {
+        // x' = A_prior (x − x_ref) with A_prior = [[0, 1], [−4, −4]]: at rest
+        // at x_ref = [1, 0] the prior error vanishes, at rest at 0 the
+        // belief's velocity error is −A_prior x_ref = [0, 4] (a pull towards
+        // position 1), where the plant's own A = [[0, 1], [0, 0]] exerts none.
+        let m = |rows: &[[i64; 2]; 2]| {
+            Matrix::from_rows(rows.iter().map(|row| row.iter().map(|&v| r(v, 1)).collect()).collect())
+        };
+        let noise = NoiseModel { sigma: alloc::vec![r(1, 20), r(1, 20)], smoothness: r(1, 10) };
+        let mut model = AgentModel {
+            a: m(&[[0, 1], [0, 0]]),
+            b: Matrix::from_rows(alloc::vec![alloc::vec![r(0, 1)], alloc::vec![r(1, 1)]]),
+            c: Matrix::from_rows(alloc::vec![alloc::vec![r(1, 1), r(0, 1)]]),
+            d: None,
+            order: 2,
+            process: noise.clone(),
+            observation: NoiseModel { sigma: alloc::vec![r(1, 20)], smoothness: r(1, 10) },
+            observation_precision: ObservationPrecision::Ideal,
+            forward_model: ForwardModelKind::Markov,
+            prior_dynamics: None,
+        };
+        let reference: Vec<Rational> = [1, 0, 0, 0, 0, 0].iter().map(|&v| r(v, 1)).collect();
+        let zero = alloc::vec![r(0, 1); 6];
+        let thesis = model.factors().unwrap();
+        assert_eq!(thesis.prior(&reference), zero, "the plant's A: no pull on position");
+        model.prior_dynamics = Some(m(&[[0, 1], [-4, -4]]));
+        let own = model.factors().unwrap();
+        let xi = own.prior(&reference);
+        assert_eq!(xi, [0, 4, 0, 0, 0, 0].iter().map(|&v| r(v, 1)).collect::<Vec<_>>());
+        assert_eq!(own.free_energy(&reference, &reference[..3], &xi), r(0, 1));
+        // The forward model is the plant's either way.
+        assert_eq!(own.forward.matrix, thesis.forward.matrix);
     }
 }

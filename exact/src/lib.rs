@@ -11,6 +11,7 @@
 //! | [`covariance`] | temporal covariance S (eq. 3.11–3.12), generalised precision (eq. 3.14) |
 //! | [`estimator`] | covariance `E_h R E_hᵀ` of the finite-difference estimate of coloured noise, and its inverse |
 //! | [`forward`] | generalised forward model G̃ (eq. 5.6–5.7) |
+//! | [`hurwitz`] | characteristic polynomial and Routh test: is a prior's dynamics matrix stable |
 //! | [`agent_model`] | shift D, Ã, C̃, prior ξ, the factors of eq. 5.4–5.5 and their folded products, free energy (eq. 5.3) |
 //! | [`orders`] | the matrices of every warm-up order `0..=p` of the on-line agent |
 //! | [`spec`] | the description of an agent and its plant, its one checker, the matrix reader |
@@ -28,6 +29,7 @@ pub mod agent_model;
 pub mod covariance;
 pub mod estimator;
 pub mod forward;
+pub mod hurwitz;
 pub mod orders;
 pub mod spec;
 pub mod stencil;

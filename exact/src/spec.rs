@@ -179,6 +179,8 @@ pub struct SpecParts<'a> {
     pub d: Option<&'a Matrix>,
     /// The forward model (a steady-state one needs an invertible A).
     pub forward_model: Option<ForwardModelKind>,
+    /// The prior's own dynamics matrix, if given (n × n, Hurwitz).
+    pub prior_dynamics: Option<&'a Matrix>,
     /// Embedding order p.
     pub order: Option<usize>,
     /// The embedding (its least-squares degree depends on p).
@@ -208,6 +210,7 @@ impl<'a> SpecParts<'a> {
             c: Some(&agent.c),
             d: agent.d.as_ref(),
             forward_model: Some(agent.forward_model),
+            prior_dynamics: agent.prior_dynamics.as_ref(),
             order: Some(agent.order),
             embedding: Some(embedding),
             sample_time: Some(sample_time),
@@ -234,6 +237,10 @@ pub fn check_parts(parts: &SpecParts) -> Vec<SpecError> {
     }
     if let (Some(a), Some(kind)) = (parts.a.filter(|a| a.rows() == a.cols()), parts.forward_model) {
         errors.extend(check_forward_model(a, kind).err());
+    }
+    if let Some(prior) = parts.prior_dynamics {
+        let states = parts.a.filter(|a| a.rows() == a.cols()).map(Matrix::rows);
+        errors.extend(check_prior_dynamics(prior, states).err());
     }
     if let Some(p) = parts.order {
         errors.extend(check_order(p).err());
@@ -396,6 +403,40 @@ pub fn check_forward_model(a: &Matrix, kind: ForwardModelKind) -> Result<(), Spe
         )),
         _ => Ok(()),
     }
+}
+
+/// The prior's dynamics matrix: square, one row per state of A (`states`,
+/// when A is known), and Hurwitz, so that `x' = A_prior (x − x_ref)` draws
+/// the belief to the set point along every state.
+pub fn check_prior_dynamics(prior: &Matrix, states: Option<usize>) -> Result<(), SpecError> {
+    let key = "prior_dynamics";
+    let expected = |n: usize| {
+        format!(
+            "{n} × {n}, with eigenvalues that all have negative real parts: e.g. A − BK for a K that stabilises the \
+             plant ([[0, 1], [−ω², −2ω]] for a double integrator)"
+        )
+    };
+    let n = states.unwrap_or(prior.rows());
+    if prior.rows() != n || prior.cols() != n {
+        return Err(SpecError::new(
+            key,
+            format!(
+                "the prior's dynamics matrix is {} × {} but A has {}",
+                prior.rows(),
+                prior.cols(),
+                count(n, "state", "states")
+            ),
+            expected(n),
+        ));
+    }
+    if !crate::hurwitz::is_hurwitz(prior) {
+        return Err(SpecError::new(
+            key,
+            "the prior's dynamics are not stable: an eigenvalue has a non-negative real part, so the belief is not              drawn to the set point along every state",
+            expected(n),
+        ));
+    }
+    Ok(())
 }
 
 /// The embedding order p, at most [`MAX_ORDER`].
@@ -964,6 +1005,25 @@ mod tests {
         assert_eq!(keys, ["process_noise.sigma", "process_noise.smoothness"]);
         let ls = Embedding::LeastSquares { degree: 3, window: 3 };
         assert_eq!(check_embedding(&ls, 4).len(), 2);
+    }
+
+    #[test]
+    fn prior_dynamics_must_be_square_and_stable() {
+        let m = |rows: &[&[i64]]| {
+            Matrix::from_rows(
+                rows.iter().map(|row| row.iter().map(|&v| Rational::from_integer(v.into())).collect()).collect(),
+            )
+        };
+        assert!(check_prior_dynamics(&m(&[&[0, 1], &[-4, -4]]), Some(2)).is_ok());
+        let e = check_prior_dynamics(&m(&[&[0, 1], &[0, 0]]), Some(2)).unwrap_err();
+        assert_eq!(e.key.as_str(), "prior_dynamics");
+        assert!(e.to_string().contains("not stable") && e.to_string().contains("A − BK"), "{e}");
+        let e = check_prior_dynamics(&m(&[&[-1]]), Some(2)).unwrap_err();
+        assert!(e.to_string().contains("1 × 1 but A has 2 states"), "{e}");
+        let a = m(&[&[0, 1], &[0, 0]]);
+        let prior = m(&[&[0, 1], &[1, -1]]);
+        let parts = SpecParts { a: Some(&a), prior_dynamics: Some(&prior), ..SpecParts::default() };
+        assert_eq!(check_parts(&parts).len(), 1);
     }
 
     #[test]

@@ -64,6 +64,7 @@ impl AgentConfig {
                 observation: noise,
                 observation_precision: activeinf_exact::agent_model::ObservationPrecision::Ideal,
                 forward_model: activeinf_exact::spec::ForwardModelKind::SteadyState,
+                prior_dynamics: None,
             },
             embedding: Embedding::stencil(activeinf_exact::stencil::Stencil::Backward, 1),
             sample_time: q("0.001"),

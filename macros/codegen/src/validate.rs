@@ -64,6 +64,7 @@ const TOP_KEYS: &[&str] = &[
     "learning_rate",
     "update_form",
     "forward_model",
+    "prior_dynamics",
 ];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
@@ -128,6 +129,10 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
     let b = matrix("B", &mut errors);
     let c = matrix("C", &mut errors);
     let d = matrix("D", &mut errors);
+    let prior_dynamics = top.get("prior_dynamics").and_then(|value| {
+        places.push("prior_dynamics", value);
+        exact_matrix(value, "prior_dynamics", &mut errors)
+    });
 
     let order = top
         .required("embedding_order", "the embedding order p, e.g. `embedding_order: 3`", &mut errors)
@@ -171,6 +176,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         c: c.as_ref(),
         d: d.as_ref(),
         forward_model,
+        prior_dynamics: prior_dynamics.as_ref(),
         order,
         embedding: embedding.as_ref().map(|(embedding, _)| embedding),
         sample_time: sample_time.as_ref(),
@@ -198,6 +204,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
                 observation_precision: observation.precision?,
                 observation: observation.model()?,
                 forward_model: forward_model?,
+                prior_dynamics,
             },
             embedding: embedding.filter(|(_, named)| *named)?.0,
             sample_time: sample_time?,

@@ -134,7 +134,12 @@ fn matrix_constants(cx: &Context) -> TokenStream {
         ),
         const_matrix(
             "STATE_ERROR_OPERATOR",
-            "`D̃ − Ã`: maps μ̃ to the model prediction error before the prior (eq. 5.2).",
+            if cx.d.model.spec.agent.prior_dynamics.is_some() {
+                "`D̃ − Ã` with `Ã = I ⊗ A_prior`, the prior's own dynamics (`prior_dynamics`): maps μ̃ to the model \
+                 prediction error before the prior (eq. 5.2)."
+            } else {
+                "`D̃ − Ã`: maps μ̃ to the model prediction error before the prior (eq. 5.2)."
+            },
             &f.state_error_operator,
         ),
         const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
