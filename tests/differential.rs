@@ -140,6 +140,20 @@ activeinf! {
 }
 
 activeinf! {
+    /// A double integrator: singular A, the Markov forward model and a prior of its own.
+    UnitMass {
+        plant: { A: [[0, 1], [0, 0]], B: [[0], [1]], C: [[1, 0]] },
+        embedding_order: 3,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05, 0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.01, action: 1000 },
+        forward_model: markov,
+        prior_dynamics: [[0, 1], [-4, -4]],
+    }
+}
+
+activeinf! {
     /// n = 2, q = 2, l = 1, p = 0: no derivatives at all.
     Static {
         plant: {
@@ -288,6 +302,7 @@ generated!(ThesisFactored);
 generated!(FourStateTransition, transition);
 generated!(LongWindow, transition);
 generated!(Static, transition);
+generated!(UnitMass);
 
 // ---------------------------------------------------------------------------
 // The models as plain numbers for the reference.
@@ -310,6 +325,10 @@ struct Model {
     set_point: Vec<f64>,
     /// Samples of the closed-loop run.
     steps: usize,
+    /// G̃ of the Markov parameters instead of eq. 5.7's.
+    markov: bool,
+    /// The prior's own dynamics, instead of A.
+    prior_a: Option<DMatrix<f64>>,
 }
 
 impl Model {
@@ -344,6 +363,8 @@ fn thesis() -> Model {
         alpha_u: 0.1,
         set_point: vec![2.0],
         steps: 5001,
+        markov: false,
+        prior_a: None,
     }
 }
 
@@ -363,6 +384,8 @@ fn two_by_two() -> Model {
         alpha_u: 0.5,
         set_point: vec![1.0, -0.5],
         steps: 1500,
+        markov: false,
+        prior_a: None,
     }
 }
 
@@ -382,6 +405,8 @@ fn three_state() -> Model {
         alpha_u: 0.01,
         set_point: vec![0.5, 1.0, -1.0],
         steps: 1500,
+        markov: false,
+        prior_a: None,
     }
 }
 
@@ -406,6 +431,8 @@ fn sixth_order() -> Model {
         alpha_u: 0.1,
         set_point: vec![1.0, 0.0, -0.5, 0.5],
         steps: 1000,
+        markov: false,
+        prior_a: None,
     }
 }
 
@@ -430,6 +457,31 @@ fn four_state() -> Model {
         alpha_u: 0.001,
         set_point: vec![0.5, -0.5, 1.0, 0.0],
         steps: 2000,
+        markov: false,
+        prior_a: None,
+    }
+}
+
+/// A double integrator (unit mass, position measured): A is singular, so the
+/// Markov forward model, and a prior of its own draws the position.
+fn unit_mass() -> Model {
+    Model {
+        a: matrix(&[&[0.0, 1.0], &[0.0, 0.0]]),
+        b: matrix(&[&[0.0], &[1.0]]),
+        c: matrix(&[&[1.0, 0.0]]),
+        p: 3,
+        o: 1,
+        h: 0.001,
+        sigma_w: vec![0.05, 0.05],
+        s_w: 0.1,
+        sigma_z: vec![0.05],
+        s_z: 0.1,
+        alpha_mu: 0.01,
+        alpha_u: 1000.0,
+        set_point: vec![1.0, 0.0],
+        steps: 3000,
+        markov: true,
+        prior_a: Some(matrix(&[&[0.0, 1.0], &[-4.0, -4.0]])),
     }
 }
 
@@ -453,6 +505,8 @@ fn long_window() -> Model {
         alpha_u: 1.0,
         set_point: vec![1.0, 1.0, 0.0],
         steps: 1000,
+        markov: false,
+        prior_a: None,
     }
 }
 
@@ -564,26 +618,41 @@ impl Order {
         }
         let shift = DMatrix::from_fn(k + 1, k + 1, |r, c| if c == r + 1 { 1.0 } else { 0.0 });
         let shift = shift.kronecker(&DMatrix::identity(n, n));
-        let a_tilde = DMatrix::<f64>::identity(k + 1, k + 1).kronecker(&m.a);
+        let a_tilde = DMatrix::<f64>::identity(k + 1, k + 1).kronecker(m.prior_a.as_ref().unwrap_or(&m.a));
         let output = DMatrix::<f64>::identity(k + 1, k + 1).kronecker(&m.c);
-        let a_inverse = m.a.clone().try_inverse().expect("A is invertible");
-        // gains[j] = −C A^{−(j+1)} B
-        let mut gains = Vec::new();
-        let mut magnitudes = Vec::new();
-        let mut power = a_inverse.clone();
-        let mut power_magnitude = abs(&a_inverse);
-        for _ in 0..=k {
-            gains.push(-(&m.c * &power * &m.b));
-            magnitudes.push(abs(&m.c) * &power_magnitude * abs(&m.b));
-            power = &power * &a_inverse;
-            power_magnitude = &power_magnitude * abs(&a_inverse);
-        }
         let mut forward = DMatrix::zeros(q * (k + 1), l * (k + 1));
         let mut forward_magnitude = DMatrix::zeros(q * (k + 1), l * (k + 1));
-        for d in 0..=k {
-            for c in d..=k {
-                forward.view_mut((d * q, c * l), (q, l)).copy_from(&gains[c - d]);
-                forward_magnitude.view_mut((d * q, c * l), (q, l)).copy_from(&magnitudes[c - d]);
+        if m.markov {
+            // Block (d, c) = C A^{d−1−c} B below the diagonal (no feedthrough).
+            let mut power = DMatrix::<f64>::identity(n, n);
+            let mut power_magnitude = power.clone();
+            for lag in 1..=k {
+                let (gain, magnitude) = (&m.c * &power * &m.b, abs(&m.c) * &power_magnitude * abs(&m.b));
+                for c in 0..=k - lag {
+                    forward.view_mut(((c + lag) * q, c * l), (q, l)).copy_from(&gain);
+                    forward_magnitude.view_mut(((c + lag) * q, c * l), (q, l)).copy_from(&magnitude);
+                }
+                power = &power * &m.a;
+                power_magnitude = &power_magnitude * abs(&m.a);
+            }
+        } else {
+            let a_inverse = m.a.clone().try_inverse().expect("A is invertible");
+            // gains[j] = −C A^{−(j+1)} B
+            let mut gains = Vec::new();
+            let mut magnitudes = Vec::new();
+            let mut power = a_inverse.clone();
+            let mut power_magnitude = abs(&a_inverse);
+            for _ in 0..=k {
+                gains.push(-(&m.c * &power * &m.b));
+                magnitudes.push(abs(&m.c) * &power_magnitude * abs(&m.b));
+                power = &power * &a_inverse;
+                power_magnitude = &power_magnitude * abs(&a_inverse);
+            }
+            for d in 0..=k {
+                for c in d..=k {
+                    forward.view_mut((d * q, c * l), (q, l)).copy_from(&gains[c - d]);
+                    forward_magnitude.view_mut((d * q, c * l), (q, l)).copy_from(&magnitudes[c - d]);
+                }
             }
         }
         Order {
@@ -1080,7 +1149,8 @@ fn constant_of_table(table: &str) -> String {
 /// Relative tolerance of the reference's f64 matrices: each is a short chain
 /// of products and one inverse. The inverse of the unit-diagonal S loses
 /// `κ(S_unit)` in relative accuracy (κ computed here), A⁻¹ and its powers
-/// `(p+1) κ(A)`, and every product a few units of roundoff per term. The
+/// `(p+1) κ(A)` (powers of A without inverse, for the Markov G̃, `p+1`
+/// roundoffs), and every product a few units of roundoff per term. The
 /// forward model's entries sum products of mixed sign, so an entry that
 /// cancels is only accurate relative to its magnitude; the comparison uses it.
 fn constant_tolerance(model: &Model) -> f64 {
@@ -1095,7 +1165,9 @@ fn constant_tolerance(model: &Model) -> f64 {
         cond(&(&scale * cov * &scale))
     };
     let dim = (model.n().max(model.q()).max(model.l()) * (p + 1)) as f64;
-    let kappa = unit_cond(model.s_w).max(unit_cond(model.s_z)) + (p + 1) as f64 * cond(&model.a);
+    // The Markov G̃ has no inverse in it: powers of A lose only (p+1) units per product.
+    let a_part = if model.markov { 1.0 } else { cond(&model.a) };
+    let kappa = unit_cond(model.s_w).max(unit_cond(model.s_z)) + (p + 1) as f64 * a_part;
     16.0 * EPS * (kappa + 4.0 * dim)
 }
 
@@ -1418,6 +1490,11 @@ fn four_states_sixth_order() {
 #[test]
 fn four_states_fifth_order() {
     run::<FourState>("4x2x2 p=5 o=2", four_state());
+}
+
+#[test]
+fn double_integrator_markov_with_a_prior_of_its_own() {
+    run::<UnitMass>("2x1x1 p=3 markov, prior dynamics", unit_mass());
 }
 
 #[test]

@@ -1248,6 +1248,25 @@ mod tests {
     }
 
     #[test]
+    fn prior_dynamics_are_read_and_checked() {
+        let plant =
+            "[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\nC = [[1, 0]]\n[process_noise]\nsigma = [0.05, 0.05]\n";
+        let head = "forward_model = \"markov\"\nset_point = [1, 0]\n";
+        let c = read(&format!("{head}prior_dynamics = [[0, 1], [-4, -4]]\n{plant}")).unwrap();
+        let prior = c.agent_config().unwrap().model.prior_dynamics.expect("given");
+        assert_eq!(prior[(1, 0)], q("-4"));
+        assert_eq!(read("").unwrap().agent_config().unwrap().model.prior_dynamics, None);
+        let e = read(&format!("{head}prior_dynamics = [[0, 1], [0, -1]]\n{plant}"))
+            .unwrap()
+            .agent_config()
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("c.toml:3: key 'prior_dynamics': the prior's dynamics are not stable"), "{e}");
+        let e = read("prior_dynamics = 2\n").unwrap().agent_config().unwrap_err().to_string();
+        assert!(e.contains("c.toml:1: key 'prior_dynamics'"), "{e}");
+    }
+
+    #[test]
     fn the_agent_alone_needs_only_its_own_settings() {
         let c = read("duration = -1\n[learning_rate]\nperception = \"1/3\"\n").unwrap();
         assert!(c.check().is_err());

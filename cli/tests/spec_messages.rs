@@ -38,6 +38,18 @@ const MISTAKES: &[Mistake] = &[
     Mistake { class: "matrix not rows", from: "A: [[-1]]", to: "A: [-1]", toml: "[plant]\nA = [-1]\n" },
     Mistake { class: "singular A", from: "A: [[-1]]", to: "A: [[0]]", toml: "[plant]\nA = [[0]]\n" },
     Mistake {
+        class: "prior dynamics not stable",
+        from: "embedding_order: 3",
+        to: "embedding_order: 3, prior_dynamics: [[1]]",
+        toml: "prior_dynamics = [[1]]\n",
+    },
+    Mistake {
+        class: "prior dynamics of the wrong shape",
+        from: "embedding_order: 3",
+        to: "embedding_order: 3, prior_dynamics: [[-1, 0], [0, -1]]",
+        toml: "prior_dynamics = [[-1, 0], [0, -1]]\n",
+    },
+    Mistake {
         class: "non-positive sigma",
         from: "process_noise: { sigma: [0.05]",
         to: "process_noise: { sigma: [-0.05]",

@@ -432,7 +432,8 @@ pub fn check_prior_dynamics(prior: &Matrix, states: Option<usize>) -> Result<(),
     if !crate::hurwitz::is_hurwitz(prior) {
         return Err(SpecError::new(
             key,
-            "the prior's dynamics are not stable: an eigenvalue has a non-negative real part, so the belief is not              drawn to the set point along every state",
+            "the prior's dynamics are not stable: an eigenvalue has a non-negative real part, so the belief is not \
+             drawn to the set point along every state",
             expected(n),
         ));
     }
