@@ -17,7 +17,8 @@
 //! decimal literal (with optional exponent), optionally `/` another one, and
 //! is read exactly (`0.05` is 1/20, `1/3` is one third, `-1` is minus one).
 //! Keys may come in any order; `accuracy`, `stencil`, `stride`,
-//! `update_form`, `forward_model`, `precision` and `D` are optional.
+//! `update_form`, `forward_model`, `prior_dynamics`, `precision` and `D`
+//! are optional.
 //!
 //! - `forward_model: markov` replaces the thesis's steady-state G̃ (eq. 5.7,
 //!   default `steady_state`, which needs A⁻¹) by the Markov parameters of
@@ -25,6 +26,18 @@
 //!   `C A^(k−1−j) B` for `j < k`, `D` (or 0) for `j = k` and 0 above, so A
 //!   may be singular (integrators). It is verified exactly before emission
 //!   against that motion driven by each unit generalised input.
+//! - `prior_dynamics: [[..]]` gives the agent's prior dynamics of their
+//!   own, `x' = A_prior (x − x_ref)`, in place of the plant's A (the
+//!   thesis's prior, `ξ̃ = (D̃ − Ã) μ̃_ref`): `STATE_ERROR_OPERATOR` becomes
+//!   `D̃ − I ⊗ A_prior`, while G̃ stays the plant's. `A_prior` must be n × n
+//!   and Hurwitz (decided exactly, by the Routh test of its characteristic
+//!   polynomial). A plant with an integrator needs it: its own A has no
+//!   restoring term, so the thesis's prior exerts no pull on the integrated
+//!   state and the agent never moves towards a position set point. A
+//!   natural choice is the closed loop one wants, `A − BK` for a
+//!   stabilising K: for a double integrator `[[0, 1], [−ω², −2ω]]`
+//!   (critically damped at ω). `examples/position.rs` controls a unit
+//!   mass's position this way.
 //! - `stride: k` makes the stencil read every k-th sample, so the estimate of
 //!   `y^(d)` amplifies sample errors by `1/(k h)^d` instead of `1/h^d`; the
 //!   window then holds `(p + o − 1)·k + 1` samples.
@@ -48,7 +61,7 @@
 //! Bad input is a compile error at the offending token that says what is
 //! wrong and what would be right: ragged or mis-shaped matrices, a singular A
 //! with the steady-state forward model (it needs A⁻¹; `forward_model: markov`
-//! does not), `accuracy: 0`, orders or sizes beyond the
+//! does not), prior dynamics that are not n × n or not Hurwitz, `accuracy: 0`, orders or sizes beyond the
 //! caps, unknown stencils or forward models, non-positive sample time, σ or smoothness, the
 //! wrong number of σ, non-numbers, and duplicate, missing or misspelt keys
 //! (with the closest known key suggested). All errors of an invocation are
