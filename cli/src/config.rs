@@ -476,6 +476,7 @@ impl Config {
             perception_rate: self.perception_rate.value.clone(),
             action_rate: self.action_rate.value.clone(),
             update_form: None,
+            integrator: self.integrator.value,
         }
     }
 

@@ -244,6 +244,55 @@ impl AgentModel {
     }
 }
 
+/// The generator `J` of the update's linear dynamics `z' = J z + c` over
+/// `z = [μ̃; ũ]`, split by the learning rates: `J = base + α_μ perception +
+/// α_u action`, with
+///
+/// ```text
+/// J = [ D̃ − α_μ K   0 ]      c = [ α_μ ((D̃−Ã)ᵀΠ_w ξ̃ + C̃ᵀΠ_z ỹ) ]
+///     [ α_u G̃ᵀΠ_zC̃  0 ]          [ −α_u G̃ᵀΠ_z ỹ               ]
+/// ```
+///
+/// The forward-Euler step is `z ← z + h (J z + c)`, the exponential one
+/// `z ← z + Ψ (J z + c)` with `Ψ = ∫₀ʰ e^{Jτ} dτ`. Perception and action
+/// are integrated jointly: they are coupled through ε_y. The matrices are
+/// laid out over the full-order `[μ̃; ũ]` (`(n + l)(p + 1)` square) whatever
+/// the order of `folded`, with zeros for the orders above it, so that every
+/// warm-up order shares one layout.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FlowGenerator {
+    /// `D̃` in μ̃'s rows and columns.
+    pub base: Matrix,
+    /// `−K` in μ̃'s rows and columns.
+    pub perception: Matrix,
+    /// `G̃ᵀΠ_zC̃` in ũ's rows and μ̃'s columns.
+    pub action: Matrix,
+}
+
+impl FlowGenerator {
+    /// The generator of `folded` (one order of a model with `states` states,
+    /// `inputs` inputs and full embedding order `full_order`).
+    pub fn new(folded: &FoldedAgent, states: usize, inputs: usize, full_order: usize) -> FlowGenerator {
+        let np = states * (full_order + 1);
+        let size = np + inputs * (full_order + 1);
+        let place = |row: usize, block: &Matrix| {
+            let mut m = Matrix::zeros(size, size);
+            m.set_block(row, 0, block);
+            m
+        };
+        FlowGenerator {
+            base: place(0, &folded.factors.shift),
+            perception: place(0, &folded.belief_hessian.scale(&-Rational::one())),
+            action: place(np, &folded.action_belief_gain),
+        }
+    }
+
+    /// `J` at the learning rates `(a_mu, a_u)`.
+    pub fn at(&self, a_mu: &Rational, a_u: &Rational) -> Matrix {
+        self.base.add(&self.perception.scale(a_mu)).add(&self.action.scale(a_u))
+    }
+}
+
 /// `G̃ᵀ (S⁻¹ ⊗ Z)` block by block. With `H_m` the Toeplitz blocks of G̃
 /// ([`ForwardModel::toeplitz_block`]), block `(a, b)` is
 /// `(Σ_{d ≤ a} S⁻¹[d][b] · H_{a−d}ᵀ) Z` for the upper-triangular

@@ -125,6 +125,100 @@ impl ForwardModelKind {
     }
 }
 
+/// How the agent integrates its update of (μ̃, ũ) over one sample
+/// (`integrator`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Integrator {
+    /// One forward-Euler step `z ← z + h (J z + c)`, as in the thesis
+    /// (eq. 5.4–5.5, listing B.9); diverges when `|λ| h > 2` for an
+    /// eigenvalue λ of J.
+    #[default]
+    Euler,
+    /// The exact flow of the same linear dynamics over the sample with ỹ
+    /// held: `z ← z + Ψ (J z + c)` with `Ψ = ∫₀ʰ e^{Jτ} dτ`, perception and
+    /// action jointly (`agent_model::flow_generator`).
+    Exponential,
+}
+
+/// The integrator names, as written.
+pub const INTEGRATOR_NAMES: [&str; 2] = ["euler", "exponential"];
+
+impl Integrator {
+    /// The name used in the macro input, configuration files and flags.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Euler => "euler",
+            Integrator::Exponential => "exponential",
+        }
+    }
+
+    /// The integrator called `name`, or the error for key `integrator`.
+    pub fn from_name(name: &str) -> Result<Self, SpecError> {
+        match name {
+            "euler" => Ok(Integrator::Euler),
+            "exponential" => Ok(Integrator::Exponential),
+            _ => {
+                let hint =
+                    closest(name, INTEGRATOR_NAMES).map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
+                Err(SpecError::new(
+                    "integrator",
+                    format!("unknown integrator `{name}`"),
+                    format!(
+                        "`euler` (one forward-Euler step per sample, the thesis's) or `exponential` (the exact \
+                         flow of the update's linear dynamics with ỹ held over the sample){hint}"
+                    ),
+                ))
+            }
+        }
+    }
+}
+
+/// How a simulated plant `x' = Ax + Bu + w` is advanced over one sample
+/// (`plant_integration`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum PlantIntegration {
+    /// `x ← x + h (A x + B u + w)`, as listing B.10.
+    #[default]
+    Euler,
+    /// Exact zero-order hold: `x ← e^{Ah} x + Γ (B u + w)` with
+    /// `Γ = ∫₀ʰ e^{Aτ} dτ`, u and w held over the sample.
+    Zoh,
+}
+
+/// The plant integration names, as written.
+pub const PLANT_INTEGRATION_NAMES: [&str; 2] = ["euler", "zoh"];
+
+impl PlantIntegration {
+    /// The name used in configuration files and flags.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlantIntegration::Euler => "euler",
+            PlantIntegration::Zoh => "zoh",
+        }
+    }
+
+    /// The integration called `name`, or the error for key
+    /// `plant_integration`.
+    pub fn from_name(name: &str) -> Result<Self, SpecError> {
+        match name {
+            "euler" => Ok(PlantIntegration::Euler),
+            "zoh" => Ok(PlantIntegration::Zoh),
+            _ => {
+                let hint = closest(name, PLANT_INTEGRATION_NAMES)
+                    .map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
+                Err(SpecError::new(
+                    "plant_integration",
+                    format!("unknown plant integration `{name}`"),
+                    format!(
+                        "`euler` (x ← x + h(Ax + Bu + w), listing B.10) or `zoh` (the exact zero-order-hold \
+                         discretisation x ← e^{{Ah}}x + ∫₀ʰe^{{Aτ}}dτ (Bu + w)){hint}"
+                    ),
+                ))
+            }
+        }
+    }
+}
+
 /// An agent and its plant, exactly: everything the macro input and a
 /// configuration file describe about the agent.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -144,6 +238,8 @@ pub struct AgentSpec {
     pub action_rate: Rational,
     /// How the full-order step evaluates perception, if given.
     pub update_form: Option<UpdateForm>,
+    /// How the update is integrated over a sample.
+    pub integrator: Integrator,
 }
 
 impl AgentSpec {
@@ -994,6 +1090,23 @@ mod tests {
             e.to_string().contains("unknown forward model `markow`")
                 && e.to_string().contains("did you mean `markov`?")
         );
+    }
+
+    #[test]
+    fn integrator_names() {
+        for kind in [Integrator::Euler, Integrator::Exponential] {
+            assert_eq!(Integrator::from_name(kind.name()), Ok(kind));
+        }
+        assert_eq!(Integrator::default(), Integrator::Euler);
+        let e = Integrator::from_name("exponentail").unwrap_err();
+        assert_eq!(e.key.as_str(), "integrator");
+        assert!(e.to_string().contains("did you mean `exponential`?"), "{e}");
+        for kind in [PlantIntegration::Euler, PlantIntegration::Zoh] {
+            assert_eq!(PlantIntegration::from_name(kind.name()), Ok(kind));
+        }
+        let e = PlantIntegration::from_name("zho").unwrap_err();
+        assert_eq!(e.key.as_str(), "plant_integration");
+        assert!(e.to_string().contains("did you mean `zoh`?"), "{e}");
     }
 
     #[test]

@@ -11,6 +11,7 @@
 #![warn(missing_docs)]
 
 pub mod agent;
+pub mod exponential;
 pub mod generated;
 pub mod sparse;
 

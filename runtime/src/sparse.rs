@@ -117,25 +117,89 @@ impl OrderTables<'_> {
     pub fn update(&self, state: AgentState<'_>, rates: crate::agent::LearningRates, dt: f64) {
         let n = state.states;
         let n_k = n * (self.order + 1);
-        let q_k = self.output.rows;
+        let (belief_gradient, action_gradient) =
+            self.gradients(state.belief, state.output, state.reference, n, state.inputs, state.scratch);
+        // In place from the lowest order up: μ̃[r] reads μ̃[r + n] before it changes.
+        for (r, gradient) in belief_gradient.iter().enumerate() {
+            let drift = if r + n < n_k { state.belief[r + n] } else { 0.0 };
+            state.belief[r] += dt * (drift - rates.perception * gradient);
+        }
+        for (u, g) in state.action.iter_mut().zip(action_gradient.iter()) {
+            *u += dt * rates.action * g;
+        }
+    }
+
+    /// Scratch [`OrderTables::update_exponential`] needs: that of
+    /// [`OrderTables::update`] and one rate of change per entry of μ̃ and ũ.
+    pub const fn exponential_scratch_len(n: usize, q: usize, l: usize, k: usize) -> usize {
+        Self::scratch_len(n, q, l, k) + (n + l) * (k + 1)
+    }
+
+    /// One sample of eq. 5.4–5.5 at this order as the exact flow of their
+    /// linear dynamics with ỹ held (`integrator: exponential`): with
+    /// `z = [μ̃; ũ]` and `z' = J z + c` the rates of change the Euler step
+    /// multiplies by `dt`, `z ← z + Ψ (J z + c)`, where `flow` is
+    /// `Ψ = ∫₀ʰ e^{Jτ} dτ` for this order's J, row-major over the full-order
+    /// `[μ̃; ũ]` (`n(p+1) + l(p+1)` square; rows and columns of the orders
+    /// above this one are not read). Entries of μ̃ and ũ above this order
+    /// are left as they are.
+    pub fn update_exponential(&self, state: AgentState<'_>, rates: crate::agent::LearningRates, flow: &[f64]) {
+        let n = state.states;
+        let n_k = n * (self.order + 1);
         let l_k = state.inputs * (self.order + 1);
-        let (deviation, rest) = state.scratch.split_at_mut(n_k);
+        let (np, size) = (state.belief.len(), state.belief.len() + state.action.len());
+        let (rate, scratch) = state.scratch.split_at_mut(n_k + l_k);
+        let (belief_gradient, action_gradient) =
+            self.gradients(state.belief, state.output, state.reference, n, state.inputs, scratch);
+        for (r, gradient) in belief_gradient.iter().enumerate() {
+            let drift = if r + n < n_k { state.belief[r + n] } else { 0.0 };
+            rate[r] = drift - rates.perception * gradient;
+        }
+        for (slot, g) in rate[n_k..].iter_mut().zip(action_gradient.iter()) {
+            *slot = rates.action * g;
+        }
+        // The active entries of [μ̃; ũ]: μ̃'s first n_k and ũ's first l_k.
+        let column = |i: usize| if i < n_k { i } else { np + i - n_k };
+        let step = |r: usize| (0..n_k + l_k).map(|i| flow[r * size + column(i)] * rate[i]).sum::<f64>();
+        for r in 0..n_k {
+            state.belief[r] += step(r);
+        }
+        for i in 0..l_k {
+            state.action[i] += step(np + i);
+        }
+    }
+
+    /// `∂F/∂μ̃` and `−∂F/∂ũ` at this order, in `scratch` (at least
+    /// [`OrderTables::scratch_len`] for this order).
+    fn gradients<'s>(
+        &self,
+        belief: &[f64],
+        output: &[f64],
+        reference: &[f64],
+        n: usize,
+        inputs: usize,
+        scratch: &'s mut [f64],
+    ) -> (&'s [f64], &'s [f64]) {
+        let n_k = n * (self.order + 1);
+        let q_k = self.output.rows;
+        let l_k = inputs * (self.order + 1);
+        let (deviation, rest) = scratch.split_at_mut(n_k);
         let (weighted_state_error, rest) = rest.split_at_mut(n_k);
         let (output_error, rest) = rest.split_at_mut(q_k);
         let (weighted_output_error, rest) = rest.split_at_mut(q_k);
         let (belief_gradient, rest) = rest.split_at_mut(n_k);
         let action_gradient = &mut rest[..l_k];
-        let belief = &state.belief[..n_k];
+        let belief = &belief[..n_k];
         // ε_μ = (D̃−Ã)_k (μ̃ − μ̃_ref): the order-k prior ξ̃_k = (D̃−Ã)_k μ̃_ref
         // is not a truncation of the full-order one, so it is not stored.
         // ε_μ lives in the gradient's storage until Π_w ε_μ is formed.
-        for ((d, mu), r) in deviation.iter_mut().zip(belief).zip(state.reference) {
+        for ((d, mu), r) in deviation.iter_mut().zip(belief).zip(reference) {
             *d = mu - r;
         }
         self.state_error_operator.mul_into(deviation, belief_gradient);
         self.process_precision.mul_into(belief_gradient, weighted_state_error);
         for (r, e) in output_error.iter_mut().enumerate() {
-            *e = state.output[r] - self.output.row_dot(r, belief);
+            *e = output[r] - self.output.row_dot(r, belief);
         }
         // −Π_z ε_y, so that both gradients below are sums.
         self.observation_precision.mul_into(output_error, weighted_output_error);
@@ -148,14 +212,7 @@ impl OrderTables<'_> {
         self.output.transpose_mul_add(weighted_output_error, belief_gradient);
         action_gradient.fill(0.0);
         self.forward_model.transpose_mul_add(weighted_output_error, action_gradient);
-        // In place from the lowest order up: μ̃[r] reads μ̃[r + n] before it changes.
-        for (r, gradient) in belief_gradient.iter().enumerate() {
-            let drift = if r + n < n_k { state.belief[r + n] } else { 0.0 };
-            state.belief[r] += dt * (drift - rates.perception * gradient);
-        }
-        for (u, g) in state.action[..l_k].iter_mut().zip(action_gradient.iter()) {
-            *u += dt * rates.action * g;
-        }
+        (belief_gradient, action_gradient)
     }
 
     /// Free energy of eq. 5.3 at this order; `scratch` needs `n(k+1) + q(k+1)`.

@@ -9,6 +9,16 @@
 //! read from `x_k` before the update. `D` is optional and zero by default,
 //! as in the thesis.
 //!
+//! [`LtiPlant::with_integration`]`(PlantIntegration::Zoh)` advances it by
+//! the exact zero-order-hold discretisation instead,
+//! `x_{k+1} = e^{A dt} x_k + Γ (B u_k + w_k)` with `Γ = ∫₀^dt e^{Aτ} dτ`:
+//! the input and the process-noise sample are both held over the sample,
+//! so the noise enters through Γ as `B u` does (forward Euler's `dt·w_k` is
+//! its first-order term). Γ comes from the exponential of the augmented
+//! matrix `[[A dt, I dt], [0, 0]]` (`activeinf_runtime::exponential`), formed
+//! once per time step, and `e^{A dt} = I + ΓA`; stiff plants
+//! (`|λ| dt > 2`) that forward Euler cannot step stay exact.
+//!
 //! Matrices are given as rows (`Vec<Vec<f64>>`) and stored densely, row-major:
 //! plants here have a handful of states, where dense loops beat any
 //! structure. With `n` states, `m` inputs and `q` outputs the shapes are
@@ -38,7 +48,8 @@
 use core::fmt;
 use std::vec::Vec;
 
-use activeinf_exact::spec::{check_plant_shapes, SpecError};
+use activeinf_exact::spec::{check_plant_shapes, PlantIntegration, SpecError};
+use activeinf_runtime::exponential::{flow_integral_into, flow_scratch_len};
 
 /// A dense row-major matrix.
 #[derive(Debug, Clone, PartialEq)]
@@ -88,6 +99,9 @@ pub struct LtiPlant {
     d: Option<Dense>,
     state: Vec<f64>,
     derivative: Vec<f64>,
+    integration: PlantIntegration,
+    /// Zero-order hold: the time step and its `Γ = ∫₀^dt e^{Aτ} dτ`.
+    hold: Option<(f64, Dense)>,
 }
 
 impl LtiPlant {
@@ -127,7 +141,28 @@ impl LtiPlant {
         }
         check_length("x0", &x0, n, "state")?;
         check_finite("x0", &x0)?;
-        Ok(LtiPlant { a, b, c, d, state: x0, derivative: std::vec![0.0; n] })
+        Ok(LtiPlant {
+            a,
+            b,
+            c,
+            d,
+            state: x0,
+            derivative: std::vec![0.0; n],
+            integration: PlantIntegration::Euler,
+            hold: None,
+        })
+    }
+
+    /// The same plant advanced by `integration` (forward Euler by default).
+    pub fn with_integration(mut self, integration: PlantIntegration) -> Self {
+        self.integration = integration;
+        self.hold = None;
+        self
+    }
+
+    /// How [`advance`](Self::advance) integrates.
+    pub fn integration(&self) -> PlantIntegration {
+        self.integration
     }
 
     /// Number of states `n`.
@@ -209,7 +244,8 @@ impl LtiPlant {
         Ok(())
     }
 
-    /// One forward-Euler step: `x_{k+1} = x_k + dt·(A x_k + B u_k + w_k)`.
+    /// One step: forward Euler, `x_{k+1} = x_k + dt·(A x_k + B u_k + w_k)`,
+    /// or with [`PlantIntegration::Zoh`] `x_{k+1} = e^{A dt} x_k + Γ (B u_k + w_k)`.
     ///
     /// # Errors
     ///
@@ -224,12 +260,33 @@ impl LtiPlant {
         let mut x_dot = core::mem::take(&mut self.derivative);
         let result = self.derivative_into(u, w, &mut x_dot);
         if result.is_ok() {
-            for (x, v) in self.state.iter_mut().zip(&x_dot) {
-                *x += v * dt;
+            match self.integration {
+                PlantIntegration::Euler => {
+                    for (x, v) in self.state.iter_mut().zip(&x_dot) {
+                        *x += v * dt;
+                    }
+                }
+                PlantIntegration::Zoh => self.hold_step(&mut x_dot, dt),
             }
         }
         self.derivative = x_dot;
         result
+    }
+
+    /// `x ← e^{A dt} x + Γ (B u + w) = x + Γ x'`, with `x' = A x + B u + w`
+    /// in `x_dot` (since `e^{A dt} = I + ΓA`).
+    fn hold_step(&mut self, x_dot: &[f64], dt: f64) {
+        let n = self.states();
+        if self.hold.as_ref().is_none_or(|(step, _)| *step != dt) {
+            let mut gamma = std::vec![0.0; n * n];
+            let mut scratch = std::vec![0.0; flow_scratch_len(n)];
+            flow_integral_into(&self.a.data, n, dt, &mut gamma, &mut scratch);
+            self.hold = Some((dt, Dense { rows: n, cols: n, data: gamma }));
+        }
+        let Some((_, gamma)) = &self.hold else { return };
+        for r in 0..n {
+            self.state[r] += gamma.row_dot(r, x_dot);
+        }
     }
 }
 
@@ -364,6 +421,45 @@ mod tests {
             plant.advance(&[u], &[w], dt).unwrap();
             x = (1.0 + a * dt) * x + dt * (b * u + w);
             assert!(close(plant.state()[0], x), "k = {k}: {} vs {x}", plant.state()[0]);
+        }
+    }
+
+    /// The zero-order hold steps a stiff scalar plant (a·dt = −11, where
+    /// Euler's factor is −10) exactly: x_k = x* + e^{a k dt}(x₀ − x*).
+    #[test]
+    fn the_zero_order_hold_is_exact_for_a_stiff_scalar_plant() {
+        let (a, b, u, x0, dt) = (-1.1e4, 2.0, 0.75, -1.0, 1e-3);
+        let mut plant = LtiPlant::new(vec![vec![a]], vec![vec![b]], vec![vec![1.0]], None, vec![x0])
+            .unwrap()
+            .with_integration(PlantIntegration::Zoh);
+        let fixed = -b * u / a;
+        for k in 1..=5 {
+            plant.advance(&[u], &[0.0], dt).unwrap();
+            let expected = fixed + (a * dt * k as f64).exp() * (x0 - fixed);
+            assert!((plant.state()[0] - expected).abs() < 1e-15, "k = {k}: {} vs {expected}", plant.state()[0]);
+        }
+    }
+
+    /// A harmonic oscillator x'' = −ω²x under the hold: a rotation by ωh per
+    /// step, and a held force f adds Γ B f with its closed form.
+    #[test]
+    fn the_zero_order_hold_of_an_oscillator_is_its_rotation() {
+        let (omega, dt, f) = (3.0f64, 0.1, 0.5);
+        let mut plant = LtiPlant::new(
+            vec![vec![0.0, 1.0], vec![-omega * omega, 0.0]],
+            vec![vec![0.0], vec![1.0]],
+            vec![vec![1.0, 0.0]],
+            None,
+            vec![1.0, 0.0],
+        )
+        .unwrap()
+        .with_integration(PlantIntegration::Zoh);
+        plant.advance(&[f], &[0.0, 0.0], dt).unwrap();
+        let (c, s) = ((omega * dt).cos(), (omega * dt).sin());
+        // Free response [c, −ω s], forced response from rest [f(1 − c)/ω², f s/ω].
+        let expected = [c + f * (1.0 - c) / (omega * omega), -omega * s + f * s / omega];
+        for (x, e) in plant.state().iter().zip(expected) {
+            assert!((x - e).abs() < 1e-14, "{:?} vs {expected:?}", plant.state());
         }
     }
 

@@ -7,18 +7,26 @@
 //! [`activeinf_runtime::sparse::OrderTables`] at every order, the same code the
 //! generated agents run while their window fills; generated agents differ
 //! only in running the full order as unrolled straight-line code.
+//!
+//! With [`Integrator::Exponential`] each order's update is the exact flow
+//! `z ← z + Ψ (J z + c)` of its linear dynamics with ỹ held over the sample
+//! ([`OrderTables::update_exponential`]); Ψ is formed in f64 from the
+//! rounded parts of [`FlowGenerator`] at construction and whenever the
+//! learning rates change, by the runtime's `exponential` module, as the
+//! generated agents form theirs.
 
 use alloc::string::String;
 use alloc::vec;
 use alloc::vec::Vec;
 use core::fmt;
 
-use activeinf_exact::agent_model::AgentModel;
 use activeinf_exact::orders::{derive_orders, ExactOrder};
-use activeinf_exact::spec::{check_agent, AgentSpec, SpecError};
+use activeinf_exact::agent_model::{AgentModel, FlowGenerator};
+use activeinf_exact::spec::{check_agent, AgentSpec, Integrator, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
 use activeinf_runtime::agent::{self, Agent, Controller, Dimensions, LearningRates};
+use activeinf_runtime::exponential::{flow_of_parts_into, flow_scratch_len};
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
@@ -32,6 +40,8 @@ pub struct AgentConfig {
     pub sample_time: Rational,
     /// Learning rates.
     pub rates: LearningRates,
+    /// How the update is integrated over a sample.
+    pub integrator: Integrator,
 }
 
 impl AgentConfig {
@@ -43,6 +53,7 @@ impl AgentConfig {
             embedding: spec.embedding,
             sample_time: spec.sample_time.clone(),
             rates: LearningRates { perception: to_f64(&spec.perception_rate), action: to_f64(&spec.action_rate) },
+            integrator: spec.integrator,
         }
     }
 
@@ -68,6 +79,7 @@ impl AgentConfig {
             embedding: Embedding::stencil(activeinf_exact::stencil::Stencil::Backward, 1),
             sample_time: q("0.001"),
             rates: LearningRates { perception: 0.2, action: 0.1 },
+            integrator: Integrator::Euler,
         }
     }
 }
@@ -176,6 +188,51 @@ pub struct RuntimeAgent {
     scratch: Vec<f64>,
     /// Free-energy scratch: `free_energy(&self)` must not allocate per call.
     energy_scratch: core::cell::RefCell<Vec<f64>>,
+    /// With `Integrator::Exponential`: per order, the generator's parts and Ψ.
+    exponential: Option<Exponential>,
+}
+
+/// The exponential update's matrices, per order (`integrator: exponential`).
+#[derive(Debug, Clone)]
+struct Exponential {
+    /// Side of `[μ̃; ũ]` at the full order, `(n + l)(p + 1)`.
+    size: usize,
+    /// `FlowGenerator`'s base, perception and action parts, rounded, row-major.
+    parts: Vec<[Vec<f64>; 3]>,
+    /// `Ψ = ∫₀ʰ e^{Jτ} dτ` at the current rates, row-major.
+    flows: Vec<Vec<f64>>,
+    scratch: Vec<f64>,
+}
+
+impl Exponential {
+    fn new(model: &AgentModel, exact: &[ExactOrder], rates: LearningRates, h: f64) -> Self {
+        let (n, l, p) = (model.states(), model.inputs(), model.order);
+        let size = (n + l) * (p + 1);
+        let rounded = |m: &Matrix| m.row_iter().flat_map(|row| row.iter().map(to_f64)).collect::<Vec<f64>>();
+        let parts = exact
+            .iter()
+            .map(|order| {
+                let g = FlowGenerator::new(&order.fold(model), n, l, p);
+                [rounded(&g.base), rounded(&g.perception), rounded(&g.action)]
+            })
+            .collect();
+        let mut exponential = Exponential {
+            size,
+            parts,
+            flows: vec![vec![0.0; size * size]; p + 1],
+            scratch: vec![0.0; size * size + flow_scratch_len(size)],
+        };
+        exponential.set_rates(rates, h);
+        exponential
+    }
+
+    /// Forms every order's Ψ for `rates`.
+    fn set_rates(&mut self, rates: LearningRates, h: f64) {
+        for (parts, flow) in self.parts.iter().zip(&mut self.flows) {
+            let [base, perception, action] = parts;
+            flow_of_parts_into([base, perception, action], self.size, rates, h, flow, &mut self.scratch);
+        }
+    }
 }
 
 impl RuntimeAgent {
@@ -199,11 +256,14 @@ impl RuntimeAgent {
         let window_lens: Vec<usize> = orders.iter().map(|o| o.window_len).collect();
         let w = window_lens[p];
         let np = n * (p + 1);
+        let sample_time = to_f64(&config.sample_time);
+        let exponential = (config.integrator == Integrator::Exponential)
+            .then(|| Exponential::new(model, &exact, config.rates, sample_time));
         let mut reference = vec![0.0; np];
         reference[..n].copy_from_slice(set_point);
         Ok(RuntimeAgent {
             dimensions: Dimensions { states: n, outputs: q, inputs: l, order: p, window_len: w },
-            sample_time: to_f64(&config.sample_time),
+            sample_time,
             rates: config.rates,
             orders,
             window_lens,
@@ -214,8 +274,9 @@ impl RuntimeAgent {
             output: vec![0.0; q * (p + 1)],
             action: vec![0.0; l * (p + 1)],
             reference,
-            scratch: vec![0.0; OrderTables::scratch_len(n, q, l, p)],
+            scratch: vec![0.0; OrderTables::exponential_scratch_len(n, q, l, p)],
             energy_scratch: core::cell::RefCell::new(vec![0.0; (n + q) * (p + 1)]),
+            exponential,
         })
     }
 
@@ -288,7 +349,11 @@ impl Agent for RuntimeAgent {
             reference: &self.reference,
             scratch: &mut self.scratch,
         };
-        self.orders[self.order].view().update(state, self.rates, self.sample_time);
+        let tables = self.orders[self.order].view();
+        match &self.exponential {
+            None => tables.update(state, self.rates, self.sample_time),
+            Some(exponential) => tables.update_exponential(state, self.rates, &exponential.flows[self.order]),
+        }
     }
 
     fn belief(&self) -> &[f64] {
@@ -326,5 +391,8 @@ impl Agent for RuntimeAgent {
 
     fn set_learning_rates(&mut self, rates: LearningRates) {
         self.rates = rates;
+        if let Some(exponential) = &mut self.exponential {
+            exponential.set_rates(rates, self.sample_time);
+        }
     }
 }

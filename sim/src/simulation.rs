@@ -8,6 +8,7 @@
 //! the agent observes and updates, giving `u_{k+1}`. What is recorded at `k`
 //! is `x_k`, `μ̃_k`, `ũ_k`, `ỹ_k`, the noise, and `F(μ̃_k, ỹ_k)`.
 
+use activeinf_exact::spec::PlantIntegration;
 use std::vec::Vec;
 
 use crate::noise::NoiseSignal;
@@ -268,6 +269,21 @@ pub fn run(
              takes every order of ũ",
             settings.action_delivery.name(),
             settings.scenario.gp()
+        )));
+    }
+    if plant.integration() != PlantIntegration::Euler && settings.scenario != Scenario::Online {
+        return Err(SimulationError::Settings(std::format!(
+            "plant integration `{}` is for the on-line scenario (gp = 0); the generalised plant of gp = {} is \
+             eq. 5.8's forward-Euler recursion per order",
+            plant.integration().name(),
+            settings.scenario.gp()
+        )));
+    }
+    if plant.integration() != PlantIntegration::Euler && settings.action_delivery != ActionDelivery::ZeroOrder {
+        return Err(SimulationError::Settings(std::format!(
+            "plant integration `{}` holds ũ⁽⁰⁾ over the sample; action delivery `{}` needs the Euler plant",
+            plant.integration().name(),
+            settings.action_delivery.name()
         )));
     }
     let needed = settings.scenario.noise_samples(settings.steps, p, settings.accuracy);

@@ -28,6 +28,10 @@ use nalgebra::{Complex, DMatrix, DVector};
 use num_traits::{One, Signed, Zero};
 
 use crate::runtime_agent::AgentConfig;
+use activeinf_exact::agent_model::FlowGenerator;
+use activeinf_exact::spec::{Integrator, PlantIntegration};
+use activeinf_runtime::agent::LearningRates;
+use activeinf_runtime::exponential::{flow_integral_into, flow_of_parts_into, flow_scratch_len};
 pub use crate::simulation::ActionDelivery;
 use activeinf_exact::orders::derive_order;
 use activeinf_exact::{to_f64, Matrix, Rational};
@@ -107,6 +111,35 @@ pub fn transition_with_delivery(
     action: &Rational,
     delivery: ActionDelivery,
 ) -> Result<Transition, AnalysisError> {
+    transition_of_loop(config, perception, action, delivery, PlantIntegration::Euler)
+}
+
+/// [`transition_with_delivery`] with the plant advanced as `plant` says.
+///
+/// With the agent's `Integrator::Exponential` (in `config`) the rows of
+/// (μ̃, ũ) are `[I 0] + Ψ F` instead of `[I 0] + h F`, where `h F` are the
+/// forward-Euler rows' increments (the rates of change `J z + c` as rows
+/// over the loop state) and `Ψ = ∫₀ʰ e^{Jτ} dτ` is the agent's own f64
+/// matrix (the runtime's `exponential` module, from the rounded
+/// [`FlowGenerator`] at the rates rounded to f64), taken exactly. With
+/// [`PlantIntegration::Zoh`] the plant's rows are `[e^{Ah} … ΓB]` with
+/// `Γ = ∫₀ʰ e^{Aτ} dτ` from the same routine and `e^{Ah} = I + ΓA`, taken
+/// exactly; it holds ũ⁽⁰⁾ only, so it refuses the Taylor delivery. Either
+/// makes `M` depend on the rates other than affinely and on those f64
+/// roundings: the matrix is exact given them.
+pub fn transition_of_loop(
+    config: &AgentConfig,
+    perception: &Rational,
+    action: &Rational,
+    delivery: ActionDelivery,
+    plant: PlantIntegration,
+) -> Result<Transition, AnalysisError> {
+    if plant == PlantIntegration::Zoh && delivery != ActionDelivery::ZeroOrder {
+        return Err(AnalysisError(std::format!(
+            "the zero-order-hold plant holds ũ⁽⁰⁾ over the sample; action delivery `{}` needs the Euler plant",
+            delivery.name()
+        )));
+    }
     let model = &config.model;
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
     let full = derive_order(model, &config.embedding, &config.sample_time, p).map_err(|_| {
@@ -140,9 +173,18 @@ pub fn transition_with_delivery(
         }
     }
 
-    // x_{k+1} = (I + hA) x_k + h B u_k^(0)
-    m.set_block(ix, ix, &Matrix::identity(n).add(&model.a.scale(h)));
-    m.set_block(ix, iu, &model.b.scale(h));
+    // x_{k+1} = (I + hA) x_k + h B u_k^(0), or e^{Ah} x_k + Γ B u_k^(0) with Γ = ∫₀ʰ e^{Aτ} dτ
+    match plant {
+        PlantIntegration::Euler => {
+            m.set_block(ix, ix, &Matrix::identity(n).add(&model.a.scale(h)));
+            m.set_block(ix, iu, &model.b.scale(h));
+        }
+        PlantIntegration::Zoh => {
+            let gamma = exact_of(&flow_integral_of(&model.a, to_f64(h)), n);
+            m.set_block(ix, ix, &Matrix::identity(n).add(&gamma.mul(&model.a)));
+            m.set_block(ix, iu, &gamma.mul(&model.b));
+        }
+    }
     // The higher orders of ũ reach the plant with their period weights.
     for (k, weight) in delivery.period_weights(p, h).iter().enumerate().skip(1) {
         if !weight.is_zero() {
@@ -172,6 +214,20 @@ pub fn transition_with_delivery(
         for c in 0..np {
             m[(iu + r, imu + c)] += &g_mu[(r, c)];
         }
+    }
+
+    if config.integrator == Integrator::Exponential {
+        // [I 0] + Ψ F with h F = (Euler rows) − [I 0].
+        let psi = exponential_flow(&f, n, l, p, perception, action, h);
+        let mut increments = m.block(imu, 0, np + lp, dim);
+        for i in 0..np + lp {
+            increments[(i, imu + i)] -= Rational::one();
+        }
+        let mut rows = psi.mul(&increments.scale(&(Rational::one() / h)));
+        for i in 0..np + lp {
+            rows[(i, imu + i)] += Rational::one();
+        }
+        m.set_block(imu, 0, &rows);
     }
 
     let unread = (iu + l..dim)
@@ -208,6 +264,10 @@ impl RateSplit {
     /// used), or `None` if the unread ũ orders change with the rates (they
     /// do not: this is a guard).
     pub fn new(config: &AgentConfig, delivery: ActionDelivery) -> Result<Option<RateSplit>, AnalysisError> {
+        // The exponential update's Ψ is not affine in the rates.
+        if config.integrator == Integrator::Exponential {
+            return Ok(None);
+        }
         let corner = |perception: u8, action: u8| {
             let rate = |r: u8| Rational::from_integer(r.into());
             transition_with_delivery(config, &rate(perception), &rate(action), delivery)
@@ -262,6 +322,47 @@ impl RateSplit {
         });
         Transition { matrix, blocks: self.base.blocks.clone(), unread: self.base.unread.clone() }
     }
+}
+
+/// `Ψ = ∫₀ʰ e^{Jτ} dτ` of one order (folded as `f`) as the agent forms it in
+/// f64, taken exactly.
+fn exponential_flow(
+    f: &activeinf_exact::agent_model::FoldedAgent,
+    n: usize,
+    l: usize,
+    p: usize,
+    perception: &Rational,
+    action: &Rational,
+    h: &Rational,
+) -> Matrix {
+    let g = FlowGenerator::new(f, n, l, p);
+    let size = (n + l) * (p + 1);
+    let rounded = |m: &Matrix| m.row_iter().flat_map(|row| row.iter().map(to_f64)).collect::<Vec<f64>>();
+    let (base, mu, u) = (rounded(&g.base), rounded(&g.perception), rounded(&g.action));
+    let rates = LearningRates { perception: to_f64(perception), action: to_f64(action) };
+    let mut psi = std::vec![0.0; size * size];
+    let mut scratch = std::vec![0.0; size * size + flow_scratch_len(size)];
+    flow_of_parts_into([&base, &mu, &u], size, rates, to_f64(h), &mut psi, &mut scratch);
+    exact_of(&psi, size)
+}
+
+/// `∫₀ʰ e^{Aτ} dτ` in f64 for the exact `a`, row-major: the zero-order
+/// hold's input matrix factor (and `e^{Ah} = I + ΓA`).
+pub fn flow_integral_of(a: &Matrix, h: f64) -> Vec<f64> {
+    let n = a.rows();
+    let a: Vec<f64> = a.row_iter().flat_map(|row| row.iter().map(to_f64)).collect();
+    let mut gamma = std::vec![0.0; n * n];
+    let mut scratch = std::vec![0.0; flow_scratch_len(n)];
+    flow_integral_into(&a, n, h, &mut gamma, &mut scratch);
+    gamma
+}
+
+/// A row-major f64 matrix, exactly (a NaN or infinity becomes zero, which
+/// [`analyse`] never sees: the routines give NaN only for non-finite input).
+fn exact_of(values: &[f64], n: usize) -> Matrix {
+    Matrix::from_fn(n, values.len() / n.max(1), |r, c| {
+        Rational::from_float(values[r * n + c]).unwrap_or_else(Rational::zero)
+    })
 }
 
 /// `m[start.., ..] += rows`.

@@ -5,7 +5,9 @@
 use std::ops::Deref;
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_exact::spec::{self, check_parts, AgentSpec, ForwardModelKind, SpecError, SpecParts, StencilName};
+use activeinf_exact::spec::{
+    self, check_parts, AgentSpec, ForwardModelKind, Integrator, SpecError, SpecParts, StencilName,
+};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::Signed;
@@ -64,6 +66,7 @@ const TOP_KEYS: &[&str] = &[
     "learning_rate",
     "update_form",
     "forward_model",
+    "integrator",
 ];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
@@ -164,6 +167,12 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         Some(value) => ForwardModelKind::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok(),
     };
 
+    // Not given: the thesis's forward Euler; None: invalid (reported).
+    let integrator = match top.get("integrator") {
+        None => Some(Integrator::default()),
+        Some(value) => Integrator::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok(),
+    };
+
     check_sizes(a.as_ref(), b.as_ref(), c.as_ref(), order, &places, &mut errors);
     let parts = SpecParts {
         a: a.as_ref(),
@@ -207,6 +216,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
                 Some(form) => Some(form?),
                 None => None,
             },
+            integrator: integrator?,
         })
     })();
     let span = name.span();
