@@ -15,6 +15,8 @@
 //! | `accuracy` | `o` | `1` |
 //! | `embedding_order` | `p` | `3` |
 //! | `forward_model` | — (`"steady_state"`, eq. 5.7, or `"markov"`) | `"steady_state"` |
+//! | `integrator` | — (`"euler"`, listing B.9, or `"exponential"`: the agent's exact flow with ỹ held) | `"euler"` |
+//! | `plant_integration` | — (`"euler"`, listing B.10, or `"zoh"`: exact zero-order hold; scenario 0) | `"euler"` |
 //! | `[learning_rate] perception`, `action` | `alpha_mu`, `alpha_u` | `0.2`, `0.1` |
 //! | `sample_time`, `duration` | `dt`, `T` | `0.001`, `5` |
 //! | `settling_time` | — (RMSE from this time on) | `1` |
@@ -48,7 +50,7 @@
 use std::path::{Path, PathBuf};
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_exact::spec::{self, AgentSpec, ForwardModelKind, SpecError, StencilName};
+use activeinf_exact::spec::{self, AgentSpec, ForwardModelKind, Integrator, PlantIntegration, SpecError, StencilName};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
 use activeinf_sim::noise::{gaussian_kernel, KERNEL_CUTOFF};
@@ -170,6 +172,10 @@ pub struct Config {
     pub divergence_bound: Setting<Rational>,
     /// How the plant receives ũ between samples (on-line scenario).
     pub action_delivery: Setting<ActionDelivery>,
+    /// How the agent integrates its update over a sample.
+    pub integrator: Setting<Integrator>,
+    /// How the simulated plant is advanced over a sample.
+    pub plant_integration: Setting<PlantIntegration>,
 }
 
 /// Numbers are written by the defaults below as literals; they always parse.
@@ -223,6 +229,8 @@ impl Config {
             settling_time: Setting::fallback(q("1"), "1"),
             divergence_bound: Setting::fallback(q("1e6"), "1e6"),
             action_delivery: Setting::fallback(ActionDelivery::ZeroOrder, "\"zero_order\""),
+            integrator: Setting::fallback(Integrator::Euler, "\"euler\""),
+            plant_integration: Setting::fallback(PlantIntegration::Euler, "\"euler\""),
         }
     }
 
@@ -287,6 +295,7 @@ impl Config {
                 ),
             )?;
         }
+        self.check_plant_integration()?;
 
         // Listing B.9's `0:dt:T`, counted exactly: samples at 0, h, …, ≤ T.
         let intervals = (&self.duration.value / &self.sample_time.value).floor().to_integer();
@@ -345,7 +354,8 @@ impl Config {
             self.d.as_ref().map(|d| rows("plant.D", d)).transpose()?,
             initial_state.clone(),
         )
-        .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
+        .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?
+        .with_integration(self.plant_integration.value);
 
         let agent = RuntimeAgent::new(&agent_config, &set_point)
             .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
@@ -373,6 +383,42 @@ impl Config {
             duration,
             sample_time: h,
         })
+    }
+
+    /// The zero-order-hold plant is for scenario 0 with ũ⁽⁰⁾ held: the
+    /// generalised plants of scenarios 1–3 are eq. 5.8's forward-Euler
+    /// recursion per order, and the Taylor delivery's input varies over the
+    /// sample. The stability analysis calls this too.
+    pub fn check_plant_integration(&self) -> Result<(), Failure> {
+        let plant = self.plant_integration.value;
+        if plant == PlantIntegration::Euler {
+            return Ok(());
+        }
+        let gp = self.scenario.value;
+        if gp != 0 {
+            self.error(
+                "plant_integration",
+                &self.plant_integration.origin,
+                format_args!(
+                    "\"{}\" is for the on-line scenario 0; the generalised plant of scenario {gp} is eq. 5.8's \
+                     forward-Euler recursion per order, so use \"euler\" there",
+                    plant.name()
+                ),
+            )?;
+        }
+        if self.action_delivery.value != ActionDelivery::ZeroOrder {
+            self.error(
+                "plant_integration",
+                &self.plant_integration.origin,
+                format_args!(
+                    "\"{}\" holds ũ⁽⁰⁾ over the sample, but action_delivery = \"{}\" varies the input within it; \
+                     use action_delivery = \"zero_order\" or plant_integration = \"euler\"",
+                    plant.name(),
+                    self.action_delivery.value.name()
+                ),
+            )?;
+        }
+        Ok(())
     }
 
     /// The exact agent this configuration describes, with the checks the
@@ -420,6 +466,7 @@ impl Config {
             "plant.D" => self.d.as_ref().map_or(&self.a.origin, |d| &d.origin),
             "embedding_order" => &self.embedding_order.origin,
             "forward_model" => &self.forward_model.origin,
+            "integrator" => &self.integrator.origin,
             "accuracy" => &self.accuracy.origin,
             "stride" => &self.stride.origin,
             "stencil" => &self.stencil.origin,
@@ -722,6 +769,8 @@ const TOP_KEYS: &[&str] = &[
     "degree",
     "embedding_order",
     "forward_model",
+    "integrator",
+    "plant_integration",
     "learning_rate",
     "sample_time",
     "duration",
@@ -899,6 +948,20 @@ impl<'t> Reader<'t> {
                     };
                     let kind = ForwardModelKind::from_name(text).or_else(|e| self.fail(line, name, e))?;
                     config.forward_model = Setting { value: kind, origin: at };
+                }
+                "integrator" => {
+                    let Some(text) = value.get_ref().as_str() else {
+                        return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
+                    };
+                    let integrator = Integrator::from_name(text).or_else(|e| self.fail(line, name, e))?;
+                    config.integrator = Setting { value: integrator, origin: at };
+                }
+                "plant_integration" => {
+                    let Some(text) = value.get_ref().as_str() else {
+                        return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
+                    };
+                    let plant = PlantIntegration::from_name(text).or_else(|e| self.fail(line, name, e))?;
+                    config.plant_integration = Setting { value: plant, origin: at };
                 }
                 "learning_rate" => {
                     for (key, value) in self.table("learning_rate", key, value, RATE_KEYS)? {
@@ -1217,6 +1280,27 @@ mod tests {
         let e = read("[process_noise]\nagent_precision = \"estimator\"\n").unwrap().agent_config().unwrap_err();
         let e = e.to_string();
         assert!(e.contains("c.toml:2: key 'process_noise.agent_precision': only the observation noise"), "{e}");
+    }
+
+    #[test]
+    fn integrators_are_read_and_checked() {
+        let c = read("integrator = \"exponential\"\nplant_integration = \"zoh\"\n").unwrap();
+        assert_eq!(c.agent_config().unwrap().integrator, Integrator::Exponential);
+        assert_eq!(c.check().unwrap().plant.integration(), PlantIntegration::Zoh);
+        let defaults = read("").unwrap();
+        assert_eq!(defaults.agent_config().unwrap().integrator, Integrator::Euler);
+        assert_eq!(defaults.check().unwrap().plant.integration(), PlantIntegration::Euler);
+        let e = read("integrator = \"exponentail\"\n").unwrap_err();
+        assert!(e.contains("c.toml:1: key 'integrator': unknown integrator `exponentail`"), "{e}");
+        assert!(e.contains("did you mean `exponential`?"), "{e}");
+        let e = read("plant_integration = \"exact\"\n").unwrap_err();
+        assert!(e.contains("c.toml:1: key 'plant_integration': unknown plant integration `exact`"), "{e}");
+        let e = read("scenario = 2\nembedding_order = 5\nplant_integration = \"zoh\"\n").unwrap_err();
+        assert!(e.contains("c.toml:3: key 'plant_integration': \"zoh\" is for the on-line scenario 0"), "{e}");
+        let e = read("action_delivery = \"taylor\"\nplant_integration = \"zoh\"\n").unwrap_err();
+        assert!(e.contains("c.toml:2: key 'plant_integration'") && e.contains("action_delivery = \"zero_order\""), "{e}");
+        let e = read("integrator = 1\n").unwrap_err();
+        assert!(e.contains("c.toml:1: key 'integrator': expected a string"), "{e}");
     }
 
     #[test]

@@ -35,8 +35,9 @@ use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{format_rational, Rational};
 use activeinf_sim::runtime_agent::AgentConfig;
 use activeinf_sim::stability::{
-    analyse, transition_with_delivery, ActionDelivery, AnalysisError, Stability, Transition,
+    analyse, transition_of_loop, ActionDelivery, AnalysisError, Stability, Transition,
 };
+use activeinf_exact::spec::{Integrator, PlantIntegration};
 use clap::Args;
 use serde_json::Value;
 
@@ -67,6 +68,14 @@ pub struct AgentFlags {
     /// Degree of the least-squares fit (overrides `degree`; default: the embedding order).
     #[arg(long, value_name = "M")]
     pub least_squares_degree: Option<usize>,
+    /// How the agent integrates its update over a sample: `euler` or `exponential`
+    /// (overrides `integrator`).
+    #[arg(long, value_name = "NAME")]
+    pub integrator: Option<String>,
+    /// How the simulated plant is advanced over a sample: `euler` or `zoh`, scenario 0
+    /// (overrides `plant_integration`).
+    #[arg(long, value_name = "NAME")]
+    pub plant_integration: Option<String>,
 }
 
 impl AgentFlags {
@@ -103,6 +112,14 @@ impl AgentFlags {
         if let Some(m) = self.least_squares_degree {
             config.degree = Some(Setting { value: m, origin: Origin::Flag("--least-squares-degree") });
         }
+        if let Some(name) = &self.integrator {
+            let value = Integrator::from_name(name).map_err(|e| parse::flag_error("--integrator", &e))?;
+            config.integrator = Setting { value, origin: Origin::Flag("--integrator") };
+        }
+        if let Some(name) = &self.plant_integration {
+            let value = PlantIntegration::from_name(name).map_err(|e| parse::flag_error("--plant-integration", &e))?;
+            config.plant_integration = Setting { value, origin: Origin::Flag("--plant-integration") };
+        }
         Ok(())
     }
 
@@ -116,6 +133,8 @@ impl AgentFlags {
             "learning_rate.action" => self.action_rate.is_some().then_some("--action-rate"),
             "stride" => self.stride.is_some().then_some("--stride"),
             "window" => self.least_squares_window.is_some().then_some("--least-squares-window"),
+            "integrator" => self.integrator.is_some().then_some("--integrator"),
+            "plant_integration" => self.plant_integration.is_some().then_some("--plant-integration"),
             // How the samples are chosen: a stride, or a least-squares fit.
             "embedding" => {
                 self.stride.map(|_| "--stride").or_else(|| self.least_squares_window.map(|_| "--least-squares-window"))
@@ -162,6 +181,7 @@ pub fn exact_agent(config: &Config) -> Result<ExactAgent, Failure> {
         )));
     }
     let agent = config.agent_config()?;
+    config.check_plant_integration()?;
     let (perception, action) = config.exact_rates();
     Ok(ExactAgent { agent, perception: perception.clone(), action: action.clone() })
 }
@@ -170,8 +190,14 @@ pub fn exact_agent(config: &Config) -> Result<ExactAgent, Failure> {
 /// `config.action_delivery` says; `config` names the key of an error (the
 /// only one left after the checks is a singular A).
 pub fn exact_transition(config: &Config, agent: &ExactAgent) -> Result<Transition, Failure> {
-    transition_with_delivery(&agent.agent, &agent.perception, &agent.action, config.action_delivery.value)
-        .map_err(|e| transition_failure(config, e))
+    transition_of_loop(
+        &agent.agent,
+        &agent.perception,
+        &agent.action,
+        config.action_delivery.value,
+        config.plant_integration.value,
+    )
+    .map_err(|e| transition_failure(config, e))
 }
 
 /// A failed derivation of `config`'s transition matrix, as bad input: after
@@ -273,6 +299,12 @@ fn human(out: &mut dyn Write, config: &Config, a: &ExactAgent, t: &Transition, s
          action delivered {}",
         describe_embedding(&a.agent.embedding),
         describe_delivery(config.action_delivery.value)
+    )?;
+    writeln!(
+        out,
+        "integration:     agent {}, plant {}",
+        a.agent.integrator.name(),
+        config.plant_integration.value.name()
     )?;
     writeln!(
         out,
@@ -378,6 +410,8 @@ fn json(config: &Config, a: &ExactAgent, t: &Transition, s: &Stability) -> Strin
         ("embedding_order", p.to_string()),
         ("embedding", text(describe_embedding(&a.agent.embedding))),
         ("action_delivery", text(config.action_delivery.value.name().into())),
+        ("integrator", text(a.agent.integrator.name().into())),
+        ("plant_integration", text(config.plant_integration.value.name().into())),
         ("perception_rate", text(format_rational(&a.perception))),
         ("action_rate", text(format_rational(&a.action))),
         ("sample_time", text(format_rational(&a.agent.sample_time))),

@@ -396,3 +396,83 @@ impl Agent for RuntimeAgent {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use activeinf_exact::orders::derive_order;
+    use nalgebra::DMatrix;
+
+    fn exponential(p: usize) -> AgentConfig {
+        AgentConfig { integrator: Integrator::Exponential, ..AgentConfig::table_5_1(p) }
+    }
+
+    /// `[μ̃; ũ]`.
+    fn state(agent: &RuntimeAgent) -> DMatrix<f64> {
+        let z: Vec<f64> = agent.belief.iter().chain(&agent.action).copied().collect();
+        DMatrix::from_column_slice(z.len(), 1, &z)
+    }
+
+    /// The rates of change `J z + c` the forward-Euler step multiplies by h.
+    fn euler_rates(agent: &RuntimeAgent) -> DMatrix<f64> {
+        let mut euler = agent.clone();
+        euler.exponential = None;
+        let before = state(&euler);
+        euler.update();
+        (state(&euler) - before) / euler.sample_time
+    }
+
+    /// One exponential update is `z + Ψ (J z + c)` with Ψ from nalgebra's
+    /// exponential of the augmented matrix, J from the exact generator, and
+    /// J z + c from the forward-Euler step; J itself is checked against the
+    /// Euler step's rates at two states (their difference is J times the
+    /// difference of the states).
+    #[test]
+    fn the_exponential_update_is_the_flow_of_the_euler_rates() {
+        let p = 3;
+        let config = exponential(p);
+        let mut agent = RuntimeAgent::new(&config, &[2.0]).unwrap();
+        for k in 0..30 {
+            agent.observe(&[(k as f64 * 0.05).sin()]);
+            agent.update();
+        }
+        agent.observe(&[0.3]);
+        assert_eq!(agent.active_order(), p);
+        let exact = derive_order(&config.model, &config.embedding, &config.sample_time, p).unwrap();
+        let q = |t: &str| activeinf_exact::parse_rational(t).unwrap();
+        let j_exact = FlowGenerator::new(&exact.fold(&config.model), 1, 1, p).at(&q("0.2"), &q("0.1"));
+        let size = j_exact.rows();
+        let j = DMatrix::from_fn(size, size, |r, c| to_f64(&j_exact[(r, c)]));
+
+        let mut moved = agent.clone();
+        for (i, delta) in [(0, 0.5), (2, -0.1), (3, 0.02)] {
+            moved.belief[i] += delta;
+        }
+        moved.action[0] -= 0.25;
+        let predicted = &j * (state(&moved) - state(&agent));
+        let measured = euler_rates(&moved) - euler_rates(&agent);
+        assert!((&predicted - &measured).amax() <= 1e-6 * predicted.amax(), "{predicted} vs {measured}");
+
+        let h = agent.sample_time;
+        let mut augmented = DMatrix::zeros(2 * size, 2 * size);
+        augmented.view_mut((0, 0), (size, size)).copy_from(&(&j * h));
+        augmented.view_mut((0, size), (size, size)).fill_diagonal(h);
+        let psi = augmented.exp().view((0, size), (size, size)).into_owned();
+        let expected = state(&agent) + &psi * euler_rates(&agent);
+        agent.update();
+        let got = state(&agent);
+        assert!((&got - &expected).amax() <= 1e-9 * expected.amax(), "{got} vs {expected}");
+    }
+
+    /// Changing the rates re-forms Ψ: an agent built with rates r and one
+    /// switched to r stay identical.
+    #[test]
+    fn new_rates_reform_the_flow() {
+        let rates = LearningRates { perception: 0.5, action: 0.3 };
+        let built = RuntimeAgent::new(&AgentConfig { rates, ..exponential(2) }, &[1.0]).unwrap();
+        let mut switched = RuntimeAgent::new(&exponential(2), &[1.0]).unwrap();
+        switched.set_learning_rates(rates);
+        let (a, b) = (built.exponential.unwrap(), switched.exponential.unwrap());
+        assert_eq!(a.flows, b.flows);
+    }
+}

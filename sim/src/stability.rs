@@ -261,16 +261,22 @@ pub struct RateSplit {
 
 impl RateSplit {
     /// The split of `config`'s transition matrix (its own rates are not
-    /// used), or `None` if the unread ũ orders change with the rates (they
-    /// do not: this is a guard).
-    pub fn new(config: &AgentConfig, delivery: ActionDelivery) -> Result<Option<RateSplit>, AnalysisError> {
+    /// used) with the plant advanced as `plant` says, or `None` if the
+    /// matrix is not affine in the rates (the exponential update's Ψ is
+    /// not) or the unread ũ orders change with the rates (they do not: this
+    /// is a guard).
+    pub fn new(
+        config: &AgentConfig,
+        delivery: ActionDelivery,
+        plant: PlantIntegration,
+    ) -> Result<Option<RateSplit>, AnalysisError> {
         // The exponential update's Ψ is not affine in the rates.
         if config.integrator == Integrator::Exponential {
             return Ok(None);
         }
         let corner = |perception: u8, action: u8| {
             let rate = |r: u8| Rational::from_integer(r.into());
-            transition_with_delivery(config, &rate(perception), &rate(action), delivery)
+            transition_of_loop(config, &rate(perception), &rate(action), delivery, plant)
         };
         // The three derivations are independent; the two extra ones run on
         // threads of their own.
@@ -694,7 +700,7 @@ mod tests {
             for delivery in [ActionDelivery::ZeroOrder, ActionDelivery::Taylor] {
                 let config = table_5_1(p);
                 let split =
-                    RateSplit::new(&config, delivery).unwrap().expect("the unread orders do not depend on the rates");
+                    RateSplit::new(&config, delivery, PlantIntegration::Euler).unwrap().expect("the unread orders do not depend on the rates");
                 for (a_mu, a_u) in [("0.0266638", "7/3"), ("0", "0.1"), ("20", "0")] {
                     let (a_mu, a_u) = (q(a_mu), q(a_u));
                     let direct = transition_with_delivery(&config, &a_mu, &a_u, delivery).unwrap();
@@ -704,6 +710,25 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The exponential agent and the zero-order-hold plant of table 5.1
+    /// (h = 1 ms, every |λ|h small) keep the forward-Euler loop's spectral
+    /// radius to within 10⁻⁴, and the hold's plant entry is e^{−h}.
+    #[test]
+    fn the_exponential_update_and_the_hold_keep_table_5_1s_spectrum() {
+        let (a_mu, a_u) = (q("0.2"), q("0.1"));
+        let euler = analyse(&transition(&table_5_1(3), &a_mu, &a_u).unwrap()).unwrap().spectral_radius;
+        let mut config = table_5_1(3);
+        config.integrator = Integrator::Exponential;
+        let t = transition_of_loop(&config, &a_mu, &a_u, ActionDelivery::ZeroOrder, PlantIntegration::Zoh).unwrap();
+        let exponential = analyse(&t).unwrap();
+        assert!((exponential.spectral_radius - euler).abs() < 1e-4, "{} vs {euler}", exponential.spectral_radius);
+        assert_eq!(exponential.marginal_unread, 3, "ũ's higher orders still reach nothing");
+        assert!((to_f64(&t.matrix[(0, 0)]) - (-0.001f64).exp()).abs() < 1e-16);
+        assert!(RateSplit::new(&config, ActionDelivery::ZeroOrder, PlantIntegration::Zoh).unwrap().is_none(), "Ψ is not affine in the rates");
+        let taylor = transition_of_loop(&config, &a_mu, &a_u, ActionDelivery::Taylor, PlantIntegration::Zoh);
+        assert!(taylor.unwrap_err().0.contains("needs the Euler plant"));
     }
 
     /// With learning rates zero the agent is inert: the plant's own pole
