@@ -94,5 +94,6 @@ pub use activeinf_runtime as runtime;
 pub mod __private {
     pub use activeinf_runtime::agent::{step, Agent, Controller, Dimensions, LearningRates};
     pub use activeinf_runtime::generated::{action_at, leading, set_point_reference, transition_matrix, SampleWindow};
+    pub use activeinf_runtime::exponential::flow_of_parts;
     pub use activeinf_runtime::sparse::{AgentState, OrderTables, SparseMatrix};
 }

@@ -173,6 +173,20 @@ impl Integrator {
     }
 }
 
+/// `update_form` chooses between two forms of the forward-Euler step; the
+/// exponential update has one form, so the two keys exclude each other.
+pub fn check_update_form(integrator: Integrator, form: Option<UpdateForm>) -> Result<(), SpecError> {
+    match (integrator, form) {
+        (Integrator::Exponential, Some(form)) => Err(SpecError::new(
+            "update_form",
+            format!("`update_form: {}` is a form of the forward-Euler step, but `integrator: exponential` is given", form.name()),
+            "either `integrator: exponential` without `update_form` (its update is the gradients from the sparse \
+             factors and one product with the flow matrix Ψ) or `update_form` with `integrator: euler`",
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// How a simulated plant `x' = Ax + Bu + w` is advanced over one sample
 /// (`plant_integration`).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -1104,6 +1118,10 @@ mod tests {
         for kind in [PlantIntegration::Euler, PlantIntegration::Zoh] {
             assert_eq!(PlantIntegration::from_name(kind.name()), Ok(kind));
         }
+        assert!(check_update_form(Integrator::Euler, Some(UpdateForm::Transition)).is_ok());
+        assert!(check_update_form(Integrator::Exponential, None).is_ok());
+        let e = check_update_form(Integrator::Exponential, Some(UpdateForm::Factored)).unwrap_err();
+        assert_eq!(e.key.as_str(), "update_form");
         let e = PlantIntegration::from_name("zho").unwrap_err();
         assert_eq!(e.key.as_str(), "plant_integration");
         assert!(e.to_string().contains("did you mean `zoh`?"), "{e}");

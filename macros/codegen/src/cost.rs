@@ -7,6 +7,7 @@ use num_traits::Zero;
 
 use crate::derive::Derived;
 use crate::validate::UpdateForm;
+use activeinf_exact::spec::Integrator;
 
 /// How the emitted full-order step evaluates eq. 5.4.
 ///
@@ -52,6 +53,12 @@ pub struct StepCost {
 /// counts the multiply-adds of its full-order step.
 pub fn analyse(d: &Derived) -> StepCost {
     let np = d.full().factors.state_error_operator.rows();
+    if d.model.integrator == Integrator::Exponential {
+        // The gradients from the factors, then one dense product with Ψ over [μ̃; ũ].
+        let size = np + d.full().factors.forward.matrix.cols();
+        let euler = factored_multiply_adds(d) - exponential_excess(d);
+        return StepCost { multiply_adds: euler + size * size, update: BeliefUpdate::Factored };
+    }
     let transition = match d.model.update_form {
         Some(form) => form == UpdateForm::Transition,
         None => transition_multiply_adds(d, np * np) <= factored_multiply_adds(d),
@@ -96,6 +103,15 @@ fn factored_multiply_adds(d: &Derived) -> usize {
         + 2 * (np - n)
         + n
         + lp
+}
+
+/// What forward Euler adds to the factored products and the exponential
+/// update does not: two per belief entry with a higher order, one per other
+/// entry of μ̃ and ũ (the exponential update forms its rates of change with
+/// one multiply-add per entry of [μ̃; ũ] instead).
+fn exponential_excess(d: &Derived) -> usize {
+    let np = d.full().factors.state_error_operator.rows();
+    np - d.model.agent.states()
 }
 
 /// Multiply-adds of one transition-form step whose T has

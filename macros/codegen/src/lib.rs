@@ -10,6 +10,7 @@
 pub mod cost;
 pub mod derive;
 pub mod emit;
+pub mod flow_check;
 pub mod parse;
 pub mod validate;
 pub mod verify;

@@ -173,6 +173,12 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         Some(value) => Integrator::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok(),
     };
 
+    if let (Some(integrator), Some(Some(form)), Some(value)) = (integrator, update_form, top.get("update_form")) {
+        if let Err(e) = spec::check_update_form(integrator, Some(form)) {
+            errors.push(value, e);
+        }
+    }
+
     check_sizes(a.as_ref(), b.as_ref(), c.as_ref(), order, &places, &mut errors);
     let parts = SpecParts {
         a: a.as_ref(),

@@ -30,6 +30,16 @@ pub fn verify(derived: &Derived) -> syn::Result<()> {
             ));
         }
     }
+    if !derived.flow_generators.is_empty() {
+        let agent = &derived.model.agent;
+        crate::flow_check::check(
+            &derived.flow_generators,
+            (agent.states(), agent.inputs(), agent.order),
+            &derived.model.sample_time,
+            (&derived.model.perception_rate, &derived.model.action_rate),
+        )
+        .map_err(|what| syn::Error::new(derived.model.span, format!("{what}; no code was emitted")))?;
+    }
     Ok(())
 }
 

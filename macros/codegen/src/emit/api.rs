@@ -53,6 +53,26 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
     let [n_, q_, l_, p_, np_, qp_, lp_] = [cx.n, cx.q, cx.l, cx.p, cx.np, cx.qp, cx.lp].map(index);
     let scratch_len = cx.scratch_len();
     let (form_init, on_rates, on_reference) = (&form.init, &form.on_rates, &form.on_reference);
+    let update = if cx.exponential {
+        quote! {
+            /// One sample of perception (eq. 5.4) and action (eq. 5.5) as the exact flow of
+            /// their linear dynamics with ỹ held over the sample (`integrator: exponential`).
+            pub fn update(&mut self) {
+                self.update_exponential();
+            }
+        }
+    } else {
+        quote! {
+            /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5).
+            pub fn update(&mut self) {
+                if self.window.order() == #p_ {
+                    self.update_full();
+                } else {
+                    self.update_warm_up();
+                }
+            }
+        }
+    };
     quote! {
         /// An agent steering its belief to `set_point` (higher derivatives zero):
         /// `μ̃_ref = [set_point, 0, …]` and `ξ̃ = (D̃ − Ã) μ̃_ref`.
@@ -129,14 +149,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
             }
         }
 
-        /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5).
-        pub fn update(&mut self) {
-            if self.window.order() == #p_ {
-                self.update_full();
-            } else {
-                self.update_warm_up();
-            }
-        }
+        #update
 
         /// The belief μ̃ (derivative-major: entry `d·n + i` is `μ_i^(d)`).
         pub fn belief(&self) -> &[f64; #np_] {

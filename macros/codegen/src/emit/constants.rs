@@ -18,10 +18,12 @@ pub(super) fn constants(cx: &Context) -> TokenStream {
     let scalars = scalar_constants(cx);
     let matrices = matrix_constants(cx);
     let tables = table_constants(cx);
+    let flows = if cx.exponential { super::exponential::constants(cx) } else { TokenStream::new() };
     quote! {
         #scalars
         #matrices
         #tables
+        #flows
     }
 }
 

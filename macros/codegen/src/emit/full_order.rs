@@ -30,6 +30,9 @@ pub(super) struct FormState {
 
 /// The state the chosen update form adds.
 pub(super) fn form_state(cx: &Context) -> FormState {
+    if cx.exponential {
+        return super::exponential::form_state(cx);
+    }
     if !matches!(cx.cost.update, BeliefUpdate::Transition { .. }) {
         return FormState::default();
     }
@@ -74,7 +77,7 @@ pub(super) fn full_order(cx: &Context) -> TokenStream {
     let one = Rational::one();
     let window = elements("window", cx.qw);
     let differentiate = (0..cx.qp).map(|r| linear(row_terms(&cx.d.full().difference, r, &window, &one)));
-    let update_full = update_full(cx);
+    let update_full = if cx.exponential { TokenStream::new() } else { update_full(cx) };
     quote! {
         #transition_matrix
 

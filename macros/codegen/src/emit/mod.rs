@@ -13,6 +13,7 @@
 mod agent_impl;
 mod api;
 mod constants;
+mod exponential;
 mod full_order;
 mod tokens;
 mod warm_up;
@@ -42,6 +43,8 @@ struct Context<'a> {
     qp: usize,
     lp: usize,
     qw: usize,
+    /// `integrator: exponential`: the exact-flow update at every order.
+    exponential: bool,
     /// The output estimator's name, accuracy order and description.
     stencil_name: &'static str,
     accuracy: usize,
@@ -79,6 +82,7 @@ impl<'a> Context<'a> {
             qp: q * (p + 1),
             lp: l * (p + 1),
             qw: q * w,
+            exponential: d.model.integrator == activeinf_exact::spec::Integrator::Exponential,
             stencil_name,
             accuracy,
             description,
@@ -101,7 +105,7 @@ pub fn emit(d: &Derived) -> TokenStream {
     let structure = api::structure(&cx, &form);
     let constants = constants::constants(&cx);
     let methods = api::methods(&cx, &form);
-    let warm_up = warm_up::warm_up(&cx);
+    let warm_up = if cx.exponential { exponential::items(&cx) } else { warm_up::warm_up(&cx) };
     let full_order = full_order::full_order(&cx);
     let agent_impl = agent_impl::agent_impl(&cx);
     quote! {

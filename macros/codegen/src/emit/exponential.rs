@@ -1,0 +1,103 @@
+//! `integrator: exponential`: every order's update is the exact flow of its
+//! linear dynamics with ỹ held over the sample, `z ← z + Ψ (J z + c)` over
+//! `z = [μ̃; ũ]`. The generator `J = base + α_μ perception + α_u action` of
+//! each order is emitted correctly rounded from its exact parts
+//! (`FLOW_PARTS`); `Ψ = ∫₀ʰ e^{Jτ} dτ` is formed from them in f64 by the
+//! runtime at construction and whenever the rates change (`flows`), and
+//! the rates of change `J z + c` come from the order's sparse tables, as the
+//! warm-up path's do. Nothing of the forward-Euler path is emitted.
+
+use activeinf_exact::{format_rational, Matrix};
+use proc_macro2::TokenStream;
+use quote::quote;
+
+use super::full_order::FormState;
+use super::tokens::{float, index};
+use super::Context;
+
+/// Side of `[μ̃; ũ]` at the full order.
+fn size(cx: &Context) -> usize {
+    cx.np + cx.lp
+}
+
+/// The flow matrices the agent keeps, one per order.
+pub(super) fn form_state(cx: &Context) -> FormState {
+    let [size_, orders_] = [size(cx), cx.p + 1].map(index);
+    FormState {
+        fields: quote! {
+            /// `Ψ = ∫₀ʰ e^{Jτ} dτ` of every order for the current learning rates.
+            flows: [[[f64; #size_]; #size_]; #orders_],
+        },
+        init: quote!(flows: Self::flows(Self::DEFAULT_LEARNING_RATES),),
+        on_rates: quote!(self.flows = Self::flows(rates);),
+        on_reference: TokenStream::new(),
+    }
+}
+
+/// `FLOW_PARTS` and its exact twin.
+pub(super) fn constants(cx: &Context) -> TokenStream {
+    let [size_, orders_] = [size(cx), cx.p + 1].map(index);
+    let rows = |m: &Matrix, entry: &dyn Fn(&activeinf_exact::Rational) -> TokenStream| {
+        let rows = m.row_iter().map(|row| {
+            let entries = row.iter().map(entry);
+            quote!([#(#entries),*])
+        });
+        quote!([#(#rows),*])
+    };
+    let parts = |entry: &dyn Fn(&activeinf_exact::Rational) -> TokenStream| {
+        let orders = cx.d.flow_generators.iter().map(|g| {
+            let [base, perception, action] = [&g.base, &g.perception, &g.action].map(|m| rows(m, entry));
+            quote!([#base, #perception, #action])
+        });
+        quote!([#(#orders),*])
+    };
+    let floats = parts(&float);
+    let strings = parts(&|q| {
+        let text = format_rational(q);
+        quote!(#text)
+    });
+    quote! {
+        /// The generator `J = base + α_μ perception + α_u action` of every order's update
+        /// `z' = J z + c` over `z = [μ̃; ũ]` (full-order layout, zeros above the order):
+        /// `base` is `D̃`, `perception` is `−K` in μ̃'s rows, `action` is `G̃ᵀΠ_zC̃` in ũ's rows.
+        /// Each entry is the correctly rounded f64 of [`Self::FLOW_PARTS_EXACT`].
+        pub const FLOW_PARTS: [[[[f64; #size_]; #size_]; 3]; #orders_] = #floats;
+        /// The exact entries of [`Self::FLOW_PARTS`].
+        pub const FLOW_PARTS_EXACT: [[[[&'static str; #size_]; #size_]; 3]; #orders_] = #strings;
+    }
+}
+
+/// `flows` and `update_exponential`.
+pub(super) fn items(cx: &Context) -> TokenStream {
+    let private = &cx.private;
+    let [n_, q_, l_, size_, double_, orders_] = [cx.n, cx.q, cx.l, size(cx), 2 * size(cx), cx.p + 1].map(index);
+    let p_ = index(cx.p);
+    quote! {
+        /// `Ψ = ∫₀ʰ e^{Jτ} dτ` of every order at `rates`, formed in f64 from
+        /// [`Self::FLOW_PARTS`] by scaling and squaring (the runtime's `exponential` module).
+        pub fn flows(rates: #private::LearningRates) -> [[[f64; #size_]; #size_]; #orders_] {
+            let mut flows = [[[0.0; #size_]; #size_]; #orders_];
+            for (flow, parts) in flows.iter_mut().zip(Self::FLOW_PARTS.iter()) {
+                *flow = #private::flow_of_parts::<#size_, #double_>(parts, rates, Self::SAMPLE_TIME);
+            }
+            flows
+        }
+
+        /// Perception and action at the active order as the exact flow of their linear
+        /// dynamics over the sample with ỹ held: `z ← z + Ψ (J z + c)`.
+        fn update_exponential(&mut self) {
+            let mut scratch = [0.0; #private::OrderTables::exponential_scratch_len(#n_, #q_, #l_, #p_)];
+            let order = self.window.order();
+            let state = #private::AgentState {
+                states: #n_,
+                inputs: #l_,
+                belief: &mut self.belief,
+                action: &mut self.action,
+                output: &self.output,
+                reference: &self.reference,
+                scratch: &mut scratch,
+            };
+            Self::TABLES[order].update_exponential(state, self.rates, self.flows[order].as_flattened());
+        }
+    }
+}
