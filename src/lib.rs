@@ -17,8 +17,32 @@
 //! decimal literal (with optional exponent), optionally `/` another one, and
 //! is read exactly (`0.05` is 1/20, `1/3` is one third, `-1` is minus one).
 //! Keys may come in any order; `accuracy`, `stencil`, `stride`,
-//! `update_form`, `forward_model`, `precision` and `D` are optional.
+//! `update_form`, `forward_model`, `integrator`, `precision` and `D` are optional.
 //!
+//! - `integrator: exponential` replaces the thesis's forward-Euler update
+//!   (default `euler`, which diverges once `|λ|h > 2` for an eigenvalue λ of
+//!   the update's dynamics, as for a stiff plant) by the exact flow of the
+//!   same linear dynamics over one sample. With `z = [μ̃; ũ]` the update is
+//!   `z' = J z + c`, `J = [[D̃ − α_μK, 0], [α_u G̃ᵀΠ_zC̃, 0]]`; Euler steps
+//!   `z ← z + h(Jz + c)`, the exponential update `z ← z + Ψ(Jz + c)` with
+//!   `Ψ = ∫₀ʰ e^{Jτ} dτ = hφ₁(Jh)`, which is exact for a constant c.
+//!   Perception and action are integrated jointly (they are coupled through
+//!   ε_y), at every order including the warm-up ones. ỹ enters c and is held
+//!   constant over the sample: the agent sees its output through a
+//!   sample-and-hold, as the forward-Euler update does. J is affine in the
+//!   learning rates, so its three parts are emitted correctly rounded
+//!   (`FLOW_PARTS`, with `FLOW_PARTS_EXACT`) and Ψ is formed from them in
+//!   f64 at construction and whenever the rates change (`flows(rates)`), as
+//!   the top-right block of the exponential of `[[Jh, hI], [0, 0]]` (no
+//!   J⁻¹; J is singular in its action columns) by scaling and squaring with
+//!   the [13/13] Padé approximant (`activeinf::runtime::exponential`). At
+//!   expansion time the f64 Ψ of every order at the default rates is
+//!   compared with the exact rational generator's Taylor series (scaled,
+//!   truncated below 2⁻¹⁸⁴, squared in 192-bit fixed point); the invocation
+//!   is refused if an entry differs by more than 10⁻⁶ of the largest. The
+//!   step then costs one dense `(n + l)(p + 1)`-square product more than the
+//!   factored gradients, and `update_form` does not apply (giving both is
+//!   an error).
 //! - `forward_model: markov` replaces the thesis's steady-state G̃ (eq. 5.7,
 //!   default `steady_state`, which needs A⁻¹) by the Markov parameters of
 //!   the noise-free generalised motion from rest: block `(k, j)` of G̃ is
@@ -49,7 +73,9 @@
 //! wrong and what would be right: ragged or mis-shaped matrices, a singular A
 //! with the steady-state forward model (it needs A⁻¹; `forward_model: markov`
 //! does not), `accuracy: 0`, orders or sizes beyond the
-//! caps, unknown stencils or forward models, non-positive sample time, σ or smoothness, the
+//! caps, unknown stencils, forward models or integrators, `update_form` with
+//! `integrator: exponential`, an exponential update whose f64 flow matrix
+//! disagrees with the exact series, non-positive sample time, σ or smoothness, the
 //! wrong number of σ, non-numbers, and duplicate, missing or misspelt keys
 //! (with the closest known key suggested). All errors of an invocation are
 //! reported together. A failed exact verification is a compile error too,
@@ -70,6 +96,8 @@
 //!   matrix costs no more) runs one product with `T = I + hD̃ − hα_μK`, which
 //!   it re-forms from the constant `BELIEF_HESSIAN` (K, with its `_EXACT`
 //!   twin) whenever the learning rates change (`transition_matrix(rates)`);
+//!   with `integrator: exponential`, `FLOW_PARTS` (and `_EXACT`) and
+//!   `flows(rates)` instead (see above);
 //! - `new(set_point)`, `with_reference(μ̃_ref)`, `with_initial_belief`,
 //!   `with_initial_action`, `with_learning_rates`;
 //! - `step(y) -> u`, or `observe(y)` then `update()`, as in the on-line

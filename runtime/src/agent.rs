@@ -44,7 +44,8 @@ pub trait Controller {
 ///
 /// One sample period is [`observe`](Agent::observe) (push `y_k` into the
 /// window and form the generalised output ỹ) followed by
-/// [`update`](Agent::update) (one forward-Euler step of eq. 5.4 and 5.5);
+/// [`update`](Agent::update) (one forward-Euler step of eq. 5.4 and 5.5, or
+/// with `integrator: exponential` their exact flow over the sample);
 /// its [`Controller::step`] is the two together ([`step`]). Between the
 /// two, [`free_energy`](Agent::free_energy) is the thesis's
 /// `F(μ̃_k, ỹ_k)`. While the window fills, the agent runs at the highest
@@ -63,8 +64,9 @@ pub trait Agent: Controller {
     /// (clamped to p): the generalised-plant scenarios of thesis §5.5, where
     /// the plant itself delivers generalised output. Bypasses the window.
     fn observe_generalised(&mut self, y: &[f64], order: usize);
-    /// One forward-Euler step of perception and action with the ỹ of the
-    /// last [`observe`](Agent::observe).
+    /// One step of perception and action with the ỹ of the last
+    /// [`observe`](Agent::observe): forward Euler, or the exact flow with ỹ
+    /// held (`integrator: exponential`).
     fn update(&mut self);
     /// The belief μ̃, length `n(p+1)`.
     fn belief(&self) -> &[f64];

@@ -4,7 +4,8 @@
 //! `#![no_std]`, no allocator, no dependencies: the [`Controller`] and
 //! [`Agent`] traits, the [`sparse`] warm-up tables, and the [`generated`]
 //! agents' parts that do not depend on their model (the sample window, the
-//! Taylor expansion of the action, the transition matrix). The exact algebra
+//! Taylor expansion of the action, the transition matrix), and the
+//! [`exponential`] of a matrix for the exact-flow update. The exact algebra
 //! lives in `activeinf-exact`, plants, noise and the run-time agent in
 //! `activeinf-sim`.
 #![no_std]

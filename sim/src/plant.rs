@@ -90,7 +90,8 @@ impl Dense {
 }
 
 /// A continuous-time LTI plant `x' = A x + B u + w`, `y = C x + D u + z`,
-/// stepped by forward Euler.
+/// stepped by forward Euler or, with [`LtiPlant::with_integration`], by its
+/// exact zero-order hold.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LtiPlant {
     a: Dense,

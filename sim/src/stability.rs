@@ -20,6 +20,12 @@
 //! eigenvalues 1 and are reported separately as marginal). `M` is affine in
 //! the learning rates; [`RateSplit`] splits it by them, exactly, so that a
 //! sweep over the rates derives the agent three times, not once per point.
+//!
+//! With the agent's `integrator: exponential` the rows of (μ̃, ũ) are
+//! `[I 0] + Ψ F` instead of `[I 0] + h F`, and with the zero-order-hold
+//! plant the rows of x are `[I + ΓA … ΓB]` ([`transition_of_loop`]); Ψ and Γ
+//! are the f64 matrices the agent and the plant use, taken exactly, and M
+//! is then no longer affine in the rates (no split).
 
 use std::string::String;
 use std::vec::Vec;
