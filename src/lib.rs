@@ -121,7 +121,7 @@ pub use activeinf_runtime as runtime;
 #[doc(hidden)]
 pub mod __private {
     pub use activeinf_runtime::agent::{step, Agent, Controller, Dimensions, LearningRates};
-    pub use activeinf_runtime::generated::{action_at, leading, set_point_reference, transition_matrix, SampleWindow};
     pub use activeinf_runtime::exponential::flow_of_parts;
+    pub use activeinf_runtime::generated::{action_at, leading, set_point_reference, transition_matrix, SampleWindow};
     pub use activeinf_runtime::sparse::{AgentState, OrderTables, SparseMatrix};
 }

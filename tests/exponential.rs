@@ -145,11 +145,8 @@ fn the_exponential_update_works_with_the_markov_forward_model() {
         u = next;
     }
     assert!(agent.belief().iter().chain(agent.generalised_action()).all(|v| v.is_finite()));
-    let config = AgentConfig {
-        integrator: Integrator::Exponential,
-        sample_time: q("0.01"),
-        ..AgentConfig::table_5_1(2)
-    };
+    let config =
+        AgentConfig { integrator: Integrator::Exponential, sample_time: q("0.01"), ..AgentConfig::table_5_1(2) };
     let mut model = config.model.clone();
     model.a = Matrix::from_rows(vec![vec![q("0"), q("1")], vec![q("0"), q("0")]]);
     model.b = Matrix::from_rows(vec![vec![q("0")], vec![q("1")]]);

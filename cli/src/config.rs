@@ -1298,7 +1298,10 @@ mod tests {
         let e = read("scenario = 2\nembedding_order = 5\nplant_integration = \"zoh\"\n").unwrap_err();
         assert!(e.contains("c.toml:3: key 'plant_integration': \"zoh\" is for the on-line scenario 0"), "{e}");
         let e = read("action_delivery = \"taylor\"\nplant_integration = \"zoh\"\n").unwrap_err();
-        assert!(e.contains("c.toml:2: key 'plant_integration'") && e.contains("action_delivery = \"zero_order\""), "{e}");
+        assert!(
+            e.contains("c.toml:2: key 'plant_integration'") && e.contains("action_delivery = \"zero_order\""),
+            "{e}"
+        );
         let e = read("integrator = 1\n").unwrap_err();
         assert!(e.contains("c.toml:1: key 'integrator': expected a string"), "{e}");
     }

@@ -31,13 +31,11 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use activeinf_exact::spec::{Integrator, PlantIntegration};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{format_rational, Rational};
 use activeinf_sim::runtime_agent::AgentConfig;
-use activeinf_sim::stability::{
-    analyse, transition_of_loop, ActionDelivery, AnalysisError, Stability, Transition,
-};
-use activeinf_exact::spec::{Integrator, PlantIntegration};
+use activeinf_sim::stability::{analyse, transition_of_loop, ActionDelivery, AnalysisError, Stability, Transition};
 use clap::Args;
 use serde_json::Value;
 

@@ -606,7 +606,8 @@ fn shared(config: &Config, x: &Axis, y: &Axis, points: &[Point], done: &AtomicUs
     let groups: Vec<Option<RateSplit>> = representatives
         .par_iter()
         .map(|agent| {
-            RateSplit::new(&agent.agent, config.action_delivery.value, config.plant_integration.value).map_err(|e| transition_failure(config, e))
+            RateSplit::new(&agent.agent, config.action_delivery.value, config.plant_integration.value)
+                .map_err(|e| transition_failure(config, e))
         })
         .collect::<Result<_, Failure>>()?;
     points

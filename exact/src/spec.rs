@@ -158,8 +158,7 @@ impl Integrator {
             "euler" => Ok(Integrator::Euler),
             "exponential" => Ok(Integrator::Exponential),
             _ => {
-                let hint =
-                    closest(name, INTEGRATOR_NAMES).map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
+                let hint = closest(name, INTEGRATOR_NAMES).map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
                 Err(SpecError::new(
                     "integrator",
                     format!("unknown integrator `{name}`"),
@@ -179,7 +178,10 @@ pub fn check_update_form(integrator: Integrator, form: Option<UpdateForm>) -> Re
     match (integrator, form) {
         (Integrator::Exponential, Some(form)) => Err(SpecError::new(
             "update_form",
-            format!("`update_form: {}` is a form of the forward-Euler step, but `integrator: exponential` is given", form.name()),
+            format!(
+                "`update_form: {}` is a form of the forward-Euler step, but `integrator: exponential` is given",
+                form.name()
+            ),
             "either `integrator: exponential` without `update_form` (its update is the gradients from the sparse \
              factors and one product with the flow matrix Ψ) or `update_form` with `integrator: euler`",
         )),
@@ -218,8 +220,8 @@ impl PlantIntegration {
             "euler" => Ok(PlantIntegration::Euler),
             "zoh" => Ok(PlantIntegration::Zoh),
             _ => {
-                let hint = closest(name, PLANT_INTEGRATION_NAMES)
-                    .map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
+                let hint =
+                    closest(name, PLANT_INTEGRATION_NAMES).map_or(String::new(), |k| format!(" (did you mean `{k}`?)"));
                 Err(SpecError::new(
                     "plant_integration",
                     format!("unknown plant integration `{name}`"),

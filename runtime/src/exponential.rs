@@ -81,7 +81,8 @@ fn one_norm(a: &[f64], m: usize) -> f64 {
 /// overwriting `p` and leaving `X` in `q`; false if a pivot is zero.
 fn solve_in_place(p: &mut [f64], q: &mut [f64], m: usize) -> bool {
     for col in 0..m {
-        let pivot = (col..m).max_by(|&i, &j| magnitude(p[i * m + col]).total_cmp(&magnitude(p[j * m + col]))).unwrap_or(col);
+        let pivot =
+            (col..m).max_by(|&i, &j| magnitude(p[i * m + col]).total_cmp(&magnitude(p[j * m + col]))).unwrap_or(col);
         if p[pivot * m + col] == 0.0 || !p[pivot * m + col].is_finite() {
             return false;
         }
@@ -235,7 +236,14 @@ pub fn generator_into(parts: [&[f64]; 3], rates: LearningRates, out: &mut [f64])
 /// [`flow_integral_into`] of the generator [`generator_into`] forms from
 /// `parts` at `rates`: the `Ψ` of one exponential update.
 /// `scratch` has at least `n² +` [`flow_scratch_len`]`(n)` entries.
-pub fn flow_of_parts_into(parts: [&[f64]; 3], n: usize, rates: LearningRates, h: f64, out: &mut [f64], scratch: &mut [f64]) {
+pub fn flow_of_parts_into(
+    parts: [&[f64]; 3],
+    n: usize,
+    rates: LearningRates,
+    h: f64,
+    out: &mut [f64],
+    scratch: &mut [f64],
+) {
     let (j, rest) = scratch.split_at_mut(n * n);
     generator_into(parts, rates, j);
     flow_integral_into(j, n, h, out, rest);
@@ -248,7 +256,11 @@ pub fn flow_of_parts<const N: usize, const M2: usize>(
     h: f64,
 ) -> [[f64; N]; N] {
     let mut j = [[0.0; N]; N];
-    generator_into([parts[0].as_flattened(), parts[1].as_flattened(), parts[2].as_flattened()], rates, j.as_flattened_mut());
+    generator_into(
+        [parts[0].as_flattened(), parts[1].as_flattened(), parts[2].as_flattened()],
+        rates,
+        j.as_flattened_mut(),
+    );
     flow_integral::<N, M2>(&j, h)
 }
 

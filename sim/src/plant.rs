@@ -267,7 +267,7 @@ impl LtiPlant {
                         *x += v * dt;
                     }
                 }
-                PlantIntegration::Zoh => self.hold_step(&mut x_dot, dt),
+                PlantIntegration::Zoh => self.hold_step(&x_dot, dt),
             }
         }
         self.derivative = x_dot;
@@ -278,7 +278,7 @@ impl LtiPlant {
     /// in `x_dot` (since `e^{A dt} = I + ΓA`).
     fn hold_step(&mut self, x_dot: &[f64], dt: f64) {
         let n = self.states();
-        if self.hold.as_ref().is_none_or(|(step, _)| *step != dt) {
+        if !matches!(&self.hold, Some((step, _)) if *step == dt) {
             let mut gamma = std::vec![0.0; n * n];
             let mut scratch = std::vec![0.0; flow_scratch_len(n)];
             flow_integral_into(&self.a.data, n, dt, &mut gamma, &mut scratch);

@@ -20,8 +20,8 @@ use alloc::vec;
 use alloc::vec::Vec;
 use core::fmt;
 
-use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::agent_model::{AgentModel, FlowGenerator};
+use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::spec::{check_agent, AgentSpec, Integrator, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
@@ -189,7 +189,7 @@ pub struct RuntimeAgent {
     /// Free-energy scratch: `free_energy(&self)` must not allocate per call.
     energy_scratch: core::cell::RefCell<Vec<f64>>,
     /// With `Integrator::Exponential`: per order, the generator's parts and Ψ.
-    exponential: Option<Exponential>,
+    exponential: Option<alloc::boxed::Box<Exponential>>,
 }
 
 /// The exponential update's matrices, per order (`integrator: exponential`).
@@ -258,7 +258,7 @@ impl RuntimeAgent {
         let np = n * (p + 1);
         let sample_time = to_f64(&config.sample_time);
         let exponential = (config.integrator == Integrator::Exponential)
-            .then(|| Exponential::new(model, &exact, config.rates, sample_time));
+            .then(|| alloc::boxed::Box::new(Exponential::new(model, &exact, config.rates, sample_time)));
         let mut reference = vec![0.0; np];
         reference[..n].copy_from_slice(set_point);
         Ok(RuntimeAgent {

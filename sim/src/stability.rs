@@ -34,13 +34,13 @@ use nalgebra::{Complex, DMatrix, DVector};
 use num_traits::{One, Signed, Zero};
 
 use crate::runtime_agent::AgentConfig;
+pub use crate::simulation::ActionDelivery;
 use activeinf_exact::agent_model::FlowGenerator;
+use activeinf_exact::orders::derive_order;
 use activeinf_exact::spec::{Integrator, PlantIntegration};
+use activeinf_exact::{to_f64, Matrix, Rational};
 use activeinf_runtime::agent::LearningRates;
 use activeinf_runtime::exponential::{flow_integral_into, flow_of_parts_into, flow_scratch_len};
-pub use crate::simulation::ActionDelivery;
-use activeinf_exact::orders::derive_order;
-use activeinf_exact::{to_f64, Matrix, Rational};
 
 /// A block of the loop state.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -705,8 +705,9 @@ mod tests {
         for p in [0, 3] {
             for delivery in [ActionDelivery::ZeroOrder, ActionDelivery::Taylor] {
                 let config = table_5_1(p);
-                let split =
-                    RateSplit::new(&config, delivery, PlantIntegration::Euler).unwrap().expect("the unread orders do not depend on the rates");
+                let split = RateSplit::new(&config, delivery, PlantIntegration::Euler)
+                    .unwrap()
+                    .expect("the unread orders do not depend on the rates");
                 for (a_mu, a_u) in [("0.0266638", "7/3"), ("0", "0.1"), ("20", "0")] {
                     let (a_mu, a_u) = (q(a_mu), q(a_u));
                     let direct = transition_with_delivery(&config, &a_mu, &a_u, delivery).unwrap();
@@ -732,7 +733,10 @@ mod tests {
         assert!((exponential.spectral_radius - euler).abs() < 1e-4, "{} vs {euler}", exponential.spectral_radius);
         assert_eq!(exponential.marginal_unread, 3, "ũ's higher orders still reach nothing");
         assert!((to_f64(&t.matrix[(0, 0)]) - (-0.001f64).exp()).abs() < 1e-16);
-        assert!(RateSplit::new(&config, ActionDelivery::ZeroOrder, PlantIntegration::Zoh).unwrap().is_none(), "Ψ is not affine in the rates");
+        assert!(
+            RateSplit::new(&config, ActionDelivery::ZeroOrder, PlantIntegration::Zoh).unwrap().is_none(),
+            "Ψ is not affine in the rates"
+        );
         let taylor = transition_of_loop(&config, &a_mu, &a_u, ActionDelivery::Taylor, PlantIntegration::Zoh);
         assert!(taylor.unwrap_err().0.contains("needs the Euler plant"));
     }

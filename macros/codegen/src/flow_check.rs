@@ -41,7 +41,12 @@ struct Fixed {
 impl Fixed {
     fn identity(size: usize) -> Fixed {
         let one = BigInt::one() << FRACTION_BITS;
-        Fixed { size, entries: (0..size * size).map(|i| if i / size == i % size { one.clone() } else { BigInt::zero() }).collect() }
+        Fixed {
+            size,
+            entries: (0..size * size)
+                .map(|i| if i / size == i % size { one.clone() } else { BigInt::zero() })
+                .collect(),
+        }
     }
 
     /// `q · 2^-shift`, rounded to nearest.
@@ -49,7 +54,9 @@ impl Fixed {
         let size = m.rows();
         let entries = m
             .row_iter()
-            .flat_map(|row| row.iter().map(|q| rounded(&(q.numer() << FRACTION_BITS), &(q.denom() << shift))).collect::<Vec<_>>())
+            .flat_map(|row| {
+                row.iter().map(|q| rounded(&(q.numer() << FRACTION_BITS), &(q.denom() << shift))).collect::<Vec<_>>()
+            })
             .collect();
         Fixed { size, entries }
     }
@@ -76,7 +83,10 @@ impl Fixed {
     /// The largest row sum of magnitudes, in units of `2^-FRACTION_BITS`.
     fn norm(&self) -> BigInt {
         let n = self.size;
-        (0..n).map(|r| self.entries[r * n..(r + 1) * n].iter().map(|v| v.abs()).sum::<BigInt>()).max().unwrap_or_default()
+        (0..n)
+            .map(|r| self.entries[r * n..(r + 1) * n].iter().map(|v| v.abs()).sum::<BigInt>())
+            .max()
+            .unwrap_or_default()
     }
 }
 
@@ -169,7 +179,7 @@ pub fn check(
                 worst = worst.max(if difference.is_nan() { f64::INFINITY } else { difference });
             }
         }
-        if !(worst <= TOLERANCE * largest) {
+        if worst > TOLERANCE * largest || largest.is_nan() {
             return Err(format!(
                 "the exponential update's flow matrix Ψ at embedding order {k}, formed in f64 for the default \
                  learning rates, differs from the exact series by {:.3e} of its largest entry (the tolerance is \
