@@ -1295,9 +1295,10 @@ mod tests {
         assert!(e.contains("did you mean `exponential`?"), "{e}");
         let e = read("plant_integration = \"exact\"\n").unwrap_err();
         assert!(e.contains("c.toml:1: key 'plant_integration': unknown plant integration `exact`"), "{e}");
-        let e = read("scenario = 2\nembedding_order = 5\nplant_integration = \"zoh\"\n").unwrap_err();
+        let checked = |text: &str| read(text).unwrap().check().map(|_| ()).unwrap_err().to_string();
+        let e = checked("scenario = 2\nembedding_order = 5\nplant_integration = \"zoh\"\n");
         assert!(e.contains("c.toml:3: key 'plant_integration': \"zoh\" is for the on-line scenario 0"), "{e}");
-        let e = read("action_delivery = \"taylor\"\nplant_integration = \"zoh\"\n").unwrap_err();
+        let e = checked("action_delivery = \"taylor\"\nplant_integration = \"zoh\"\n");
         assert!(
             e.contains("c.toml:2: key 'plant_integration'") && e.contains("action_delivery = \"zero_order\""),
             "{e}"
