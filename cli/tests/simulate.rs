@@ -73,6 +73,7 @@ fn every_example_config_runs() {
         ("stable-p6.toml", 0, 6, 0),
         ("stable-p8.toml", 0, 8, 0),
         ("estimator-precision.toml", 0, 3, 0),
+        ("dc_motor_speed.toml", 0, 2, 0),
     ];
     let found: Vec<String> = file_names(&configs()).into_iter().filter(|n| n.ends_with(".toml")).collect();
     let mut names: Vec<String> = expected.iter().map(|e| e.0.to_string()).collect();
@@ -88,7 +89,9 @@ fn every_example_config_runs() {
         if status == 0 {
             assert_eq!(s["diverged"], Value::Bool(false), "{name}");
             assert_eq!(s["steps"], 5001, "{name}");
-            assert!((final_x(&s) - 2.0).abs() < 0.5, "{name}: {s}");
+            // The motor's set point is 100 rad/s, every other's table 5.1's 2 m/s.
+            let set_point = if name == "dc_motor_speed.toml" { 100.0 } else { 2.0 };
+            assert!((final_x(&s) - set_point).abs() < 0.5, "{name}: {s}");
         }
     }
 }

@@ -1124,7 +1124,7 @@ mod tests {
         assert!(check_update_form(Integrator::Exponential, None).is_ok());
         let e = check_update_form(Integrator::Exponential, Some(UpdateForm::Factored)).unwrap_err();
         assert_eq!(e.key.as_str(), "update_form");
-        let e = PlantIntegration::from_name("zho").unwrap_err();
+        let e = PlantIntegration::from_name("zoj").unwrap_err();
         assert_eq!(e.key.as_str(), "plant_integration");
         assert!(e.to_string().contains("did you mean `zoh`?"), "{e}");
     }
