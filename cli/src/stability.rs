@@ -31,12 +31,11 @@
 use std::io::Write;
 use std::path::PathBuf;
 
+use activeinf_exact::spec::{Integrator, PlantIntegration};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{format_rational, Rational};
 use activeinf_sim::runtime_agent::AgentConfig;
-use activeinf_sim::stability::{
-    analyse, transition_with_delivery, ActionDelivery, AnalysisError, Stability, Transition,
-};
+use activeinf_sim::stability::{analyse, transition_of_loop, ActionDelivery, AnalysisError, Stability, Transition};
 use clap::Args;
 use serde_json::Value;
 
@@ -74,6 +73,14 @@ pub struct AgentFlags {
     /// `prior_dynamics`; default: the plant's A).
     #[arg(long, value_name = "MATRIX", allow_hyphen_values = true)]
     pub prior_dynamics: Option<String>,
+    /// How the agent integrates its update over a sample: `euler` or `exponential`
+    /// (overrides `integrator`).
+    #[arg(long, value_name = "NAME")]
+    pub integrator: Option<String>,
+    /// How the simulated plant is advanced over a sample: `euler` or `zoh`, scenario 0
+    /// (overrides `plant_integration`).
+    #[arg(long, value_name = "NAME")]
+    pub plant_integration: Option<String>,
 }
 
 impl AgentFlags {
@@ -117,6 +124,14 @@ impl AgentFlags {
             let flag = "--prior-dynamics";
             config.prior_dynamics = Some(Setting { value: parse::matrix(flag, text)?, origin: Origin::Flag(flag) });
         }
+        if let Some(name) = &self.integrator {
+            let value = Integrator::from_name(name).map_err(|e| parse::flag_error("--integrator", &e))?;
+            config.integrator = Setting { value, origin: Origin::Flag("--integrator") };
+        }
+        if let Some(name) = &self.plant_integration {
+            let value = PlantIntegration::from_name(name).map_err(|e| parse::flag_error("--plant-integration", &e))?;
+            config.plant_integration = Setting { value, origin: Origin::Flag("--plant-integration") };
+        }
         Ok(())
     }
 
@@ -132,6 +147,8 @@ impl AgentFlags {
             "window" => self.least_squares_window.is_some().then_some("--least-squares-window"),
             "forward_model" => self.forward_model.is_some().then_some("--forward-model"),
             "prior_dynamics" => self.prior_dynamics.is_some().then_some("--prior-dynamics"),
+            "integrator" => self.integrator.is_some().then_some("--integrator"),
+            "plant_integration" => self.plant_integration.is_some().then_some("--plant-integration"),
             // How the samples are chosen: a stride, or a least-squares fit.
             "embedding" => {
                 self.stride.map(|_| "--stride").or_else(|| self.least_squares_window.map(|_| "--least-squares-window"))
@@ -178,6 +195,7 @@ pub fn exact_agent(config: &Config) -> Result<ExactAgent, Failure> {
         )));
     }
     let agent = config.agent_config()?;
+    config.check_plant_integration()?;
     let (perception, action) = config.exact_rates();
     Ok(ExactAgent { agent, perception: perception.clone(), action: action.clone() })
 }
@@ -186,8 +204,14 @@ pub fn exact_agent(config: &Config) -> Result<ExactAgent, Failure> {
 /// `config.action_delivery` says; `config` names the key of an error (the
 /// only one left after the checks is a singular A).
 pub fn exact_transition(config: &Config, agent: &ExactAgent) -> Result<Transition, Failure> {
-    transition_with_delivery(&agent.agent, &agent.perception, &agent.action, config.action_delivery.value)
-        .map_err(|e| transition_failure(config, e))
+    transition_of_loop(
+        &agent.agent,
+        &agent.perception,
+        &agent.action,
+        config.action_delivery.value,
+        config.plant_integration.value,
+    )
+    .map_err(|e| transition_failure(config, e))
 }
 
 /// A failed derivation of `config`'s transition matrix, as bad input: after
@@ -289,6 +313,12 @@ fn human(out: &mut dyn Write, config: &Config, a: &ExactAgent, t: &Transition, s
          action delivered {}",
         describe_embedding(&a.agent.embedding),
         describe_delivery(config.action_delivery.value)
+    )?;
+    writeln!(
+        out,
+        "integration:     agent {}, plant {}",
+        a.agent.integrator.name(),
+        config.plant_integration.value.name()
     )?;
     writeln!(
         out,
@@ -394,6 +424,8 @@ fn json(config: &Config, a: &ExactAgent, t: &Transition, s: &Stability) -> Strin
         ("embedding_order", p.to_string()),
         ("embedding", text(describe_embedding(&a.agent.embedding))),
         ("action_delivery", text(config.action_delivery.value.name().into())),
+        ("integrator", text(a.agent.integrator.name().into())),
+        ("plant_integration", text(config.plant_integration.value.name().into())),
         ("perception_rate", text(format_rational(&a.perception))),
         ("action_rate", text(format_rational(&a.action))),
         ("sample_time", text(format_rational(&a.agent.sample_time))),
