@@ -1,4 +1,7 @@
-//! Library part of the `activeinf` command-line tool: the figure builders
-//! that the binary and the examples share.
+//! Library part of the `activeinf` command-line tool: what the binary and
+//! the examples share (the figure builders, and the configuration reader so
+//! that an example runs the very agent `activeinf simulate CONFIG` runs).
 
+pub mod config;
+pub mod error;
 pub mod thesis_figures;

@@ -8,8 +8,6 @@
 //! error is one line on stderr.
 #![warn(missing_docs)]
 
-mod config;
-mod error;
 mod expand;
 mod finite_differences;
 mod format;
@@ -22,6 +20,7 @@ mod stability_map;
 #[cfg(test)]
 mod test_support;
 
+use activeinf_cli::{config, error};
 use activeinf_plot as plot;
 use std::io::{self, Write};
 use std::process::ExitCode;

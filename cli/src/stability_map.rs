@@ -51,12 +51,13 @@ use clap::Args;
 use rayon::prelude::*;
 use serde_json::Value;
 
-use crate::config::{closest, Config, Origin, Setting};
+use crate::config::{Config, Origin, Setting};
 use crate::error::{usage, Failure};
 use crate::plot::{find_font, ColourScale, Figure, HeatMap, Panel};
 use crate::progress::{Count, ProgressBar};
 use crate::simulate::{number, Staging};
 use crate::stability::{exact_agent, exact_transition, ordered, transition_failure, AgentFlags, ExactAgent};
+use activeinf_exact::spec::closest;
 
 /// The default x axis: table 5.1's α_μ = 0.2 in the middle of three decades each way.
 pub const DEFAULT_X: &str = "perception-rate=0.02:20:25:log";
