@@ -1,6 +1,7 @@
 //! Simulation around [activeinf](https://docs.rs/activeinf) agents: plants,
 //! coloured noise, disturbances, the thesis's scenarios, the run-time-parameter
-//! agent, closed-loop stability analysis, classical baselines and the
+//! agent, closed-loop stability analysis, classical baselines (scalar, and LQG for
+//! any state-space plant), step-response metrics and the
 //! finite-difference study of thesis §4.2, and the settings of thesis table 5.1.
 #![warn(missing_docs)]
 
@@ -14,6 +15,8 @@ pub mod plant;
 pub mod runtime_agent;
 pub mod simulation;
 pub mod stability;
+pub mod state_space_baselines;
+pub mod step_response;
 #[cfg(test)]
 mod test_support;
 pub mod thesis;
