@@ -19,7 +19,7 @@ use std::vec::Vec;
 use activeinf_runtime::agent::Controller;
 use nalgebra::{DMatrix, DVector};
 
-use crate::baselines::{kalman_gain, lqr_gain, LqrWeights, RiccatiError};
+use crate::baselines::{kalman_gain, lqr_gain, RiccatiError};
 use crate::plant::{LtiPlant, PlantError};
 
 /// How the continuous plant becomes the discrete model the controller is
@@ -88,7 +88,7 @@ pub enum DesignError {
         value: f64,
     },
     /// A weight is negative or not finite, or the input weight is 0.
-    Weights(LqrWeights),
+    Weights(TrackingWeights),
     /// A design's closed loop (`F_ζ − G_ζ L` of the regulator, `F (I − K C)`
     /// of the filter) has a pole on or outside the unit circle: the Riccati
     /// iteration settled on a solution that is not the stabilising one
@@ -120,7 +120,7 @@ impl fmt::Display for DesignError {
                 write!(f, "{what}[{index}] = {value}: σ must be finite and ≥ 0 (> 0 for the observation noise)")
             }
             DesignError::Weights(w) => {
-                write!(f, "LQR weights {w:?}: state and integral weights must be finite and ≥ 0, the input weight > 0")
+                write!(f, "LQR weights {w:?}: output and integral weights must be finite and ≥ 0, the input weight > 0")
             }
             DesignError::NotStabilising { part, spectral_radius } => {
                 write!(f, "{part}: the design's closed loop has spectral radius {spectral_radius} ≥ 1 ({HINT})")
@@ -293,6 +293,23 @@ pub struct WhiteNoise {
     pub observation_sigma: Vec<f64>,
 }
 
+/// LQR weights of [`StateSpaceLqg`]: on the output error `C (x − x_ss)`,
+/// on the integral ξ of the measured output error, and on the input
+/// deviation `u − u_ss`. Only their ratios matter. Weighting the output
+/// rather than every state leaves the regulator free in how fast the
+/// other states (a velocity) move; for a scalar plant with `C = 1` these
+/// are the [`LqrWeights`](crate::baselines::LqrWeights) of the scalar
+/// [`Lqg`](crate::baselines::Lqg).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackingWeights {
+    /// Weight on `|C (x − x_ss)|²` (≥ 0).
+    pub output: f64,
+    /// Weight on `|ξ|²` (≥ 0).
+    pub integral: f64,
+    /// Weight on `|u − u_ss|²` (> 0).
+    pub input: f64,
+}
+
 fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
     m.transpose().as_slice().to_vec()
 }
@@ -314,8 +331,8 @@ fn from_row_major(rows: usize, cols: usize, data: &[f64]) -> DMatrix<f64> {
 ///   ζ_{k+1} = [[F, 0], [hC, I]] ζ_k + [G; hD] (u_k − u_ss)
 ///   ```
 ///
-///   and cost `Σ ζᵀ diag(q_x I_n, q_ξ I_q) ζ + q_u |u − u_ss|²` from
-///   [`LqrWeights`] (`state`, `integral`, `input`);
+///   and cost `Σ q_y |C (x − x_ss)|² + q_ξ |ξ|² + q_u |u − u_ss|²` from
+///   [`TrackingWeights`] (`output`, `integral`, `input`);
 /// - the feedforward `(x_ss, u_ss)` of [`StateSpaceModel::steady_state`].
 ///
 /// Per sample, with `u_k` the action the plant holds:
@@ -358,7 +375,7 @@ impl StateSpaceLqg {
     pub fn new(
         model: StateSpaceModel,
         discretisation: Discretisation,
-        weights: LqrWeights,
+        weights: TrackingWeights,
         noise: &WhiteNoise,
         set_point: &[f64],
     ) -> Result<Self, DesignError> {
@@ -366,7 +383,7 @@ impl StateSpaceLqg {
         check_sigma("process σ", &noise.process_sigma, n, true)?;
         check_sigma("observation σ", &noise.observation_sigma, q, false)?;
         let usable = |w: f64| w.is_finite() && w >= 0.0;
-        if !(usable(weights.state) && usable(weights.integral) && usable(weights.input) && weights.input > 0.0) {
+        if !(usable(weights.output) && usable(weights.integral) && usable(weights.input) && weights.input > 0.0) {
             return Err(DesignError::Weights(weights));
         }
         let steady = model.steady_state(set_point)?;
@@ -394,8 +411,8 @@ impl StateSpaceLqg {
         let mut g = DMatrix::zeros(n + q, m);
         g.view_mut((0, 0), (n, m)).copy_from(&discrete.input);
         g.view_mut((n, 0), (q, m)).copy_from(&(&model.d * h));
-        let diagonal = (0..n + q).map(|i| if i < n { weights.state } else { weights.integral });
-        let cost = DMatrix::from_diagonal(&DVector::from_iterator(n + q, diagonal));
+        let mut cost = DMatrix::identity(n + q, n + q) * weights.integral;
+        cost.view_mut((0, 0), (n, n)).copy_from(&(model.c.transpose() * &model.c * weights.output));
         let input_cost = DMatrix::identity(m, m) * weights.input;
         let (feedback, _) =
             lqr_gain(&row_major(&f), &row_major(&g), &row_major(&cost), &row_major(&input_cost), n + q, m)
@@ -483,14 +500,14 @@ impl Controller for StateSpaceLqg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::baselines::{EulerModel, Lqg, WhiteNoiseModel};
+    use crate::baselines::{EulerModel, Lqg, LqrWeights, WhiteNoiseModel};
     use crate::noise::{ColouredNoise, NoiseSignal};
     use crate::simulation::{run_controller, RunSettings, Scenario, Trajectory};
     use activeinf_exact::parse_rational;
     use nalgebra::Complex;
 
     const H: f64 = 1e-3;
-    const WEIGHTS: LqrWeights = LqrWeights { state: 100.0, integral: 10.0, input: 1.0 };
+    const WEIGHTS: TrackingWeights = TrackingWeights { output: 100.0, integral: 10.0, input: 1.0 };
 
     fn white(n: usize, q: usize) -> WhiteNoise {
         WhiteNoise { process_sigma: vec![0.05; n], observation_sigma: vec![0.05; q] }
@@ -695,7 +712,7 @@ mod tests {
         assert!(matches!(lqg(WEIGHTS, &white(1, 1), &[1.0]), Some(DesignError::Length { .. })));
         let silent = WhiteNoise { process_sigma: vec![0.05; 2], observation_sigma: vec![0.0] };
         assert!(matches!(lqg(WEIGHTS, &silent, &[1.0]), Some(DesignError::Sigma { index: 0, .. })));
-        let free = LqrWeights { input: 0.0, ..WEIGHTS };
+        let free = TrackingWeights { input: 0.0, ..WEIGHTS };
         assert!(matches!(lqg(free, &white(2, 1), &[1.0]), Some(DesignError::Weights(_))));
         assert!(matches!(StateSpaceModel::new(&a, &b, &c, None, 0.0), Err(DesignError::SampleTime(_))));
         let ragged = [vec![0.0, 1.0], vec![0.0]];
