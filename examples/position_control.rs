@@ -207,6 +207,7 @@ impl Case {
             rmse_settled: m.and_then(|m| m.rmse_after_settling),
             rmse_window: self.criterion(t),
             effort,
+            final_error: self.position(t).last().map(|y| (y - self.target[0]).abs()),
         }
     }
 }
@@ -222,6 +223,8 @@ struct Score {
     rmse_settled: Option<f64>,
     rmse_window: Option<f64>,
     effort: Option<f64>,
+    /// `|C x − r|` at the last sample.
+    final_error: Option<f64>,
 }
 
 /// Log-spaced values `base · 2^k`, k = 0..count.
@@ -320,21 +323,22 @@ fn table(case: &Case, rows: &[(String, Vec<Score>)]) {
 /// The deterministic step response of each controller: one run, no noise.
 fn noise_free_table(rows: &[(String, Score)]) {
     println!("\nWithout noise (one run each):\n");
-    println!("| controller | rise time 10–90 % (s) | overshoot (%) | settling time ±5 % (s) | RMS u |");
-    println!("|---|---|---|---|---|");
+    println!("| controller | rise time 10–90 % (s) | overshoot (%) | settling time ±5 % (s) | RMS u | abs(C x − r) at the end |");
+    println!("|---|---|---|---|---|---|");
     let show =
         |v: Option<f64>, scale: f64, digits: usize| v.map_or("—".into(), |v| format!("{:.digits$}", v * scale));
     for (name, s) in rows {
         if !s.converged {
-            println!("| {name} | diverged | | | |");
+            println!("| {name} | diverged | | | | |");
             continue;
         }
         println!(
-            "| {name} | {} | {} | {} | {} |",
+            "| {name} | {} | {} | {} | {} | {} |",
             show(s.rise, 1.0, 3),
             show(s.overshoot, 100.0, 1),
             show(s.settling, 1.0, 3),
-            show(s.effort, 1.0, 3)
+            show(s.effort, 1.0, 3),
+            s.final_error.map_or("—".into(), |e| format!("{e:.1e}"))
         );
     }
 }
