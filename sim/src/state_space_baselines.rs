@@ -575,9 +575,10 @@ mod tests {
     #[test]
     fn the_scalar_case_is_the_scalar_lqg() {
         let (a, b, c, r) = (-1.0, 1.0, 1.0, 2.0);
-        let weights = LqrWeights { state: 3333.3, integral: 3.7, input: 1.0 };
+        let weights = TrackingWeights { output: 3333.3, integral: 3.7, input: 1.0 };
+        let scalar_weights = LqrWeights { state: weights.output, integral: weights.integral, input: weights.input };
         let mut scalar =
-            Lqg::new(EulerModel { a, b, c, h: H }, weights, WhiteNoiseModel::from_sigma(0.05, 0.05), r).unwrap();
+            Lqg::new(EulerModel { a, b, c, h: H }, scalar_weights, WhiteNoiseModel::from_sigma(0.05, 0.05), r).unwrap();
         let model = StateSpaceModel::new(&[vec![a]], &[vec![b]], &[vec![c]], None, H).unwrap();
         let output_set_point = model.output_of(&[r]);
         let mut general =
