@@ -509,33 +509,36 @@ mod tests {
     const H: f64 = 1e-3;
     const WEIGHTS: TrackingWeights = TrackingWeights { output: 100.0, integral: 10.0, input: 1.0 };
 
+    /// A matrix as rows.
+    type Rows = Vec<Vec<f64>>;
+    /// A plant's A, B and C.
+    type Plant = (Rows, Rows, Rows);
+
     fn white(n: usize, q: usize) -> WhiteNoise {
         WhiteNoise { process_sigma: vec![0.05; n], observation_sigma: vec![0.05; q] }
     }
 
-    fn double_integrator() -> (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    fn double_integrator() -> Plant {
         (vec![vec![0.0, 1.0], vec![0.0, 0.0]], vec![vec![0.0], vec![1.0]], vec![vec![1.0, 0.0]])
     }
 
-    fn dc_motor() -> (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    fn dc_motor() -> Plant {
         (vec![vec![0.0, 1.0], vec![0.0, -1.0325]], vec![vec![0.0], vec![18.946]], vec![vec![1.0, 0.0]])
     }
 
     /// Two inputs, two outputs, a feedthrough: a coupled stable plant.
-    fn two_by_two() -> (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    fn two_by_two() -> (Plant, Rows) {
         (
-            vec![vec![-1.0, 0.5, 0.0], vec![0.0, -2.0, 1.0], vec![0.3, 0.0, -0.5]],
-            vec![vec![1.0, 0.0], vec![0.0, 1.0], vec![0.5, 0.5]],
-            vec![vec![1.0, 0.0, 0.0], vec![0.0, 0.0, 1.0]],
+            (
+                vec![vec![-1.0, 0.5, 0.0], vec![0.0, -2.0, 1.0], vec![0.3, 0.0, -0.5]],
+                vec![vec![1.0, 0.0], vec![0.0, 1.0], vec![0.5, 0.5]],
+                vec![vec![1.0, 0.0, 0.0], vec![0.0, 0.0, 1.0]],
+            ),
             vec![vec![0.1, 0.0], vec![0.0, 0.2]],
         )
     }
 
-    fn design(
-        (a, b, c): (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>),
-        d: Option<Vec<Vec<f64>>>,
-        set_point: &[f64],
-    ) -> StateSpaceLqg {
+    fn design((a, b, c): Plant, d: Option<Rows>, set_point: &[f64]) -> StateSpaceLqg {
         let model = StateSpaceModel::new(&a, &b, &c, d.as_deref(), H).unwrap();
         let noise = white(model.states(), model.outputs());
         StateSpaceLqg::new(model, Discretisation::ForwardEuler, WEIGHTS, &noise, set_point).unwrap()
@@ -543,8 +546,8 @@ mod tests {
 
     fn simulate(
         controller: &mut dyn Controller,
-        (a, b, c): (Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>),
-        d: Option<Vec<Vec<f64>>>,
+        (a, b, c): Plant,
+        d: Option<Rows>,
         seconds: f64,
         noise_seed: Option<u64>,
     ) -> Trajectory {
@@ -618,7 +621,7 @@ mod tests {
 
     /// The joint closed loop `[x, x̂⁻, ξ, u] ↦ next` of one period with no
     /// noise, column by column (the map is affine: subtract the origin's image).
-    fn joint_map(controller: &StateSpaceLqg, plant: &(Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>)) -> DMatrix<f64> {
+    fn joint_map(controller: &StateSpaceLqg, plant: &Plant) -> DMatrix<f64> {
         let (n, m, q) = (controller.model.states(), controller.model.inputs(), controller.model.outputs());
         let size = 2 * n + q + m;
         let image = |s: &DVector<f64>| -> DVector<f64> {
@@ -695,9 +698,9 @@ mod tests {
             assert!(u.abs() < 1e-6, "an integrator is held at rest by u = 0, not {u}");
         }
         // Two inputs, two outputs and a feedthrough: both outputs at their set points.
-        let (a, b, c, d) = two_by_two();
-        let mut controller = design((a.clone(), b.clone(), c.clone()), Some(d.clone()), &[1.0, -0.5]);
-        let t = simulate(&mut controller, (a, b, c), Some(d), 40.0, None);
+        let (plant, d) = two_by_two();
+        let mut controller = design(plant.clone(), Some(d.clone()), &[1.0, -0.5]);
+        let t = simulate(&mut controller, plant, Some(d), 40.0, None);
         let y = t.output.row(t.output.len() - 1);
         assert!((y[0] - 1.0).abs() < 1e-5 && (y[1] + 0.5).abs() < 1e-5, "{y:?}");
     }
