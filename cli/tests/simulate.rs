@@ -60,25 +60,27 @@ fn embedding_order_four_diverges_on_line() {
 #[test]
 fn every_example_config_runs() {
     let expected = [
-        ("table5_1.toml", 0, 3, 0),
-        ("table5_2_sigma.toml", 0, 3, 0),
-        ("table5_2_sigma_rates.toml", 0, 3, 0),
-        ("table5_2_smoothness.toml", 0, 3, 0),
-        ("table5_2_smoothness_rates.toml", 0, 3, 0),
-        ("table5_3_gp1.toml", 1, 5, 0),
-        ("table5_3_gp2.toml", 2, 5, 0),
-        ("table5_3_gp3.toml", 3, 5, 0),
-        ("online_p4.toml", 0, 4, 3),
-        ("stable-p5.toml", 0, 5, 0),
-        ("stable-p6.toml", 0, 6, 0),
-        ("stable-p8.toml", 0, 8, 0),
-        ("estimator-precision.toml", 0, 3, 0),
+        ("table5_1.toml", 0, 3, 0, 5001, 2.0),
+        ("table5_2_sigma.toml", 0, 3, 0, 5001, 2.0),
+        ("table5_2_sigma_rates.toml", 0, 3, 0, 5001, 2.0),
+        ("table5_2_smoothness.toml", 0, 3, 0, 5001, 2.0),
+        ("table5_2_smoothness_rates.toml", 0, 3, 0, 5001, 2.0),
+        ("table5_3_gp1.toml", 1, 5, 0, 5001, 2.0),
+        ("table5_3_gp2.toml", 2, 5, 0, 5001, 2.0),
+        ("table5_3_gp3.toml", 3, 5, 0, 5001, 2.0),
+        ("online_p4.toml", 0, 4, 3, 5001, 2.0),
+        ("stable-p5.toml", 0, 5, 0, 5001, 2.0),
+        ("stable-p6.toml", 0, 6, 0, 5001, 2.0),
+        ("stable-p8.toml", 0, 8, 0, 5001, 2.0),
+        ("estimator-precision.toml", 0, 3, 0, 5001, 2.0),
+        ("double_integrator.toml", 0, 3, 0, 10001, 1.0),
+        ("dc_motor_position.toml", 0, 3, 0, 10001, 1.0),
     ];
     let found: Vec<String> = file_names(&configs()).into_iter().filter(|n| n.ends_with(".toml")).collect();
     let mut names: Vec<String> = expected.iter().map(|e| e.0.to_string()).collect();
     names.sort();
     assert_eq!(found, names, "every example is listed here");
-    for (name, gp, p, status) in expected {
+    for (name, gp, p, status, steps, target) in expected {
         let path = configs().join(name);
         let o = activeinf(&["simulate", path.to_str().unwrap(), "--no-plots", "--json"]);
         assert_eq!(o.status.code(), Some(status), "{name}: {}", stderr(&o));
@@ -87,8 +89,8 @@ fn every_example_config_runs() {
         assert_eq!(s["embedding_order"], p, "{name}");
         if status == 0 {
             assert_eq!(s["diverged"], Value::Bool(false), "{name}");
-            assert_eq!(s["steps"], 5001, "{name}");
-            assert!((final_x(&s) - 2.0).abs() < 0.5, "{name}: {s}");
+            assert_eq!(s["steps"], steps, "{name}");
+            assert!((final_x(&s) - target).abs() < 0.5, "{name}: {s}");
         }
     }
 }
