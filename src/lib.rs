@@ -93,6 +93,8 @@ pub use activeinf_runtime as runtime;
 #[doc(hidden)]
 pub mod __private {
     pub use activeinf_runtime::agent::{step, Agent, Controller, Dimensions, LearningRates};
-    pub use activeinf_runtime::generated::{action_at, leading, set_point_reference, transition_matrix, SampleWindow};
+    pub use activeinf_runtime::generated::{
+        action_at, clamp_action, leading, set_point_reference, transition_matrix, SampleWindow,
+    };
     pub use activeinf_runtime::sparse::{AgentState, OrderTables, SparseMatrix};
 }

@@ -19,12 +19,21 @@
 //! | `sample_time`, `duration` | `dt`, `T` | `0.001`, `5` |
 //! | `settling_time` | — (RMSE from this time on) | `1` |
 //! | `divergence_bound` | — | `1e6` |
+//! | `[input_limits] min`, `max` | — (actuator limits, one per input) | none |
+//! | `[[set_point_schedule]] time`, `value` | — (set point from `time` s on) | none |
 //!
 //! Every key is optional and falls back to table 5.1, so a file states only
 //! what an experiment changes; `initial_state` and `initial_input` default to
 //! zeros of the right length. A matrix is a list of rows (`[[-1, 0], [0, -2]]`);
 //! a vector is a list (`[2]`); both may be a bare number when they have a
 //! single entry, as in listing B.8 (`A = -1`, `set_point = 2`).
+//!
+//! With `[input_limits]` the plant receives the agent's action clamped into
+//! `[min, max]` and the agent projects its action update onto the limits
+//! (`activeinf_runtime::generated::clamp_action`). Each `[[set_point_schedule]]`
+//! entry changes the set point from the first sample at or after `time`
+//! seconds on; the times increase strictly and lie within the run, and the
+//! RMSE of each sample is taken against the set point in force then.
 //!
 //! # Exact numbers
 //!
@@ -48,13 +57,13 @@
 use std::path::{Path, PathBuf};
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_exact::spec::{self, AgentSpec, ForwardModelKind, SpecError, StencilName};
+use activeinf_exact::spec::{self, AgentSpec, ForwardModelKind, InputLimits, SpecError, StencilName};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
 use activeinf_sim::noise::{gaussian_kernel, KERNEL_CUTOFF};
 use activeinf_sim::plant::LtiPlant;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
-use activeinf_sim::simulation::{ActionDelivery, RunSettings, Scenario};
+use activeinf_sim::simulation::{ActionDelivery, RunSettings, Scenario, SetPointChange};
 use num_traits::{Signed, ToPrimitive, Zero};
 use toml::de::{DeTable, DeValue};
 use toml::Spanned;
@@ -170,6 +179,41 @@ pub struct Config {
     pub divergence_bound: Setting<Rational>,
     /// How the plant receives ũ between samples (on-line scenario).
     pub action_delivery: Setting<ActionDelivery>,
+    /// Lower input limits (`input_limits.min`), one per input, if given.
+    pub input_min: Option<Setting<Vec<Rational>>>,
+    /// Upper input limits (`input_limits.max`), one per input, if given.
+    pub input_max: Option<Setting<Vec<Rational>>>,
+    /// The set-point schedule, in the file's order.
+    pub set_point_schedule: Vec<ScheduleEntry>,
+}
+
+/// One `[[set_point_schedule]]` entry: from `time` seconds on, the set
+/// point is `value`.
+#[derive(Debug, Clone)]
+pub struct ScheduleEntry {
+    /// When the set point changes, in seconds.
+    pub time: Setting<Rational>,
+    /// The new set point, one value per state.
+    pub value: Setting<Vec<Rational>>,
+}
+
+/// A set point and what holding it takes: the steady-state input u_ss of
+/// `0 = A x_ref + B u_ss` (least squares, exactly) and whether it lies
+/// within the input limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetPointCheck {
+    /// When the set point comes into force, in seconds (0 for the initial one).
+    pub time: f64,
+    /// The set point.
+    pub set_point: Vec<f64>,
+    /// u_ss, rounded; `None` when BᵀB is singular (no unique u_ss).
+    pub needed_input: Option<Vec<f64>>,
+    /// Whether u_ss solves `0 = A x_ref + B u_ss` exactly (the set point is an
+    /// equilibrium of the plant) rather than in least squares only.
+    pub equilibrium: bool,
+    /// Whether u_ss lies within the input limits (true without limits);
+    /// `None` when there is no unique u_ss.
+    pub reachable: Option<bool>,
 }
 
 /// Numbers are written by the defaults below as literals; they always parse.
@@ -223,6 +267,9 @@ impl Config {
             settling_time: Setting::fallback(q("1"), "1"),
             divergence_bound: Setting::fallback(q("1e6"), "1e6"),
             action_delivery: Setting::fallback(ActionDelivery::ZeroOrder, "\"zero_order\""),
+            input_min: None,
+            input_max: None,
+            set_point_schedule: Vec::new(),
         }
     }
 
@@ -347,6 +394,16 @@ impl Config {
         )
         .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
 
+        if agent_config.input_limits.is_some() && gp != 0 {
+            let (key, origin) = self.setting_of("input_limits.min");
+            self.error(
+                &key,
+                origin,
+                format_args!("input limits are for the on-line scenario 0; the generalised plant of scenario {gp} takes every order of ũ"),
+            )?;
+        }
+        let schedule = self.check_schedule(n, steps)?;
+        let set_points = self.set_point_checks(agent_config.input_limits.as_ref());
         let agent = RuntimeAgent::new(&agent_config, &set_point)
             .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?;
 
@@ -365,7 +422,10 @@ impl Config {
                 accuracy: o,
                 divergence_bound: bound,
                 action_delivery: self.action_delivery.value,
+                input_limits: agent_config.input_limits.as_ref().map(InputLimits::to_f64),
             },
+            schedule,
+            set_points,
             noise_samples: needed,
             process,
             observation,
@@ -373,6 +433,97 @@ impl Config {
             duration,
             sample_time: h,
         })
+    }
+
+    /// The schedule's changes, at the first sample at or after each time:
+    /// times strictly increasing and within `[0, duration]`, one value per
+    /// state. `steps` is the number of samples of the run.
+    fn check_schedule(&self, n: usize, steps: usize) -> Result<Vec<SetPointChange>, Failure> {
+        let mut changes = Vec::with_capacity(self.set_point_schedule.len());
+        let mut previous: Option<&Rational> = None;
+        for (i, entry) in self.set_point_schedule.iter().enumerate() {
+            let (time, value) = (&entry.time, &entry.value);
+            let key = format!("set_point_schedule[{i}].time");
+            if time.value.is_negative() || time.value > self.duration.value {
+                return self.error(
+                    &key,
+                    &time.origin,
+                    format_args!(
+                        "{} s is outside the run; expected a time from 0 to the duration {} s",
+                        format_rational(&time.value),
+                        format_rational(&self.duration.value)
+                    ),
+                );
+            }
+            if let Some(previous) = previous.filter(|p| time.value <= **p) {
+                return self.error(
+                    &key,
+                    &time.origin,
+                    format_args!(
+                        "{} s does not come after the previous entry's {} s; expected the entries in increasing time",
+                        format_rational(&time.value),
+                        format_rational(previous)
+                    ),
+                );
+            }
+            previous = Some(&time.value);
+            let value_key = format!("set_point_schedule[{i}].value");
+            if value.value.len() != n {
+                return self.error(
+                    &value_key,
+                    &value.origin,
+                    format_args!(
+                        "has {}, expected {n} (one per state of plant.A)",
+                        count(value.value.len(), "value", "values")
+                    ),
+                );
+            }
+            // The first sample k with k·h ≥ time; at most the last sample,
+            // since time ≤ duration.
+            let step = (&time.value / &self.sample_time.value).ceil().to_integer();
+            changes.push(SetPointChange {
+                step: step.to_usize().map_or(steps - 1, |k| k.min(steps - 1)),
+                set_point: self.finite_vector(&value_key, value)?,
+            });
+        }
+        Ok(changes)
+    }
+
+    /// The initial set point and every scheduled one with the steady-state
+    /// input each needs, checked exactly against the limits.
+    pub fn set_point_checks(&self, limits: Option<&InputLimits>) -> Vec<SetPointCheck> {
+        let initial = (Rational::zero(), &self.set_point.value);
+        let scheduled = self.set_point_schedule.iter().map(|e| (e.time.value.clone(), &e.value.value));
+        std::iter::once(initial)
+            .chain(scheduled)
+            .map(|(time, set_point)| {
+                let steady = spec::steady_state_input(&self.a.value, &self.b.value, set_point);
+                SetPointCheck {
+                    time: to_f64(&time),
+                    set_point: set_point.iter().map(to_f64).collect(),
+                    needed_input: steady.as_ref().map(|(u, _)| u.iter().map(to_f64).collect()),
+                    equilibrium: steady.as_ref().is_some_and(|(_, exact)| *exact),
+                    reachable: steady.map(|(u, _)| limits.is_none_or(|limits| limits.contain(&u))),
+                }
+            })
+            .collect()
+    }
+
+    /// The input limits as given: both bounds or neither.
+    fn input_limits(&self) -> Result<Option<InputLimits>, Failure> {
+        match (&self.input_min, &self.input_max) {
+            (None, None) => Ok(None),
+            (Some(min), Some(max)) => Ok(Some(InputLimits { min: min.value.clone(), max: max.value.clone() })),
+            (Some(given), None) | (None, Some(given)) => {
+                let (key, missing) =
+                    if self.input_min.is_some() { ("input_limits.min", "max") } else { ("input_limits.max", "min") };
+                self.error(
+                    key,
+                    &given.origin,
+                    format_args!("is given without `{missing}`; expected both `min` and `max`, one per input"),
+                )
+            }
+        }
     }
 
     /// The exact agent this configuration describes, with the checks the
@@ -392,7 +543,8 @@ impl Config {
     /// The agent's specification with `embedding`, checked by the one
     /// checker of [`activeinf_exact::spec`], and the noises' own settings.
     fn checked_agent(&self, embedding: Embedding) -> Result<AgentConfig, Failure> {
-        let spec = self.agent_spec(embedding);
+        let mut spec = self.agent_spec(embedding);
+        spec.input_limits = self.input_limits()?;
         if let Some(error) = spec.check().first() {
             return Err(self.spec_error(error));
         }
@@ -404,6 +556,9 @@ impl Config {
     /// An error of the checker, at the setting its key names.
     fn spec_error(&self, error: &SpecError) -> Failure {
         let (key, origin) = self.setting_of(error.key.list());
+        // A limit is compared with its partner entry by entry, so its errors
+        // name the entry (`input_limits.max[1]`).
+        let key = if key.starts_with("input_limits") { error.key.to_string() } else { key };
         usage(format!("{}: {error}", self.place(&key, origin)))
     }
 
@@ -428,6 +583,13 @@ impl Config {
             "sample_time" => &self.sample_time.origin,
             "learning_rate.perception" => &self.perception_rate.origin,
             "learning_rate.action" => &self.action_rate.origin,
+            "input_limits.min" | "input_limits.max" => {
+                let side = if path.ends_with("min") { &self.input_min } else { &self.input_max };
+                match side.as_ref().or(self.input_min.as_ref()).or(self.input_max.as_ref()) {
+                    Some(setting) => &setting.origin,
+                    None => &Origin::Default("its default"),
+                }
+            }
             _ => match path.split_once('.') {
                 Some((table, "sigma")) => &noise(table).sigma.origin,
                 Some((table, "smoothness")) => match &noise(table).agent_smoothness {
@@ -476,6 +638,7 @@ impl Config {
             perception_rate: self.perception_rate.value.clone(),
             action_rate: self.action_rate.value.clone(),
             update_form: None,
+            input_limits: None,
         }
     }
 
@@ -673,8 +836,12 @@ pub struct Plan {
     pub initial_state: Vec<f64>,
     /// u₀ (l values).
     pub initial_input: Vec<f64>,
-    /// Run settings.
+    /// Run settings (with the actuator's saturation, if any).
     pub settings: RunSettings,
+    /// The set-point schedule's changes, by sample.
+    pub schedule: Vec<SetPointChange>,
+    /// The initial set point and every scheduled one, with the input each needs.
+    pub set_points: Vec<SetPointCheck>,
     /// Noise samples the scenario needs (more than the steps for `gp = 1`).
     pub noise_samples: usize,
     /// Process noise.
@@ -727,7 +894,11 @@ const TOP_KEYS: &[&str] = &[
     "settling_time",
     "divergence_bound",
     "action_delivery",
+    "input_limits",
+    "set_point_schedule",
 ];
+const LIMIT_KEYS: &[&str] = &["min", "max"];
+const SCHEDULE_KEYS: &[&str] = &["time", "value"];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "agent_smoothness", "agent_precision", "seed", "file"];
 const RATE_KEYS: &[&str] = &["perception", "action"];
@@ -761,6 +932,8 @@ fn all_paths() -> Vec<String> {
             "plant" => PLANT_KEYS,
             "process_noise" | "observation_noise" => NOISE_KEYS,
             "learning_rate" => RATE_KEYS,
+            "input_limits" => LIMIT_KEYS,
+            "set_point_schedule" => SCHEDULE_KEYS,
             _ => &[],
         };
         if nested.is_empty() {
@@ -930,6 +1103,21 @@ impl<'t> Reader<'t> {
                     };
                     config.action_delivery = Setting { value: delivery, origin: at };
                 }
+                "input_limits" => {
+                    for (key, value) in self.table("input_limits", key, value, LIMIT_KEYS)? {
+                        let sub = key.get_ref().as_ref();
+                        let path = format!("input_limits.{sub}");
+                        let bounds = Some(Setting {
+                            value: self.vector(&path, value)?,
+                            origin: Origin::File(self.line(value.span().start)),
+                        });
+                        match sub {
+                            "min" => config.input_min = bounds,
+                            _ => config.input_max = bounds,
+                        }
+                    }
+                }
+                "set_point_schedule" => config.set_point_schedule = self.schedule(key, value)?,
                 _ => return Err(self.unknown("", key, TOP_KEYS)),
             }
         }
@@ -978,6 +1166,48 @@ impl<'t> Reader<'t> {
         let entries = self.entries(table);
         if let Some((key, _)) = entries.iter().find(|(k, _)| !known.contains(&k.get_ref().as_ref())) {
             return Err(self.unknown(name, key, known));
+        }
+        Ok(entries)
+    }
+
+    /// `[[set_point_schedule]]`: an array of tables, each with `time` and `value`.
+    fn schedule(
+        &self,
+        key: &Spanned<std::borrow::Cow<'_, str>>,
+        value: &Spanned<DeValue<'_>>,
+    ) -> Result<Vec<ScheduleEntry>, Failure> {
+        let name = "set_point_schedule";
+        let Some(items) = value.get_ref().as_array() else {
+            return self.fail(
+                self.line(key.span().start),
+                name,
+                format_args!(
+                    "expected entries [[set_point_schedule]] with `time` and `value`, found {}",
+                    kind(value)
+                ),
+            );
+        };
+        let mut entries = Vec::with_capacity(items.len());
+        for (i, item) in items.iter().enumerate() {
+            let mut time = None;
+            let mut set_point = None;
+            for (sub, value) in self.table(name, key, item, SCHEDULE_KEYS)? {
+                let at = Origin::File(self.line(value.span().start));
+                let path = format!("{name}[{i}].{}", sub.get_ref());
+                match sub.get_ref().as_ref() {
+                    "time" => time = Some(Setting { value: self.number(&path, value)?, origin: at }),
+                    _ => set_point = Some(Setting { value: self.vector(&path, value)?, origin: at }),
+                }
+            }
+            let line = self.line(item.span().start);
+            let (Some(time), Some(value)) = (time, set_point) else {
+                return self.fail(
+                    line,
+                    &format!("{name}[{i}]"),
+                    "an entry needs both `time` (seconds) and `value` (the set point, one value per state)",
+                );
+            };
+            entries.push(ScheduleEntry { time, value });
         }
         Ok(entries)
     }

@@ -41,14 +41,19 @@ pub fn smoothness(option: &str, text: &str) -> Result<Rational, Failure> {
 /// A comma-separated list of standard deviations `0.05,1/3`, each strictly
 /// positive.
 pub fn sigma_list(option: &str, text: &str) -> Result<Vec<Rational>, Failure> {
-    if text.trim().is_empty() {
-        return Err(usage(format!("{option}: expected a comma-separated list of numbers, got nothing")));
-    }
-    let values = text.split(',').map(|item| number(option, item)).collect::<Result<Vec<_>, _>>()?;
+    let values = list(option, text)?;
     for value in &values {
         spec::positive_sigma(option, value).map_err(|e| flag_error(option, &e))?;
     }
     Ok(values)
+}
+
+/// A comma-separated list of exact numbers `-2.5,1/3`.
+pub fn list(option: &str, text: &str) -> Result<Vec<Rational>, Failure> {
+    if text.trim().is_empty() {
+        return Err(usage(format!("{option}: expected a comma-separated list of numbers, got nothing")));
+    }
+    text.split(',').map(|item| number(option, item)).collect()
 }
 
 /// A matrix written as rows of exact numbers, `[[-1, 0.5], [1/3, 2]]`, read

@@ -39,7 +39,9 @@ use activeinf_exact::Rational;
 use activeinf_runtime::agent::{self, Agent, Controller, Dimensions, LearningRates};
 use activeinf_sim::disturbance::read_csv;
 use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
-use activeinf_sim::simulation::{run, summarise, Scenario, Summary, Trajectory};
+use activeinf_sim::simulation::{
+    fraction_at_limit, run_scheduled, summarise_scheduled, Retarget, Scenario, Summary, Trajectory,
+};
 use clap::Args;
 use num_traits::ToPrimitive;
 use serde_json::{json, Value};
@@ -60,6 +62,9 @@ pub struct SimulateArgs {
     /// The agent's flags (embedding order, learning rates, stride, least squares).
     #[command(flatten)]
     pub agent: crate::stability::AgentFlags,
+    /// The actuator's limits (`--input-min`, `--input-max`).
+    #[command(flatten)]
+    pub limits: crate::stability::LimitFlags,
     /// Process noise w from a CSV file, one column per state (instead of generated noise).
     #[arg(long, value_name = "FILE.csv")]
     pub process_noise: Option<PathBuf>,
@@ -110,6 +115,16 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Re
         }
     }
     let (process, observation) = noise_signals(&plan)?;
+    for check in plan.set_points.iter().filter(|c| c.reachable == Some(false)) {
+        let _ = writeln!(
+            err,
+            "warning: the set point {} (from t = {} s) needs the steady-state input u_ss = {}, outside the input \
+             limits: the plant will settle at a limit instead",
+            list(&check.set_point),
+            short(check.time),
+            list(check.needed_input.as_deref().unwrap_or(&[]))
+        );
+    }
 
     let (n, _, l, _) = plan.dims;
     let mut agent = plan.agent.clone();
@@ -118,12 +133,13 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Re
     let started = Instant::now();
     let trajectory = {
         let mut progress = Progress::new(&mut agent, plan.settings.steps, err);
-        let result = run(&mut progress, &plan.plant, &process, &observation, &plan.settings);
+        let result =
+            run_scheduled(&mut progress, &plan.plant, &process, &observation, &plan.settings, &plan.schedule);
         progress.finish();
         result.map_err(|e| Failure::Failed(format!("the simulation could not start: {e}")))?
     };
     let elapsed = started.elapsed();
-    let summary = summarise(&trajectory, &plan.set_point, plan.settling_time);
+    let summary = summarise_scheduled(&trajectory, &plan.set_point, &plan.schedule, plan.settling_time);
     let report = summary_json(&plan, &trajectory, &summary);
 
     if let Some(dir) = &args.out {
@@ -162,6 +178,7 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Re
 fn load(args: &SimulateArgs) -> Result<Config, Failure> {
     let mut config = Config::load(args.config.as_deref())?;
     args.agent.apply(&mut config)?;
+    args.limits.apply(&mut config)?;
     let exact = |flag: &'static str, text: &str| -> Result<Setting<Rational>, Failure> {
         Ok(Setting { value: parse::number(flag, text)?, origin: Origin::Flag(flag) })
     };
@@ -208,7 +225,7 @@ fn noise_signals(plan: &Plan) -> Result<(NoiseSignal, NoiseSignal), Failure> {
 /// terminal for runs long enough to wait for. Everything else is passed
 /// through, so the run is the same as with the bare agent.
 struct Progress<'a> {
-    inner: &'a mut dyn Agent,
+    inner: &'a mut dyn Retarget,
     done: usize,
     bar: ProgressBar<'a>,
 }
@@ -217,7 +234,7 @@ struct Progress<'a> {
 const CLOCK_EVERY: usize = 1024;
 
 impl<'a> Progress<'a> {
-    fn new(inner: &'a mut dyn Agent, total: usize, err: &'a mut dyn Write) -> Self {
+    fn new(inner: &'a mut dyn Retarget, total: usize, err: &'a mut dyn Write) -> Self {
         Progress { inner, done: 0, bar: ProgressBar::new(total, Count::Percent, Instant::now(), err) }
     }
 
@@ -281,6 +298,12 @@ impl Agent for Progress<'_> {
     }
     fn set_learning_rates(&mut self, rates: LearningRates) {
         self.inner.set_learning_rates(rates);
+    }
+}
+
+impl Retarget for Progress<'_> {
+    fn set_set_point(&mut self, set_point: &[f64]) {
+        self.inner.set_set_point(set_point);
     }
 }
 
@@ -493,6 +516,19 @@ fn summary_json(plan: &Plan, t: &Trajectory, summary: &Summary) -> Json {
         ]),
         None => Json::Value(Value::Null),
     };
+    let limits = plan.settings.input_limits.as_ref();
+    let at_limit = limits.map(|limits| fraction_at_limit(t, limits));
+    // Reachable unless some set point needs an input outside the limits;
+    // null when one has no unique steady-state input.
+    let reachable = plan.set_points.iter().try_fold(true, |all, c| c.reachable.map(|r| all && r));
+    let set_points: Vec<Value> = plan
+        .set_points
+        .iter()
+        .map(|c| {
+            json!({"time": c.time, "value": c.set_point, "needed_input": c.needed_input,
+                   "equilibrium": c.equilibrium, "reachable": c.reachable})
+        })
+        .collect();
     Json::Object(vec![
         ("diverged", Json::of(t.divergence.is_some())),
         ("diverged_at_step", Json::of(t.divergence.as_ref().map(|d| d.step))),
@@ -507,6 +543,16 @@ fn summary_json(plan: &Plan, t: &Trajectory, summary: &Summary) -> Json {
         ("sample_time", Json::of(plan.sample_time)),
         ("duration", Json::of(plan.duration)),
         ("settling_time", Json::of(plan.settling_time)),
+        (
+            "input_limits",
+            limits.map_or(Json::Value(Value::Null), |[min, max]| {
+                Json::Object(vec![("min", Json::of(min.clone())), ("max", Json::of(max.clone()))])
+            }),
+        ),
+        ("fraction_at_limit", Json::of(at_limit.as_ref().map(|(per_input, _)| per_input.clone()))),
+        ("fraction_at_any_limit", Json::of(at_limit.map(|(_, any)| any))),
+        ("set_point_reachable", Json::of(reachable)),
+        ("set_points", Json::of(set_points)),
     ])
 }
 
@@ -561,6 +607,10 @@ fn write_human(
         short(plan.settling_time)
     )?;
     writeln!(out, "MSE μ − x:     {}", list(&summary.mse_mu_x))?;
+    if let Some(limits) = &plan.settings.input_limits {
+        let (per_input, any) = fraction_at_limit(t, limits);
+        writeln!(out, "at a limit:    {} of the samples per input, {} for any", list(&per_input), short(any))?;
+    }
     let (x, mu, u) = final_values(plan, t);
     writeln!(out, "final x:       {}", list(&x))?;
     let orders = |values: &[Vec<f64>]| values.iter().map(|v| list(v)).collect::<Vec<_>>().join(" ");

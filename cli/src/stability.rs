@@ -125,6 +125,35 @@ impl AgentFlags {
     }
 }
 
+/// The actuator-limit flags of `simulate` and `stability`; each overrides
+/// its `[input_limits]` key.
+#[derive(Debug, Args)]
+pub struct LimitFlags {
+    /// Lower input limits, one per input, comma-separated and exact (`-2.5` or `-1,-1/2`; overrides
+    /// `input_limits.min`).
+    #[arg(long, value_name = "MIN", allow_hyphen_values = true)]
+    pub input_min: Option<String>,
+    /// Upper input limits, one per input (overrides `input_limits.max`).
+    #[arg(long, value_name = "MAX", allow_hyphen_values = true)]
+    pub input_max: Option<String>,
+}
+
+impl LimitFlags {
+    /// Applies the given flags to `config`; the limits' own checks are the
+    /// specification's, which name the flag.
+    pub fn apply(&self, config: &mut Config) -> Result<(), Failure> {
+        for (flag, text, side) in [
+            ("--input-min", &self.input_min, &mut config.input_min),
+            ("--input-max", &self.input_max, &mut config.input_max),
+        ] {
+            if let Some(text) = text {
+                *side = Some(Setting { value: parse::list(flag, text)?, origin: Origin::Flag(flag) });
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Options of `activeinf stability`.
 #[derive(Debug, Args)]
 pub struct StabilityArgs {
@@ -134,6 +163,9 @@ pub struct StabilityArgs {
     /// The agent's flags.
     #[command(flatten)]
     pub agent: AgentFlags,
+    /// The actuator's limits.
+    #[command(flatten)]
+    pub limits: LimitFlags,
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
@@ -193,6 +225,7 @@ pub fn spectrum(t: &Transition) -> Result<Stability, Failure> {
 pub fn run(args: &StabilityArgs, out: &mut dyn Write) -> Result<(), Failure> {
     let mut config = Config::load(args.config.as_deref())?;
     args.agent.apply(&mut config)?;
+    args.limits.apply(&mut config)?;
     let agent = exact_agent(&config)?;
     let t = exact_transition(&config, &agent)?;
     let s = spectrum(&t)?;
@@ -318,8 +351,28 @@ fn human(out: &mut dyn Write, config: &Config, a: &ExactAgent, t: &Transition, s
         writeln!(out, "note:            ρ is within 1e-6 of 1: the verdict rests on the last digits of ρ")?;
     }
     writeln!(out, "{}", unread_sentence(s.marginal_unread, p))?;
+    if let Some(limits) = &a.agent.input_limits {
+        let shown = |v: &[Rational]| v.iter().map(format_rational).collect::<Vec<_>>().join(", ");
+        writeln!(out, "input limits:    min [{}], max [{}]", shown(&limits.min), shown(&limits.max))?;
+        let check = &config.set_point_checks(Some(limits))[0];
+        match (&check.needed_input, check.reachable) {
+            (Some(u), Some(true)) => {
+                writeln!(out, "set point:       reachable: needs u_ss = {u:?}, within the limits")?
+            }
+            (Some(u), _) => writeln!(
+                out,
+                "set point:       NOT reachable: needs u_ss = {u:?}, outside the limits; the loop saturates there"
+            )?,
+            (None, _) => writeln!(out, "set point:       no unique steady-state input (BᵀB is singular)")?,
+        }
+        writeln!(out, "{LIMITS_NOTE}")?;
+    }
     Ok(())
 }
+
+/// What the linear analysis says about a loop with input limits.
+const LIMITS_NOTE: &str = "The analysis is of the linear loop: it holds while no input is at a limit, and says nothing \
+                           about the saturated loop.";
 
 /// Short decimal for people.
 fn short(v: f64) -> String {
@@ -390,10 +443,27 @@ fn json(config: &Config, a: &ExactAgent, t: &Transition, s: &Stability) -> Strin
         ("dimension", s.dimension.to_string()),
         ("blocks", ordered(&blocks)),
         ("note", text(note)),
+        ("input_limits", limits_json(config, a)),
         ("configuration", configuration),
     ];
     let lines: Vec<String> = fields.iter().map(|(k, v)| format!("{}: {v}", Value::from(*k))).collect();
     format!("{{\n  {}\n}}", lines.join(",\n  "))
+}
+
+/// `null` without limits; otherwise the limits (exact text), the set
+/// point's steady-state input and whether it is within them.
+fn limits_json(config: &Config, a: &ExactAgent) -> String {
+    let Some(limits) = &a.agent.input_limits else { return Value::Null.to_string() };
+    let exact = |v: &[Rational]| Value::from(v.iter().map(format_rational).collect::<Vec<_>>()).to_string();
+    let check = &config.set_point_checks(Some(limits))[0];
+    let needed = check.needed_input.as_ref().map_or(Value::Null, |u| u.iter().map(|v| number(*v)).collect());
+    ordered(&[
+        ("min", exact(&limits.min)),
+        ("max", exact(&limits.max)),
+        ("needed_input", needed.to_string()),
+        ("set_point_reachable", check.reachable.map_or(Value::Null, Value::from).to_string()),
+        ("note", Value::from(LIMITS_NOTE).to_string()),
+    ])
 }
 
 #[cfg(test)]

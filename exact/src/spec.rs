@@ -144,6 +144,79 @@ pub struct AgentSpec {
     pub action_rate: Rational,
     /// How the full-order step evaluates perception, if given.
     pub update_form: Option<UpdateForm>,
+    /// Bounds on the applied action ũ⁽⁰⁾, if given (`input_limits`).
+    pub input_limits: Option<InputLimits>,
+}
+
+/// Bounds on the action the plant receives, one `[min, max]` per input
+/// (`input_limits: { min: [..], max: [..] }`): the applied action is ũ⁽⁰⁾
+/// clamped into them, and the action update is projected so that ũ⁽⁰⁾ never
+/// leaves them (see `activeinf_runtime::generated::clamp_action`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputLimits {
+    /// Lower bound per input.
+    pub min: Vec<Rational>,
+    /// Upper bound per input, each above its `min`.
+    pub max: Vec<Rational>,
+}
+
+impl InputLimits {
+    /// The bounds correctly rounded to 64-bit floats, `[min, max]`.
+    pub fn to_f64(&self) -> [Vec<f64>; 2] {
+        [self.min.iter().map(to_f64).collect(), self.max.iter().map(to_f64).collect()]
+    }
+
+    /// Whether every entry of `u` lies within the limits, exactly.
+    pub fn contain(&self, u: &[Rational]) -> bool {
+        u.iter().zip(self.min.iter().zip(&self.max)).all(|(u, (lo, hi))| lo <= u && u <= hi)
+    }
+}
+
+/// The input limits are one `min` and one `max` per input (`inputs`, the
+/// columns of B, when known), each a 64-bit float, with `min < max` per
+/// entry. Errors name the entry: `input_limits.min[1]`.
+pub fn check_input_limits(limits: &InputLimits, inputs: Option<usize>) -> Vec<SpecError> {
+    let mut errors = Vec::new();
+    for (side, values) in [("min", &limits.min), ("max", &limits.max)] {
+        let key = format!("input_limits.{side}");
+        if let Some(l) = inputs.filter(|&l| l != values.len()) {
+            errors.push(SpecError::new(
+                key,
+                format!("{} for {} of B", count(values.len(), "bound", "bounds"), count(l, "input", "inputs")),
+                format!("one {side} per input (column of plant.B)"),
+            ));
+            continue;
+        }
+        errors.extend(values.iter().enumerate().filter_map(|(i, v)| check_f64(&format!("{key}[{i}]"), v).err()));
+    }
+    if !errors.is_empty() {
+        return errors;
+    }
+    for (i, (lo, hi)) in limits.min.iter().zip(&limits.max).enumerate() {
+        if lo >= hi {
+            errors.push(SpecError::new(
+                format!("input_limits.max[{i}]"),
+                format!("the upper limit {} of input {i} is not above its lower limit {}", shown(hi), shown(lo)),
+                "min < max for every input",
+            ));
+        }
+    }
+    errors
+}
+
+/// The steady-state input of a set point, exactly: the least-squares
+/// solution `u_ss = −(BᵀB)⁻¹ Bᵀ A x_ref` of `0 = A x_ref + B u_ss`, and
+/// whether it solves the equation exactly (the set point is an
+/// equilibrium). `None` when BᵀB is singular (inputs that act alike, no
+/// unique u_ss).
+pub fn steady_state_input(a: &Matrix, b: &Matrix, set_point: &[Rational]) -> Option<(Vec<Rational>, bool)> {
+    let bt = b.transpose();
+    let gram_inverse = bt.mul(b).inverse().ok()?;
+    let drift = a.mul_vec(set_point);
+    let u: Vec<Rational> = gram_inverse.mul_vec(&bt.mul_vec(&drift)).into_iter().map(|v| -v).collect();
+    let residual = b.mul_vec(&u);
+    let exact = residual.iter().zip(&drift).all(|(bu, ax)| (bu + ax).is_zero());
+    Some((u, exact))
 }
 
 impl AgentSpec {
@@ -153,6 +226,7 @@ impl AgentSpec {
         let mut parts = SpecParts::of_agent(&self.agent, &self.embedding, &self.sample_time);
         parts.perception_rate = Some(&self.perception_rate);
         parts.action_rate = Some(&self.action_rate);
+        parts.input_limits = self.input_limits.as_ref();
         check_parts(&parts)
     }
 }
@@ -197,6 +271,8 @@ pub struct SpecParts<'a> {
     pub perception_rate: Option<&'a Rational>,
     /// α_u.
     pub action_rate: Option<&'a Rational>,
+    /// Bounds on the applied action, if given.
+    pub input_limits: Option<&'a InputLimits>,
 }
 
 impl<'a> SpecParts<'a> {
@@ -217,6 +293,7 @@ impl<'a> SpecParts<'a> {
             observation_smoothness: Some(&agent.observation.smoothness),
             perception_rate: None,
             action_rate: None,
+            input_limits: None,
         }
     }
 }
@@ -260,6 +337,9 @@ pub fn check_parts(parts: &SpecParts) -> Vec<SpecError> {
         if let Some(rate) = rate {
             errors.extend(check_rate(which, rate).err());
         }
+    }
+    if let Some(limits) = parts.input_limits {
+        errors.extend(check_input_limits(limits, parts.b.map(Matrix::cols)));
     }
     errors
 }

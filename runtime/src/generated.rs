@@ -100,6 +100,35 @@ pub fn action_at<const L: usize>(action: &[f64], inverse_factorials: &[f64], tau
     u
 }
 
+/// Projects the generalised action `action` (`inputs` inputs, derivative-major)
+/// onto the input limits after an action update, and tells whether any input
+/// was clamped. An input whose ũ⁽⁰⁾ left `[min, max]` is put back on the
+/// limit it crossed, and its higher orders ũ⁽ᵏ⁾, k ≥ 1, are zeroed: the
+/// input the plant receives is then constant, so its derivatives are zero,
+/// and zeroing them stops their integration of an error the saturated input
+/// cannot remove (wind-up), so that `action_at` stays on the limit too. An
+/// input the gradient pushes back inside leaves the limit at the next update
+/// with nothing stored up. A NaN ũ⁽⁰⁾ is left alone.
+#[inline]
+pub fn clamp_action(action: &mut [f64], inputs: usize, min: &[f64], max: &[f64]) -> bool {
+    let mut clamped = false;
+    for i in 0..inputs {
+        let limit = if action[i] < min[i] {
+            min[i]
+        } else if action[i] > max[i] {
+            max[i]
+        } else {
+            continue;
+        };
+        action[i] = limit;
+        for higher in action.iter_mut().skip(i + inputs).step_by(inputs) {
+            *higher = 0.0;
+        }
+        clamped = true;
+    }
+    clamped
+}
+
 /// The transition matrix `T = I + hD̃ − hα_μ K` of the perception update for
 /// `states` states, sample time `dt` and perception rate `perception`,
 /// formed in f64 from the Hessian `K` (entries that are zero for every rate
@@ -190,6 +219,21 @@ mod tests {
         let hessian = [[2.0, 0.0], [0.0, 4.0]];
         let t = transition_matrix(&hessian, 1, 0.5, 0.25);
         assert_eq!(t, [[1.0 - 0.125 * 2.0, 0.5], [0.0, 1.0 - 0.125 * 4.0]]);
+    }
+
+    #[test]
+    fn clamping_puts_u_on_its_limit_and_zeroes_its_higher_orders_only() {
+        // Two inputs, orders 0..=2: input 0 above its max, input 1 inside.
+        let mut action = [3.0, 0.5, 1.0, -1.0, 2.0, 4.0];
+        assert!(clamp_action(&mut action, 2, &[-1.0, -1.0], &[2.0, 1.0]));
+        assert_eq!(action, [2.0, 0.5, 0.0, -1.0, 0.0, 4.0]);
+        let mut below = [-5.0, 0.5, 1.0, -1.0];
+        assert!(clamp_action(&mut below, 2, &[-1.0, -1.0], &[2.0, 1.0]));
+        assert_eq!(below, [-1.0, 0.5, 0.0, -1.0]);
+        // On the limit exactly is inside: nothing changes.
+        let mut on = [2.0, -1.0, 7.0, 7.0];
+        assert!(!clamp_action(&mut on, 2, &[-1.0, -1.0], &[2.0, 1.0]));
+        assert_eq!(on, [2.0, -1.0, 7.0, 7.0]);
     }
 
     #[test]

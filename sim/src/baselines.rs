@@ -338,8 +338,12 @@ pub struct PidGains {
 /// u_{k+1} = Kp e_k + Ki I_{k+1} − Kd (y_f,k − y_f,k−1)/h
 /// ```
 ///
-/// There is no saturation and hence no anti-windup. The controller keeps
-/// no state estimate.
+/// Without limits there is no saturation. With [`Pid::with_limits`] the
+/// action is clamped into `[min, max]` and the integral is conditional
+/// (anti-windup): a sample whose error would drive a saturated action
+/// further past its limit is not integrated, so that the integral holds
+/// what the loop needed when it reached the limit instead of growing while
+/// the actuator cannot follow. The controller keeps no state estimate.
 #[derive(Debug, Clone)]
 pub struct Pid {
     gains: PidGains,
@@ -349,13 +353,44 @@ pub struct Pid {
     filtered: f64,
     derivative: f64,
     started: bool,
+    limits: Option<Saturation>,
+}
+
+/// An actuator's limits `[min, max]` for a baseline controller, and
+/// whether the controller prevents wind-up of its integral.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Saturation {
+    /// Lower limit.
+    pub min: f64,
+    /// Upper limit.
+    pub max: f64,
+    /// Conditional integration: skip the integration of an error that
+    /// pushes a saturated action further out. `false` integrates always,
+    /// for comparison (the classic wind-up).
+    pub anti_windup: bool,
+}
+
+impl Saturation {
+    /// `u` clamped into the limits, and whether the integration whose effect
+    /// on `u` is `error_effect` should be skipped.
+    fn apply(&self, u: f64, error_effect: f64) -> (f64, bool) {
+        let clamped = u.clamp(self.min, self.max);
+        let outward = (u > self.max && error_effect > 0.0) || (u < self.min && error_effect < 0.0);
+        (clamped, self.anti_windup && outward)
+    }
 }
 
 impl Pid {
     /// A controller for set point `set_point` at sample time `h`, with zero
     /// integral and initial action 0 (as the Active Inference agent starts).
     pub fn new(gains: PidGains, set_point: f64, h: f64) -> Self {
-        Pid { gains, set_point, h, integral: 0.0, filtered: 0.0, derivative: 0.0, started: false }
+        Pid { gains, set_point, h, integral: 0.0, filtered: 0.0, derivative: 0.0, started: false, limits: None }
+    }
+
+    /// The same controller driving an actuator with these limits.
+    pub fn with_limits(mut self, limits: Saturation) -> Self {
+        self.limits = Some(limits);
+        self
     }
 
     /// The gains in use.
@@ -390,8 +425,16 @@ impl Controller for Pid {
         }
         let g = self.gains;
         let error = self.set_point - y;
-        self.integral += self.h * error;
-        action[0] = g.proportional * error + g.integral * self.integral - g.derivative * self.derivative;
+        let integral = self.integral + self.h * error;
+        let u = g.proportional * error + g.integral * integral - g.derivative * self.derivative;
+        let (u, hold) = match self.limits {
+            Some(limits) => limits.apply(u, g.integral * error),
+            None => (u, false),
+        };
+        if !hold {
+            self.integral = integral;
+        }
+        action[0] = u;
     }
 }
 
@@ -470,6 +513,7 @@ pub struct Lqg {
     integral: f64,
     estimate: f64,
     action: f64,
+    limits: Option<Saturation>,
 }
 
 impl Lqg {
@@ -499,7 +543,17 @@ impl Lqg {
             integral: 0.0,
             estimate: 0.0,
             action: 0.0,
+            limits: None,
         })
+    }
+
+    /// The same controller driving an actuator with these limits: the
+    /// action is clamped, the prediction uses the clamped action the plant
+    /// receives, and with `anti_windup` the integral ξ is not advanced by an
+    /// error that pushes a saturated action further out (as in [`Pid`]).
+    pub fn with_limits(mut self, limits: Saturation) -> Self {
+        self.limits = Some(limits);
+        self
     }
 
     /// The Kalman measurement-update gain K.
@@ -540,9 +594,18 @@ impl Controller for Lqg {
         let r = self.set_point;
         let y = y[0];
         self.estimate = self.prediction + self.kalman * (y - m.c * self.prediction);
-        self.integral += m.h * (y - m.c * r);
+        let step = m.h * (y - m.c * r);
+        let integral = self.integral + step;
         self.prediction = m.state_gain() * self.estimate + m.input_gain() * self.action;
-        self.action = self.steady_input - self.feedback[0] * (self.prediction - r) - self.feedback[1] * self.integral;
+        let u = self.steady_input - self.feedback[0] * (self.prediction - r) - self.feedback[1] * integral;
+        let (u, hold) = match self.limits {
+            Some(limits) => limits.apply(u, -self.feedback[1] * step),
+            None => (u, false),
+        };
+        if !hold {
+            self.integral = integral;
+        }
+        self.action = u;
         action[0] = self.action;
     }
 }
@@ -712,6 +775,7 @@ mod tests {
             accuracy: 1,
             divergence_bound: 1e6,
             action_delivery: Default::default(),
+            input_limits: None,
         };
         run_controller(controller, &plant, &zeros, &zeros, &settings)
     }

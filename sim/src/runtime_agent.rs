@@ -15,10 +15,11 @@ use core::fmt;
 
 use activeinf_exact::agent_model::AgentModel;
 use activeinf_exact::orders::{derive_orders, ExactOrder};
-use activeinf_exact::spec::{check_agent, AgentSpec, SpecError};
+use activeinf_exact::spec::{check_agent, check_input_limits, AgentSpec, InputLimits, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
 use activeinf_runtime::agent::{self, Agent, Controller, Dimensions, LearningRates};
+use activeinf_runtime::generated::clamp_action;
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
@@ -32,6 +33,9 @@ pub struct AgentConfig {
     pub sample_time: Rational,
     /// Learning rates.
     pub rates: LearningRates,
+    /// Bounds on the applied action ũ⁽⁰⁾, if any: the action update is
+    /// projected onto them as in a generated agent with `input_limits`.
+    pub input_limits: Option<InputLimits>,
 }
 
 impl AgentConfig {
@@ -43,6 +47,7 @@ impl AgentConfig {
             embedding: spec.embedding,
             sample_time: spec.sample_time.clone(),
             rates: LearningRates { perception: to_f64(&spec.perception_rate), action: to_f64(&spec.action_rate) },
+            input_limits: spec.input_limits.clone(),
         }
     }
 
@@ -68,6 +73,7 @@ impl AgentConfig {
             embedding: Embedding::stencil(activeinf_exact::stencil::Stencil::Backward, 1),
             sample_time: q("0.001"),
             rates: LearningRates { perception: 0.2, action: 0.1 },
+            input_limits: None,
         }
     }
 }
@@ -173,6 +179,8 @@ pub struct RuntimeAgent {
     output: Vec<f64>,
     action: Vec<f64>,
     reference: Vec<f64>,
+    /// `[min, max]` of ũ⁽⁰⁾, rounded from [`AgentConfig::input_limits`].
+    input_limits: Option<[Vec<f64>; 2]>,
     scratch: Vec<f64>,
     /// Free-energy scratch: `free_energy(&self)` must not allocate per call.
     energy_scratch: core::cell::RefCell<Vec<f64>>,
@@ -186,6 +194,11 @@ impl RuntimeAgent {
         let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
         if let Some(error) = check_agent(model, &config.embedding, &config.sample_time).into_iter().next() {
             return Err(ConfigError::from(error));
+        }
+        if let Some(limits) = &config.input_limits {
+            if let Some(error) = check_input_limits(limits, Some(l)).into_iter().next() {
+                return Err(ConfigError::from(error));
+            }
         }
         if set_point.len() != n {
             return Err(ConfigError(alloc::format!(
@@ -214,6 +227,7 @@ impl RuntimeAgent {
             output: vec![0.0; q * (p + 1)],
             action: vec![0.0; l * (p + 1)],
             reference,
+            input_limits: config.input_limits.as_ref().map(InputLimits::to_f64),
             scratch: vec![0.0; OrderTables::scratch_len(n, q, l, p)],
             energy_scratch: core::cell::RefCell::new(vec![0.0; (n + q) * (p + 1)]),
         })
@@ -222,6 +236,24 @@ impl RuntimeAgent {
     /// Changes the generalised reference μ̃_ref (length `n(p+1)`).
     pub fn set_reference(&mut self, reference: &[f64]) {
         self.reference.copy_from_slice(reference);
+    }
+
+    /// Changes the reference to `[set_point, 0, …]` (n values), as a new
+    /// generated agent's `set_reference(set_point_reference(set_point))` does.
+    pub fn set_set_point(&mut self, set_point: &[f64]) {
+        let n = self.dimensions.states;
+        self.reference.fill(0.0);
+        self.reference[..n].copy_from_slice(&set_point[..n]);
+    }
+
+    /// The generalised reference μ̃_ref.
+    pub fn reference(&self) -> &[f64] {
+        &self.reference
+    }
+
+    /// The input limits `[min, max]` in use, rounded, if any.
+    pub fn input_limits(&self) -> Option<&[Vec<f64>; 2]> {
+        self.input_limits.as_ref()
     }
 
     /// Sets the zeroth order of the belief (as listing B.9 does with x₀).
@@ -289,6 +321,9 @@ impl Agent for RuntimeAgent {
             scratch: &mut self.scratch,
         };
         self.orders[self.order].view().update(state, self.rates, self.sample_time);
+        if let Some([min, max]) = &self.input_limits {
+            clamp_action(&mut self.action, self.dimensions.inputs, min, max);
+        }
     }
 
     fn belief(&self) -> &[f64] {

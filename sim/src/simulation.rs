@@ -133,6 +133,48 @@ pub struct RunSettings {
     /// How the plant receives ũ between samples (on-line scenario only; the
     /// generalised plants of `gp = 1..3` take every order of ũ anyway).
     pub action_delivery: ActionDelivery,
+    /// The actuator's saturation `[min, max]` per input, if any (on-line
+    /// scenario only): the plant receives the controller's input clamped
+    /// into it, whether or not the controller knows the limits.
+    pub input_limits: Option<[Vec<f64>; 2]>,
+}
+
+/// A set point and the sample from which it is in force: an entry of a
+/// set-point schedule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SetPointChange {
+    /// The first sample index `k` (time `k·h`) with this set point.
+    pub step: usize,
+    /// The set point, one value per state.
+    pub set_point: Vec<f64>,
+}
+
+/// The set point in force at sample `k`: the last change at or before `k`
+/// (`changes` sorted by step), or `initial`.
+pub fn set_point_at<'a>(initial: &'a [f64], changes: &'a [SetPointChange], k: usize) -> &'a [f64] {
+    changes.iter().take_while(|c| c.step <= k).last().map_or(initial, |c| &c.set_point)
+}
+
+/// An agent whose set point can change during a run: what a set-point
+/// schedule needs beyond [`Agent`].
+pub trait Retarget: Agent {
+    /// Changes the reference to `[set_point, 0, …]`.
+    fn set_set_point(&mut self, set_point: &[f64]);
+}
+
+impl Retarget for crate::runtime_agent::RuntimeAgent {
+    fn set_set_point(&mut self, set_point: &[f64]) {
+        crate::runtime_agent::RuntimeAgent::set_set_point(self, set_point);
+    }
+}
+
+/// `u` clamped into the saturation `limits`, if any.
+fn saturate(u: &mut [f64], limits: Option<&[Vec<f64>; 2]>) {
+    if let Some([min, max]) = limits {
+        for ((u, lo), hi) in u.iter_mut().zip(min).zip(max) {
+            *u = u.clamp(*lo, *hi);
+        }
+    }
 }
 
 /// Default [`RunSettings::divergence_bound`]: far beyond any physically
@@ -252,6 +294,44 @@ pub fn run(
     observation: &NoiseSignal,
     settings: &RunSettings,
 ) -> Result<Trajectory, SimulationError> {
+    run_with(agent, plant, process, observation, settings, |_, _| {})
+}
+
+/// [`run`] with a set-point schedule: at the start of sample `k` (before the
+/// agent observes `y_k`) the agent's set point becomes that of each change
+/// with `step == k`.
+pub fn run_scheduled(
+    agent: &mut dyn Retarget,
+    plant: &LtiPlant,
+    process: &NoiseSignal,
+    observation: &NoiseSignal,
+    settings: &RunSettings,
+    schedule: &[SetPointChange],
+) -> Result<Trajectory, SimulationError> {
+    let n = agent.dimensions().states;
+    if let Some(change) = schedule.iter().find(|c| c.set_point.len() != n) {
+        return Err(SimulationError::Settings(std::format!(
+            "the set point from sample {} has {} values; the agent has {n} states",
+            change.step,
+            change.set_point.len()
+        )));
+    }
+    run_with(agent, plant, process, observation, settings, |k, agent| {
+        for change in schedule.iter().filter(|c| c.step == k) {
+            agent.set_set_point(&change.set_point);
+        }
+    })
+}
+
+/// [`run`], calling `before_sample(k, agent)` at the start of every sample.
+fn run_with<A: Agent + ?Sized>(
+    agent: &mut A,
+    plant: &LtiPlant,
+    process: &NoiseSignal,
+    observation: &NoiseSignal,
+    settings: &RunSettings,
+    before_sample: impl FnMut(usize, &mut A),
+) -> Result<Trajectory, SimulationError> {
     let dims = agent.dimensions();
     let (n, q, l, p) = (dims.states, dims.outputs, dims.inputs, dims.order);
     if plant.states() != n || plant.outputs() != q || plant.inputs() != l {
@@ -270,15 +350,16 @@ pub fn run(
             settings.scenario.gp()
         )));
     }
+    check_limits(settings, l)?;
     let needed = settings.scenario.noise_samples(settings.steps, p, settings.accuracy);
     check_noise(process, observation, (n, q), needed)?;
     let dt = to_f64(&settings.sample_time);
     match settings.scenario {
-        Scenario::Online => Ok(run_online(agent, plant.clone(), process, observation, settings, dt)),
+        Scenario::Online => Ok(run_online(agent, plant.clone(), process, observation, settings, dt, before_sample)),
         scenario => {
             let w = generalise(process, scenario, p, settings, needed);
             let z = generalise(observation, scenario, p, settings, needed);
-            Ok(run_generalised(agent, plant, &w, &z, settings, dt))
+            Ok(run_generalised(agent, plant, &w, &z, settings, dt, before_sample))
         }
     }
 }
@@ -312,11 +393,13 @@ pub fn run_controller(
             settings.scenario.gp()
         )));
     }
+    check_limits(settings, l)?;
     check_noise(process, observation, (n, q), settings.steps)?;
     let dt = to_f64(&settings.sample_time);
     let mut plant = plant.clone();
     let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, 0), n, (n, q));
     let (mut y, mut u, mut next) = (std::vec![0.0; q], std::vec![0.0; l], std::vec![0.0; l]);
+    saturate(&mut u, settings.input_limits.as_ref());
     for k in 0..settings.steps {
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
@@ -331,6 +414,7 @@ pub fn run_controller(
         }
         plant.advance(&u, w, dt).expect("dimensions were checked");
         u.copy_from_slice(&next);
+        saturate(&mut u, settings.input_limits.as_ref());
         if let Some(div) =
             outside(k + 1, dt, settings.divergence_bound, &[("state", plant.state()), ("output", &y), ("action", &u)])
         {
@@ -339,6 +423,26 @@ pub fn run_controller(
         }
     }
     Ok(t)
+}
+
+/// Saturation is for the on-line scenario, with one `[min, max]` per input.
+fn check_limits(settings: &RunSettings, inputs: usize) -> Result<(), SimulationError> {
+    let Some([min, max]) = &settings.input_limits else { return Ok(()) };
+    if settings.scenario != Scenario::Online {
+        return Err(SimulationError::Settings(std::format!(
+            "input limits are for the on-line scenario (gp = 0); the generalised plant of gp = {} takes every \
+             order of ũ",
+            settings.scenario.gp()
+        )));
+    }
+    if min.len() != inputs || max.len() != inputs || min.iter().zip(max).any(|(lo, hi)| !(lo <= hi)) {
+        return Err(SimulationError::Settings(std::format!(
+            "the input limits need one min ≤ max per input ({inputs}); got {} min and {} max",
+            min.len(),
+            max.len()
+        )));
+    }
+    Ok(())
 }
 
 /// The process noise has one channel per state, the observation noise one
@@ -384,13 +488,14 @@ fn empty_trajectory(
     }
 }
 
-fn run_online(
-    agent: &mut dyn Agent,
+fn run_online<A: Agent + ?Sized>(
+    agent: &mut A,
     mut plant: LtiPlant,
     process: &NoiseSignal,
     observation: &NoiseSignal,
     settings: &RunSettings,
     dt: f64,
+    mut before_sample: impl FnMut(usize, &mut A),
 ) -> Trajectory {
     let d = agent.dimensions();
     let (n, q, l) = (d.states, d.outputs, d.inputs);
@@ -398,16 +503,21 @@ fn run_online(
     let mut y = std::vec![0.0; q];
     let weights: Vec<f64> =
         settings.action_delivery.period_weights(d.order, &settings.sample_time).iter().map(to_f64).collect();
-    // u(t_k) = ũ⁽⁰⁾ for the output, its period's mean for the plant's step.
+    // u(t_k) = ũ⁽⁰⁾ for the output, its period's mean for the plant's step,
+    // both through the actuator's saturation.
+    let limits = settings.input_limits.as_ref();
     let mut u: Vec<f64> = agent.generalised_action()[..l].to_vec();
+    saturate(&mut u, limits);
     let mut u_mean = std::vec![0.0; l];
     let mean = |action: &[f64], out: &mut [f64]| {
         for (i, slot) in out.iter_mut().enumerate() {
             *slot = weights.iter().enumerate().map(|(k, w)| w * action[k * l + i]).sum();
         }
+        saturate(out, limits);
     };
     mean(agent.generalised_action(), &mut u_mean);
     for k in 0..settings.steps {
+        before_sample(k, agent);
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
         agent.observe(&y);
@@ -424,6 +534,7 @@ fn run_online(
         plant.advance(&u_mean, w, dt).expect("dimensions were checked");
         agent.update();
         u.copy_from_slice(&agent.generalised_action()[..l]);
+        saturate(&mut u, limits);
         mean(agent.generalised_action(), &mut u_mean);
         if let Some(div) = diverged(k + 1, dt, settings.divergence_bound, plant.state(), agent) {
             t.divergence = Some(div);
@@ -435,13 +546,14 @@ fn run_online(
 
 /// The generalised plant of eq. 5.8: `p + 1` copies of the plant, one per
 /// derivative order, each driven by its order of ũ and w̃.
-fn run_generalised(
-    agent: &mut dyn Agent,
+fn run_generalised<A: Agent + ?Sized>(
+    agent: &mut A,
     plant: &LtiPlant,
     w: &NoiseSignal,
     z: &NoiseSignal,
     settings: &RunSettings,
     dt: f64,
+    mut before_sample: impl FnMut(usize, &mut A),
 ) -> Trajectory {
     let d = agent.dimensions();
     let (n, q, l, p) = (d.states, d.outputs, d.inputs, d.order);
@@ -460,6 +572,7 @@ fn run_generalised(
     let mut x = std::vec![0.0; n * (p + 1)];
     let mut y = std::vec![0.0; q * (p + 1)];
     for k in 0..settings.steps {
+        before_sample(k, agent);
         let order = if growing { active_order(&window_lens, k + 1) } else { p };
         let (wk, zk) = (w.sample(k), z.sample(k));
         let action = agent.generalised_action().to_vec();
@@ -493,7 +606,7 @@ fn run_generalised(
     t
 }
 
-fn diverged(step: usize, dt: f64, bound: f64, state: &[f64], agent: &dyn Agent) -> Option<Divergence> {
+fn diverged<A: Agent + ?Sized>(step: usize, dt: f64, bound: f64, state: &[f64], agent: &A) -> Option<Divergence> {
     outside(step, dt, bound, &[("state", state), ("belief", agent.belief()), ("action", agent.generalised_action())])
 }
 
@@ -578,12 +691,29 @@ pub struct Summary {
 /// Summarises `t` against `set_point` (n values), with the RMSE taken over
 /// samples at or after `settling_time` seconds.
 pub fn summarise(t: &Trajectory, set_point: &[f64], settling_time: f64) -> Summary {
+    summarise_scheduled(t, set_point, &[], settling_time)
+}
+
+/// [`summarise`] with a set-point schedule: the RMSE of each sample is taken
+/// against the set point in force at that sample ([`set_point_at`]).
+pub fn summarise_scheduled(
+    t: &Trajectory,
+    initial: &[f64],
+    schedule: &[SetPointChange],
+    settling_time: f64,
+) -> Summary {
     let n = t.dims.0;
     let steps = t.belief.len();
     let first = ((settling_time / t.dt).round() as usize).min(steps);
     let rmse_x = (0..n)
         .map(|i| {
-            let errors: Vec<f64> = t.state.column(i).skip(first).map(|x| (x - set_point[i]).powi(2)).collect();
+            let errors: Vec<f64> = t
+                .state
+                .column(i)
+                .enumerate()
+                .skip(first)
+                .map(|(k, x)| (x - set_point_at(initial, schedule, k)[i]).powi(2))
+                .collect();
             if errors.is_empty() {
                 f64::NAN
             } else {
@@ -598,4 +728,17 @@ pub fn summarise(t: &Trajectory, set_point: &[f64], settling_time: f64) -> Summa
         })
         .collect();
     Summary { steps, rmse_x, mse_mu_x }
+}
+
+/// Per input, the fraction of recorded samples whose action `u = ũ⁽⁰⁾` is
+/// at (or beyond) a limit of `[min, max]`; and the fraction of samples at
+/// which any input is.
+pub fn fraction_at_limit(t: &Trajectory, [min, max]: &[Vec<f64>; 2]) -> (Vec<f64>, f64) {
+    let l = t.dims.2;
+    let rows = t.action.len();
+    let at = |row: &[f64], i: usize| row[i] <= min[i] || row[i] >= max[i];
+    let count = |hit: &dyn Fn(&[f64]) -> bool| (0..rows).filter(|&k| hit(t.action.row(k))).count() as f64;
+    let per_input = (0..l).map(|i| count(&|row| at(row, i)) / rows.max(1) as f64).collect();
+    let any = count(&|row| (0..l).any(|i| at(row, i))) / rows.max(1) as f64;
+    (per_input, any)
 }

@@ -5,7 +5,7 @@
 use std::ops::Deref;
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_exact::spec::{self, check_parts, AgentSpec, ForwardModelKind, SpecError, SpecParts, StencilName};
+use activeinf_exact::spec::{self, check_parts, AgentSpec, ForwardModelKind, InputLimits, SpecError, SpecParts, StencilName};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::Signed;
@@ -64,7 +64,9 @@ const TOP_KEYS: &[&str] = &[
     "learning_rate",
     "update_form",
     "forward_model",
+    "input_limits",
 ];
+const LIMIT_KEYS: &[&str] = &["min", "max"];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
 const OBSERVATION_NOISE_KEYS: &[&str] = &["sigma", "smoothness", "precision"];
@@ -164,6 +166,9 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         Some(value) => ForwardModelKind::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok(),
     };
 
+    // None: invalid (reported); Some(None): not given.
+    let input_limits = input_limits(&top, &mut places, &mut errors);
+
     check_sizes(a.as_ref(), b.as_ref(), c.as_ref(), order, &places, &mut errors);
     let parts = SpecParts {
         a: a.as_ref(),
@@ -180,6 +185,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         observation_smoothness: observation.as_ref().and_then(|n| n.smoothness.as_ref()),
         perception_rate: perception_rate.as_ref(),
         action_rate: action_rate.as_ref(),
+        input_limits: input_limits.as_ref().and_then(Option::as_ref),
     };
     for error in check_parts(&parts) {
         places.report(error, &mut errors);
@@ -207,6 +213,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
                 Some(form) => Some(form?),
                 None => None,
             },
+            input_limits: input_limits?,
         })
     })();
     let span = name.span();
@@ -474,36 +481,75 @@ fn noise<'a>(
             .ok(),
     };
     let sigma_key = format!("{key}.sigma");
-    let sigma =
-        block.required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors).and_then(|v| {
-            places.push(&sigma_key, v);
-            match v {
-                Value::List(list) if list.items.iter().all(|i| matches!(i, ListItem::Number(_))) => {
-                    let numbers = list.items.iter().filter_map(|item| match item {
-                        ListItem::Number(n) => Some(n),
-                        ListItem::Row { .. } => None,
-                    });
-                    let mut sigma = Vec::new();
-                    for (i, n) in numbers.enumerate() {
-                        places.push_entry(format!("{sigma_key}[{i}]"), n);
-                        sigma.push(exact(n, &sigma_key, errors));
-                    }
-                    sigma.into_iter().collect::<Option<Vec<_>>>()
-                }
-                Value::Number(_) => {
-                    errors.push(v, "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`");
-                    None
-                }
-                other => {
-                    errors.push(other, "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`");
-                    None
-                }
-            }
+    let sigma = block
+        .required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors)
+        .and_then(|v| {
+            let messages = (
+                "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`",
+                "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`",
+            );
+            exact_list(v, &sigma_key, messages, places, errors)
         });
     let smoothness = block
         .required("smoothness", "the kernel width s, e.g. `smoothness: 0.1`", errors)
         .and_then(|v| places.read(v, &format!("{key}.smoothness"), errors, number));
     Some(NoiseValues { sigma, smoothness, precision })
+}
+
+/// A list of exact numbers under `key`, the list and each entry
+/// (`key[i]`) recorded in `places`; `messages` say what to write instead of
+/// a bare number and of anything else.
+fn exact_list<'a>(
+    value: &'a Value,
+    key: &str,
+    messages: (&str, &str),
+    places: &mut Places<'a>,
+    errors: &mut Errors,
+) -> Option<Vec<Rational>> {
+    places.push(key, value);
+    match value {
+        Value::List(list) if list.items.iter().all(|i| matches!(i, ListItem::Number(_))) => {
+            let numbers = list.items.iter().filter_map(|item| match item {
+                ListItem::Number(n) => Some(n),
+                ListItem::Row { .. } => None,
+            });
+            let mut values = Vec::new();
+            for (i, n) in numbers.enumerate() {
+                places.push_entry(format!("{key}[{i}]"), n);
+                values.push(exact(n, key, errors));
+            }
+            values.into_iter().collect::<Option<Vec<_>>>()
+        }
+        Value::Number(_) => {
+            errors.push(value, messages.0);
+            None
+        }
+        other => {
+            errors.push(other, messages.1);
+            None
+        }
+    }
+}
+
+/// `input_limits: { min: [..], max: [..] }`, if given: both lists read,
+/// their rules the checker's.
+fn input_limits<'a>(top: &Block<'a>, places: &mut Places<'a>, errors: &mut Errors) -> Option<Option<InputLimits>> {
+    let Some(value) = top.get("input_limits") else { return Some(None) };
+    let fields = block_fields(value, errors)?;
+    let block = Block::new(fields, LIMIT_KEYS, "input_limits", value.span(), errors);
+    let mut side = |side: &str, errors: &mut Errors| {
+        let bound = if side == "min" { "lower" } else { "upper" };
+        let what = format!("one {bound} bound per input, e.g. `{side}: [-2.5]`");
+        let v = block.required(side, &what, errors)?;
+        let messages = (
+            format!("write the limits as a list with one entry per input, e.g. `{side}: [-2.5]`"),
+            format!("expected a list of numbers, one per input, e.g. `{side}: [-2.5, -1]`"),
+        );
+        exact_list(v, &format!("input_limits.{side}"), (&messages.0, &messages.1), places, errors)
+    };
+    let min = side("min", errors);
+    let max = side("max", errors);
+    Some(Some(InputLimits { min: min?, max: max? }))
 }
 
 /// The matrix under key `path` (`plant.A`): rows of exact numbers, checked

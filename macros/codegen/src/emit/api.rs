@@ -53,6 +53,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
     let [n_, q_, l_, p_, np_, qp_, lp_] = [cx.n, cx.q, cx.l, cx.p, cx.np, cx.qp, cx.lp].map(index);
     let scratch_len = cx.scratch_len();
     let (form_init, on_rates, on_reference) = (&form.init, &form.on_rates, &form.on_reference);
+    let update = update(cx);
     quote! {
         /// An agent steering its belief to `set_point` (higher derivatives zero):
         /// `μ̃_ref = [set_point, 0, …]` and `ξ̃ = (D̃ − Ã) μ̃_ref`.
@@ -129,14 +130,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
             }
         }
 
-        /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5).
-        pub fn update(&mut self) {
-            if self.window.order() == #p_ {
-                self.update_full();
-            } else {
-                self.update_warm_up();
-            }
-        }
+        #update
 
         /// The belief μ̃ (derivative-major: entry `d·n + i` is `μ_i^(d)`).
         pub fn belief(&self) -> &[f64; #np_] {
@@ -189,5 +183,38 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
             self.rates = rates;
             #on_rates
         }
+    }
+}
+
+/// `update`: the step at the active order, then, with input limits, the
+/// projection of the action onto them (the runtime's `clamp_action`).
+fn update(cx: &Context) -> TokenStream {
+    let private = &cx.private;
+    let [l_, p_] = [cx.l, cx.p].map(index);
+    match &cx.d.model.input_limits {
+        None => quote! {
+            /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5).
+            pub fn update(&mut self) {
+                if self.window.order() == #p_ {
+                    self.update_full();
+                } else {
+                    self.update_warm_up();
+                }
+            }
+        },
+        Some(_) => quote! {
+            /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5),
+            /// then the action projected onto [`Self::INPUT_LIMITS`]: an input whose
+            /// ũ⁽⁰⁾ left them is put back on the limit and its higher orders zeroed.
+            pub fn update(&mut self) {
+                if self.window.order() == #p_ {
+                    self.update_full();
+                } else {
+                    self.update_warm_up();
+                }
+                let [min, max] = &Self::INPUT_LIMITS;
+                #private::clamp_action(&mut self.action, #l_, min, max);
+            }
+        },
     }
 }

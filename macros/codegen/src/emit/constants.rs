@@ -140,6 +140,14 @@ fn matrix_constants(cx: &Context) -> TokenStream {
         const_matrix("OUTPUT_MATRIX", "`C̃ = I ⊗ C` (eq. 5.2).", &f.output),
         const_matrix("FORWARD_MODEL", forward_model_doc(f.forward.kind), &f.forward.matrix),
     ]);
+    if let Some(limits) = &cx.d.model.input_limits {
+        matrices.push(const_matrix(
+            "INPUT_LIMITS",
+            "Input limits `[min, max]` (`2 × l`): the action ũ⁽⁰⁾ is kept within row 0 and row 1 after every \
+             update, and an input held at a limit has its higher orders ũ⁽ᵏ⁾ zeroed (no wind-up).",
+            &Matrix::from_rows(vec![limits.min.clone(), limits.max.clone()]),
+        ));
+    }
     if let BeliefUpdate::Transition { belief_hessian } = &cx.cost.update {
         matrices.push(const_matrix(
             "BELIEF_HESSIAN",
