@@ -88,6 +88,25 @@ activeinf! {
 }
 
 activeinf! {
+    /// `ThreeState` with its inputs limited to |u₀| ≤ 0.3, |u₁| ≤ 0.2.
+    ThreeStateLimited {
+        plant: {
+            A: [[-1.5, 0.2, 0.5], [-0.6, -1.5, 0.0], [-0.5, 0.6, -3.0]],
+            B: [[-0.4, 0.4], [-0.8, -0.2], [-1.0, -0.5]],
+            C: [[-0.6, -0.7, -0.8], [-0.9, -1.0, 0.8]],
+        },
+        embedding_order: 4,
+        accuracy: 3,
+        stencil: backward,
+        sample_time: 0.005,
+        process_noise: { sigma: [0.2, 0.1, 0.3], smoothness: 0.25 },
+        observation_noise: { sigma: [0.1, 0.2], smoothness: 0.02 },
+        learning_rate: { perception: 0.05, action: 0.01 },
+        input_limits: { min: [-0.3, -0.2], max: [0.3, 0.2] },
+    }
+}
+
+activeinf! {
     /// n = 4, q = 3, l = 3, p = 6, o = 1.
     SixthOrder {
         plant: {
@@ -120,6 +139,11 @@ table_5_1! {
 four_state! {
     /// `FourState` in the transition form.
     FourStateTransition update_form: transition,
+}
+
+table_5_1! {
+    /// `Thesis` with its input limited to |u| ≤ 1.5.
+    ThesisLimited input_limits: { min: [-1.5], max: [1.5] },
 }
 
 activeinf! {
@@ -197,10 +221,10 @@ fn rows<T: Copy, const C: usize>(m: &[[T; C]]) -> Vec<Vec<T>> {
 }
 
 macro_rules! generated {
-    ($t:ident, transition) => {
-        generated!($t, ("BELIEF_HESSIAN", rows(&$t::BELIEF_HESSIAN), rows(&$t::BELIEF_HESSIAN_EXACT)));
+    ($t:ident, transition $(, $more:expr)*) => {
+        generated!($t, ("BELIEF_HESSIAN", rows(&$t::BELIEF_HESSIAN), rows(&$t::BELIEF_HESSIAN_EXACT)) $(, $more)*);
     };
-    ($t:ident $(, $extra:expr)?) => {
+    ($t:ident $(, $extra:expr)*) => {
         impl Controller for $t {
             fn step(&mut self, y: &[f64]) -> Vec<f64> {
                 $t::step(self, y.try_into().expect("one sample has q entries")).to_vec()
@@ -266,7 +290,7 @@ macro_rules! generated {
                     ("STATE_ERROR_OPERATOR", rows(&$t::STATE_ERROR_OPERATOR), rows(&$t::STATE_ERROR_OPERATOR_EXACT)),
                     ("OUTPUT_MATRIX", rows(&$t::OUTPUT_MATRIX), rows(&$t::OUTPUT_MATRIX_EXACT)),
                     ("FORWARD_MODEL", rows(&$t::FORWARD_MODEL), rows(&$t::FORWARD_MODEL_EXACT)),
-                    $($extra,)?
+                    $($extra,)*
                 ]
             }
             fn tables_exact() -> Vec<Vec<Vec<&'static str>>> {
@@ -288,6 +312,15 @@ generated!(ThesisFactored);
 generated!(FourStateTransition, transition);
 generated!(LongWindow, transition);
 generated!(Static, transition);
+generated!(
+    ThesisLimited,
+    transition,
+    ("INPUT_LIMITS", rows(&ThesisLimited::INPUT_LIMITS), rows(&ThesisLimited::INPUT_LIMITS_EXACT))
+);
+generated!(
+    ThreeStateLimited,
+    ("INPUT_LIMITS", rows(&ThreeStateLimited::INPUT_LIMITS), rows(&ThreeStateLimited::INPUT_LIMITS_EXACT))
+);
 
 // ---------------------------------------------------------------------------
 // The models as plain numbers for the reference.
@@ -310,6 +343,8 @@ struct Model {
     set_point: Vec<f64>,
     /// Samples of the closed-loop run.
     steps: usize,
+    /// Input limits `(min, max)` the agent projects its action onto, if any.
+    limits: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl Model {
@@ -344,6 +379,7 @@ fn thesis() -> Model {
         alpha_u: 0.1,
         set_point: vec![2.0],
         steps: 5001,
+        limits: None,
     }
 }
 
@@ -363,6 +399,7 @@ fn two_by_two() -> Model {
         alpha_u: 0.5,
         set_point: vec![1.0, -0.5],
         steps: 1500,
+        limits: None,
     }
 }
 
@@ -382,6 +419,7 @@ fn three_state() -> Model {
         alpha_u: 0.01,
         set_point: vec![0.5, 1.0, -1.0],
         steps: 1500,
+        limits: None,
     }
 }
 
@@ -406,6 +444,7 @@ fn sixth_order() -> Model {
         alpha_u: 0.1,
         set_point: vec![1.0, 0.0, -0.5, 0.5],
         steps: 1000,
+        limits: None,
     }
 }
 
@@ -430,6 +469,7 @@ fn four_state() -> Model {
         alpha_u: 0.001,
         set_point: vec![0.5, -0.5, 1.0, 0.0],
         steps: 2000,
+        limits: None,
     }
 }
 
@@ -453,6 +493,7 @@ fn long_window() -> Model {
         alpha_u: 1.0,
         set_point: vec![1.0, 1.0, 0.0],
         steps: 1000,
+        limits: None,
     }
 }
 
@@ -776,6 +817,25 @@ impl Reference {
         self.u.rows_mut(0, lk).copy_from(&new_u);
         Self::shake(&mut self.jitter, &mut self.mu.as_mut_slice()[..nk], &self.magnitude_mu.as_slice()[..nk]);
         Self::shake(&mut self.jitter, &mut self.u.as_mut_slice()[..lk], &self.magnitude_u.as_slice()[..lk]);
+        if let Some((min, max)) = self.model.limits.clone() {
+            self.project(&min, &max, k);
+        }
+    }
+
+    /// The projection onto the input limits at order `k`: an input whose
+    /// u⁽⁰⁾ fell outside `[min, max]` is set to the nearer bound and its
+    /// derivatives 1..=k to zero (the derivatives of a constant input).
+    fn project(&mut self, min: &[f64], max: &[f64], k: usize) {
+        let l = self.model.l();
+        for i in 0..l {
+            let inside = self.u[i].max(min[i]).min(max[i]);
+            if inside != self.u[i] {
+                self.u[i] = inside;
+                for d in 1..=k {
+                    self.u[d * l + i] = 0.0;
+                }
+            }
+        }
     }
 }
 
@@ -948,6 +1008,9 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
     // Against the reference matrices.
     let consts = T::constants();
     let lookup = |name: &str| consts.iter().find(|(n, _, _)| *n == name).map(|(_, f, _)| f.clone()).unwrap();
+    if let Some((min, max)) = &model.limits {
+        assert_eq!(lookup("INPUT_LIMITS"), vec![min.clone(), max.clone()], "INPUT_LIMITS: the Model's limits");
+    }
     let plant = [("A", &model.a), ("B", &model.b), ("C", &model.c)];
     for (name, m) in plant {
         let generated = lookup(name);
@@ -1472,6 +1535,31 @@ fn rates_and_reference_changed_mid_run() {
     let rates = (2.0 * four.alpha_mu, 0.5 * four.alpha_u);
     check::<FourState>("4x2x2 p=5 o=2", four.clone(), rates, &[0.2, -0.1, 0.3, 0.0]);
     check::<FourStateTransition>("4x2x2 p=5 o=2, transition", four, rates, &[0.2, -0.1, 0.3, 0.0]);
+}
+
+/// Input limits that the loop runs into: the generated projection (clamp
+/// after the update, higher orders of a clamped input zeroed) against the
+/// reference's, in lockstep and in closed loop. Table 5.1 with |u| ≤ 1.5 and
+/// set point 2 sits at the upper limit from about 0.14 s on; the three-state
+/// model's two inputs touch their limits during its transient.
+#[test]
+fn input_limits_projected_alike() {
+    fn check<T: Generated>(name: &str, model: Model) {
+        run::<T>(name, model.clone());
+        let (min, max) = model.limits.clone().unwrap();
+        let mut agent = T::create(&model.set_point, (model.alpha_mu, model.alpha_u));
+        let run = simulate(&model, &mut agent);
+        let l = model.l();
+        let at_limit = run.action.iter().filter(|u| (0..l).any(|i| u[i] == min[i] || u[i] == max[i])).count();
+        eprintln!("{name}: {at_limit} of {} samples at a limit", run.action.len());
+        assert!(at_limit > model.steps / 10, "{name}: the limits are hardly reached ({at_limit} samples)");
+        for u in &run.action {
+            assert!((0..l).all(|i| min[i] <= u[i] && u[i] <= max[i]), "{name}: u = {u:?} outside the limits");
+        }
+    }
+    check::<ThesisLimited>("thesis, |u| ≤ 1.5", Model { limits: Some((vec![-1.5], vec![1.5])), ..thesis() });
+    let three = Model { limits: Some((vec![-0.3, -0.2], vec![0.3, 0.2])), ..three_state() };
+    check::<ThreeStateLimited>("3x2x2 p=4 o=3, limited", three);
 }
 
 /// The comparisons can fail: a reference whose Π_z[0][0] (full order) is

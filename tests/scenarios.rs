@@ -5,6 +5,7 @@
 mod support;
 
 use activeinf::runtime::agent::Agent;
+use activeinf_exact::spec::InputLimits;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
 use activeinf_sim::simulation::{run, summarise, RunSettings, Scenario, Trajectory};
 use activeinf_sim::thesis::{table_5_1, SEEDS, STEPS};
@@ -67,6 +68,32 @@ fn runtime_agent_matches_generated_agent() {
     let generated = simulate(&mut Table51::new([2.0]), SEEDS);
     let mut runtime = RuntimeAgent::new(&config(3), &[2.0]).unwrap();
     assert_same_trajectories(&generated, &simulate(&mut runtime, SEEDS));
+}
+
+table_5_1! {
+    /// Table 5.1 with its input limited to |u| ≤ 1.5.
+    Table51Limited input_limits: { min: [-1.5], max: [1.5] },
+}
+
+/// With input limits, set point 2 (which needs u = 2) holds both agents at
+/// the limit for most of the run: the projection (clamp after the update,
+/// higher orders of a clamped input zeroed) is the runtime's one helper in
+/// both, so they agree as closely as without limits.
+#[test]
+fn runtime_agent_matches_generated_agent_within_input_limits() {
+    assert_eq!(Table51Limited::INPUT_LIMITS, [[-1.5], [1.5]]);
+    assert_eq!(Table51Limited::INPUT_LIMITS_EXACT, [["-3/2"], ["3/2"]]);
+    let table = table_5_1();
+    let (w, z) = table.noise_signals(SEEDS);
+    let settings = RunSettings { input_limits: Some([vec![-1.5], vec![1.5]]), ..table.settings.clone() };
+    let generated = run(&mut Table51Limited::new([2.0]), &table.plant, &w, &z, &settings).unwrap();
+    let limits = InputLimits { min: vec![q("-1.5")], max: vec![q("1.5")] };
+    let config = AgentConfig { input_limits: Some(limits), ..config(3) };
+    let mut runtime = RuntimeAgent::new(&config, &[2.0]).unwrap();
+    let from_runtime = run(&mut runtime, &table.plant, &w, &z, &settings).unwrap();
+    let at_limit = generated.action.column(0).filter(|&u| u == 1.5).count();
+    assert!(at_limit > STEPS / 2, "only {at_limit} samples at the limit");
+    assert_same_trajectories(&generated, &from_runtime);
 }
 
 activeinf::activeinf! {
