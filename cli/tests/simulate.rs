@@ -73,6 +73,7 @@ fn every_example_config_runs() {
         ("stable-p6.toml", 0, 6, 0),
         ("stable-p8.toml", 0, 8, 0),
         ("estimator-precision.toml", 0, 3, 0),
+        ("table5_1_limits.toml", 0, 3, 0),
     ];
     let found: Vec<String> = file_names(&configs()).into_iter().filter(|n| n.ends_with(".toml")).collect();
     let mut names: Vec<String> = expected.iter().map(|e| e.0.to_string()).collect();
@@ -86,9 +87,11 @@ fn every_example_config_runs() {
         assert_eq!(s["scenario"], gp, "{name}");
         assert_eq!(s["embedding_order"], p, "{name}");
         if status == 0 {
+            // The limits example runs 10 s and lowers its set point to 1 at 5 s.
+            let (steps, set_point) = if name == "table5_1_limits.toml" { (10001, 1.0) } else { (5001, 2.0) };
             assert_eq!(s["diverged"], Value::Bool(false), "{name}");
-            assert_eq!(s["steps"], 5001, "{name}");
-            assert!((final_x(&s) - 2.0).abs() < 0.5, "{name}: {s}");
+            assert_eq!(s["steps"], steps, "{name}");
+            assert!((final_x(&s) - set_point).abs() < 0.5, "{name}: {s}");
         }
     }
 }

@@ -115,6 +115,18 @@ const MISTAKES: &[Mistake] = &[
         to: "observation_noise: { sigma: [0.05], smoothness: 0.1, precision: exact }",
         toml: "[observation_noise]\nagent_precision = \"exact\"\n",
     },
+    Mistake {
+        class: "input limits not one per input",
+        from: "embedding_order: 3",
+        to: "embedding_order: 3, input_limits: { min: [-1, -2], max: [1] }",
+        toml: "[input_limits]\nmin = [-1, -2]\nmax = [1]\n",
+    },
+    Mistake {
+        class: "input limit not above its lower limit",
+        from: "embedding_order: 3",
+        to: "embedding_order: 3, input_limits: { min: [1/2], max: [0.5] }",
+        toml: "[input_limits]\nmin = [\"1/2\"]\nmax = [0.5]\n",
+    },
 ];
 
 /// The macro's error messages for `input`, one per error.

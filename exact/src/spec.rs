@@ -177,13 +177,17 @@ impl InputLimits {
 /// entry. Errors name the entry: `input_limits.min[1]`.
 pub fn check_input_limits(limits: &InputLimits, inputs: Option<usize>) -> Vec<SpecError> {
     let mut errors = Vec::new();
-    for (side, values) in [("min", &limits.min), ("max", &limits.max)] {
+    for (side, bound, values) in [("min", "lower", &limits.min), ("max", "upper", &limits.max)] {
         let key = format!("input_limits.{side}");
         if let Some(l) = inputs.filter(|&l| l != values.len()) {
             errors.push(SpecError::new(
                 key,
-                format!("{} for {} of B", count(values.len(), "bound", "bounds"), count(l, "input", "inputs")),
-                format!("one {side} per input (column of plant.B)"),
+                format!(
+                    "{} for {} of B",
+                    count(values.len(), &format!("{bound} limit"), &format!("{bound} limits")),
+                    count(l, "input", "inputs")
+                ),
+                format!("one {bound} limit per input (a column of plant.B)"),
             ));
             continue;
         }
@@ -1074,6 +1078,48 @@ mod tests {
             e.to_string().contains("unknown forward model `markow`")
                 && e.to_string().contains("did you mean `markov`?")
         );
+    }
+
+    #[test]
+    fn input_limits_name_their_entry() {
+        let limits = |min: &[&str], max: &[&str]| InputLimits {
+            min: min.iter().map(|t| q(t)).collect(),
+            max: max.iter().map(|t| q(t)).collect(),
+        };
+        assert!(check_input_limits(&limits(&["-1", "-2"], &["1", "1/3"]), Some(2)).is_empty());
+        let errors = check_input_limits(&limits(&["-1", "1/2"], &["1", "1/3"]), Some(2));
+        assert_eq!(errors.len(), 1);
+        assert_eq!(errors[0].key.as_str(), "input_limits.max[1]");
+        assert_eq!(errors[0].key.list(), "input_limits.max");
+        assert!(errors[0].to_string().contains("1/3 of input 1 is not above its lower limit 0.5"), "{}", errors[0]);
+        // Equal limits leave no room either.
+        assert_eq!(check_input_limits(&limits(&["1"], &["1"]), Some(1)).len(), 1);
+        let errors = check_input_limits(&limits(&["-1"], &["1", "2"]), Some(1));
+        let keys: Vec<&str> = errors.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["input_limits.max"]);
+        assert!(errors[0].to_string().starts_with("2 upper limits for 1 input of B"), "{}", errors[0]);
+        // Through the one checker, with B's columns.
+        let b = Matrix::identity(1);
+        let bad = limits(&["2"], &["1"]);
+        let parts = SpecParts { b: Some(&b), input_limits: Some(&bad), ..SpecParts::default() };
+        assert_eq!(check_parts(&parts)[0].key.as_str(), "input_limits.max[0]");
+        assert!(limits(&["-1"], &["1"]).contain(&[q("1")]) && !limits(&["-1"], &["1"]).contain(&[q("11/10")]));
+    }
+
+    #[test]
+    fn steady_state_inputs_solve_the_equilibrium_in_least_squares() {
+        let m = |rows: &[&[&str]]| Matrix::from_rows(rows.iter().map(|r| r.iter().map(|t| q(t)).collect()).collect());
+        // x' = −x + u at x = 2: u = 2, exactly.
+        assert_eq!(steady_state_input(&m(&[&["-1"]]), &m(&[&["1"]]), &[q("2")]), Some((vec![q("2")], true)));
+        // x' = −3x + 2u at x = 1/3: u = 1/2.
+        assert_eq!(steady_state_input(&m(&[&["-3"]]), &m(&[&["2"]]), &[q("1/3")]), Some((vec![q("1/2")], true)));
+        // Two states, one input: A x = (−1, −2) needs B u = (1, 2), which
+        // u (1, 1)ᵀ cannot give; least squares: u = (1 + 2)/2.
+        let a = m(&[&["-1", "0"], &["0", "-2"]]);
+        let b = m(&[&["1"], &["1"]]);
+        assert_eq!(steady_state_input(&a, &b, &[q("1"), q("1")]), Some((vec![q("3/2")], false)));
+        // Two inputs acting alike: no unique u_ss.
+        assert_eq!(steady_state_input(&m(&[&["-1"]]), &m(&[&["1", "1"]]), &[q("1")]), None);
     }
 
     #[test]

@@ -538,12 +538,12 @@ fn input_limits<'a>(top: &Block<'a>, places: &mut Places<'a>, errors: &mut Error
     let fields = block_fields(value, errors)?;
     let block = Block::new(fields, LIMIT_KEYS, "input_limits", value.span(), errors);
     let mut side = |side: &str, errors: &mut Errors| {
-        let bound = if side == "min" { "lower" } else { "upper" };
-        let what = format!("one {bound} bound per input, e.g. `{side}: [-2.5]`");
+        let (bound, example) = if side == "min" { ("lower", "-2.5") } else { ("upper", "2.5") };
+        let what = format!("one {bound} limit per input, e.g. `{side}: [{example}]`");
         let v = block.required(side, &what, errors)?;
         let messages = (
-            format!("write the limits as a list with one entry per input, e.g. `{side}: [-2.5]`"),
-            format!("expected a list of numbers, one per input, e.g. `{side}: [-2.5, -1]`"),
+            format!("write the limits as a list with one entry per input, e.g. `{side}: [{example}]`"),
+            format!("expected a list of numbers, one per input, e.g. `{side}: [{example}, {example}]`"),
         );
         exact_list(v, &format!("input_limits.{side}"), (&messages.0, &messages.1), places, errors)
     };

@@ -1,0 +1,17 @@
+// A lower limit above the upper one.
+activeinf::activeinf! {
+    /// Test agent.
+    pub Agent {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 3,
+        accuracy: 1,
+        stencil: backward,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+        input_limits: { min: [2], max: [1] },
+    }
+}
+
+fn main() {}
