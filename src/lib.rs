@@ -17,7 +17,8 @@
 //! decimal literal (with optional exponent), optionally `/` another one, and
 //! is read exactly (`0.05` is 1/20, `1/3` is one third, `-1` is minus one).
 //! Keys may come in any order; `accuracy`, `stencil`, `stride`,
-//! `update_form`, `forward_model`, `precision` and `D` are optional.
+//! `update_form`, `forward_model`, `input_limits`, `precision` and `D` are
+//! optional.
 //!
 //! - `forward_model: markov` replaces the thesis's steady-state G̃ (eq. 5.7,
 //!   default `steady_state`, which needs A⁻¹) by the Markov parameters of
@@ -25,6 +26,22 @@
 //!   `C A^(k−1−j) B` for `j < k`, `D` (or 0) for `j = k` and 0 above, so A
 //!   may be singular (integrators). It is verified exactly before emission
 //!   against that motion driven by each unit generalised input.
+//! - `input_limits: { min: [..], max: [..] }` (one exact number per input,
+//!   `min < max`) bounds the action: after every update ũ⁽⁰⁾ is clamped
+//!   into `[min, max]`, so `step` returns and `generalised_action()[..l]`
+//!   holds the input the actuator can apply, and an input that was clamped
+//!   has its higher orders ũ⁽ᵏ⁾, k ≥ 1, set to zero. ũ⁽⁰⁾ integrates the
+//!   output error, so without the projection it would keep growing while the
+//!   actuator is saturated (wind-up) and hold the plant at the limit long
+//!   after the error changes sign; clamped, it leaves the limit as soon as
+//!   the gradient points inward. The zeroed higher orders are the
+//!   derivatives of an input held constant, they stop integrating an error
+//!   the saturated input cannot remove, and they keep `action_at(τ)` on the
+//!   limit too. The limits are `INPUT_LIMITS` (`[min, max]`, with
+//!   `INPUT_LIMITS_EXACT`); without the key nothing is clamped and nothing
+//!   is emitted for it. A set point that needs a steady-state input outside
+//!   the limits is not reached: the plant settles where the limit holds it
+//!   (`activeinf simulate` warns about it).
 //! - `stride: k` makes the stencil read every k-th sample, so the estimate of
 //!   `y^(d)` amplifies sample errors by `1/(k h)^d` instead of `1/h^d`; the
 //!   window then holds `(p + o − 1)·k + 1` samples.
@@ -50,7 +67,8 @@
 //! with the steady-state forward model (it needs A⁻¹; `forward_model: markov`
 //! does not), `accuracy: 0`, orders or sizes beyond the
 //! caps, unknown stencils or forward models, non-positive sample time, σ or smoothness, the
-//! wrong number of σ, non-numbers, and duplicate, missing or misspelt keys
+//! wrong number of σ or of input limits, an upper input limit not above its
+//! lower one (at `max[i]`), non-numbers, and duplicate, missing or misspelt keys
 //! (with the closest known key suggested). All errors of an invocation are
 //! reported together. A failed exact verification is a compile error too,
 //! and then nothing is emitted.
@@ -64,6 +82,7 @@
 //!   `OBSERVATION_PRECISION`, `STATE_ERROR_OPERATOR` (D̃ − Ã), `OUTPUT_MATRIX`,
 //!   `FORWARD_MODEL`, each `[[f64; C]; R]` with a `NAME_EXACT` twin of `&str`
 //!   rationals: the factors of eq. 5.2–5.5 that the update multiplies by;
+//!   with `input_limits`, also `INPUT_LIMITS` (`2 × l`: min, max);
 //! - `UPDATE_FORM` and `MULTIPLY_ADDS`: how the full-order step evaluates
 //!   perception and what it costs. `"factored"` multiplies by the sparse
 //!   factors in turn; `"transition"` (models small enough that even a dense
@@ -74,7 +93,9 @@
 //!   `with_initial_action`, `with_learning_rates`;
 //! - `step(y) -> u`, or `observe(y)` then `update()`, as in the on-line
 //!   scenario of listing B.9 (`gp = 0`), including the embedding order that
-//!   grows while the window fills;
+//!   grows while the window fills (with `input_limits`, `update()` ends with
+//!   the projection onto them); `set_reference(μ̃_ref)` changes the
+//!   reference between samples (a set-point schedule);
 //! - accessors `belief()`, `generalised_output()`, `generalised_action()`,
 //!   `free_energy()`, `active_order()`, `learning_rates()`,
 //!   `set_learning_rates()`, and `action_at(τ)`, the Taylor expansion

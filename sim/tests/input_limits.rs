@@ -8,7 +8,7 @@ use activeinf_sim::baselines::{Pid, PidGains, Saturation};
 use activeinf_sim::noise::NoiseSignal;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
 use activeinf_sim::simulation::{
-    fraction_at_limit, run_controller, run_scheduled, RunSettings, SetPointChange, Trajectory,
+    fraction_at_limit, run_controller, run_scheduled, summarise_scheduled, RunSettings, SetPointChange, Trajectory,
 };
 use activeinf_sim::thesis::{table_5_1, SEEDS, SET_POINT};
 
@@ -51,11 +51,12 @@ fn u(t: &Trajectory) -> Vec<f64> {
     t.action.column(0).collect()
 }
 
-/// Twice the process noise's σ_w = 0.05 m/s: the band within which noise
-/// alone keeps the table's first-order plant around a set point it holds
-/// (its kernel of s = 0.1 s is short next to the plant's 1 s time
-/// constant, so x's own fluctuation is well below σ_w). A dip below the
-/// new set point by more than this is the loop's doing, not the noise's.
+/// The noise level of x about a set point the loop holds: the unlimited
+/// table 5.1 loop, with the same noise, dips up to about 0.1 m/s below its
+/// set point once settled (0.098 below 1 over 5–20 s with seeds 4 and 6;
+/// `measure_recovery` prints it), twice the process noise's σ_w = 0.05. A
+/// dip below the new set point by more than this is the loop's doing, not
+/// the noise's.
 const NOISE_LEVEL: f64 = 0.1;
 
 const SEED_SETS: [(u64, u64); 3] = [SEEDS, (1, 2), (11, 12)];
@@ -147,4 +148,35 @@ fn the_pid_baseline_saturates_with_conditional_integration() {
     // within a few hundredths of the set point.
     assert!(with < 2.05, "with anti-windup: peak {with}");
     assert!(without > with + 0.1, "without anti-windup: peak {without}, with: {with}");
+}
+
+/// The numbers of docs/findings.md ("Actuator limits"): 20 s runs, set
+/// point 2 then 1 from 5 s, |u| ≤ 1.5, seeds 4 and 6, for the projection,
+/// the agent unaware of the limits (wind-up) and no limits at all.
+/// `cargo test --release -p activeinf-sim --test input_limits -- --ignored --nocapture`
+#[test]
+#[ignore = "prints measurements"]
+fn measure_recovery() {
+    let limits = symmetric("1.5").to_f64();
+    for (name, agent, plant) in
+        [("projection", Some("1.5"), Some("1.5")), ("wind-up", None, Some("1.5")), ("no limits", None, None)]
+    {
+        let t = run(20, agent, plant, Some((5000, 1.0)), SEEDS);
+        let (xs, us) = (x(&t), u(&t));
+        let schedule = [SetPointChange { step: 5000, set_point: vec![1.0] }];
+        let rmse = summarise_scheduled(&t, &[2.0], &schedule, 1.0).rmse_x[0];
+        let settled = (5000..xs.len()).find(|&k| xs[k..].iter().all(|x| (x - 1.0).abs() < NOISE_LEVEL));
+        let lowest = xs[5000..].iter().copied().fold(f64::INFINITY, f64::min);
+        let off_limit = (5000..us.len()).find(|&k| us[k].abs() < 1.5);
+        let seconds = |k: Option<usize>| k.map_or("never".into(), |k| format!("{:.3} s", (k - 5000) as f64 / 1000.0));
+        println!(
+            "{name}: RMSE {rmse:.4}, at a limit {:.4}, x(5 s) {:.4}, u(5 s) {:.3}; after the switch: u below the \
+             limit in {}, |x − 1| < {NOISE_LEVEL} for good in {}, lowest x {lowest:.4}",
+            fraction_at_limit(&t, &limits).1,
+            xs[4999],
+            us[4999],
+            seconds(off_limit),
+            seconds(settled),
+        );
+    }
 }
