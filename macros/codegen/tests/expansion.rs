@@ -28,6 +28,19 @@ fn stride_spreads_the_window() {
     assert_eq!(strided.full().difference.cols(), 51);
 }
 
+/// Input limits add the projection and its constants, and nothing else:
+/// without them no trace of either is emitted.
+#[test]
+fn input_limits_emit_the_projection_only_when_given() {
+    let text = |extra: &str| try_expand(input(extra)).unwrap().to_string();
+    let plain = text("");
+    assert!(!plain.contains("clamp_action") && !plain.contains("INPUT_LIMITS"));
+    let limited = text("input_limits: { min: [-1/3], max: [2] }");
+    assert_eq!(limited.matches("clamp_action").count(), 1, "one call, in update()");
+    assert!(limited.contains("INPUT_LIMITS_EXACT"));
+    assert!(limited.contains(r#"[["-1/3"] , ["2"]]"#) || limited.contains(r#"[["-1/3"], ["2"]]"#), "{limited}");
+}
+
 /// Every token, groups flattened, as text.
 fn flat(tokens: proc_macro2::TokenStream, out: &mut Vec<String>) {
     for tree in tokens {
