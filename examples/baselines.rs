@@ -247,7 +247,8 @@ struct Scored {
 enum Prepared {
     Pid(Pid),
     Lqg(Lqg),
-    Ai(RuntimeAgent),
+    // Boxed: an agent's tables are far larger than the classical controllers.
+    Ai(Box<RuntimeAgent>),
 }
 
 impl Controller {
@@ -255,7 +256,7 @@ impl Controller {
         match self {
             Controller::Pid(g) => Prepared::Pid(Pid::new(*g, SET_POINT, H)),
             Controller::Lqg(w, n) => Prepared::Lqg(Lqg::new(MODEL, *w, *n, SET_POINT).expect("a stabilisable design")),
-            Controller::Ai(o) => Prepared::Ai(o.agent()),
+            Controller::Ai(o) => Prepared::Ai(Box::new(o.agent())),
         }
     }
 }
@@ -285,7 +286,7 @@ impl Prepared {
                 })
             }
             Prepared::Ai(a) => {
-                let t = simulate(&mut a.clone(), w, z);
+                let t = simulate(&mut *a.clone(), w, z);
                 diverged(&t)?;
                 let belief: Vec<f64> = t.belief.column(0).collect();
                 Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING_TIME, Some(&belief)), prediction: None })

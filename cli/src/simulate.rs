@@ -133,8 +133,7 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Re
     let started = Instant::now();
     let trajectory = {
         let mut progress = Progress::new(&mut agent, plan.settings.steps, err);
-        let result =
-            run_scheduled(&mut progress, &plan.plant, &process, &observation, &plan.settings, &plan.schedule);
+        let result = run_scheduled(&mut progress, &plan.plant, &process, &observation, &plan.settings, &plan.schedule);
         progress.finish();
         result.map_err(|e| Failure::Failed(format!("the simulation could not start: {e}")))?
     };

@@ -371,7 +371,8 @@ fn human(out: &mut dyn Write, config: &Config, a: &ExactAgent, t: &Transition, s
 }
 
 /// What the linear analysis says about a loop with input limits.
-const LIMITS_NOTE: &str = "The analysis is of the linear loop: it holds while no input is at a limit, and says nothing \
+const LIMITS_NOTE: &str =
+    "The analysis is of the linear loop: it holds while no input is at a limit, and says nothing \
                            about the saturated loop.";
 
 /// Short decimal for people.

@@ -50,7 +50,10 @@ fn limits_hold_in_every_sample_of_trajectory_csv() {
     let second = &summary["set_points"][1];
     assert_eq!((second["time"].as_f64(), floats(&second["needed_input"])), (Some(5.0), vec![1.0]));
     let err = stderr(&o);
-    assert!(err.contains("warning: the set point [2]") && err.contains("u_ss = [2], outside the input limits"), "{err}");
+    assert!(
+        err.contains("warning: the set point [2]") && err.contains("u_ss = [2], outside the input limits"),
+        "{err}"
+    );
     assert!(!err.contains("set point [1]"), "{err}");
 }
 
@@ -118,7 +121,10 @@ fn bad_limits_name_the_flag_or_the_key() {
     let config = scratch.write("d.toml", "[input_limits]\nmin = [1]\nmax = [1]\n");
     assert_usage_error(&["simulate", &config], &[&format!("{config}:3: key 'input_limits.max[0]'")]);
     let config = scratch.write("e.toml", "[input_limits]\nmim = [1]\n");
-    assert_usage_error(&["simulate", &config], &["key 'input_limits.mim': unknown key", "did you mean 'input_limits.min'?"]);
+    assert_usage_error(
+        &["simulate", &config],
+        &["key 'input_limits.mim': unknown key", "did you mean 'input_limits.min'?"],
+    );
     let config = scratch.write("f.toml", "scenario = 2\nembedding_order = 5\n[input_limits]\nmin = [-1]\nmax = [1]\n");
     assert_usage_error(&["simulate", &config], &["key 'input_limits.min'", "on-line scenario 0"]);
 }
@@ -128,13 +134,28 @@ fn bad_schedules_name_the_entry() {
     let scratch = Scratch::new("bad-schedule");
     let entry = |time: &str, value: &str| format!("[[set_point_schedule]]\ntime = {time}\nvalue = {value}\n");
     let cases = [
-        (format!("{}{}", entry("3", "[1]"), entry("2", "[1]")), "5: key 'set_point_schedule[1].time': 2 s does not come after the previous entry's 3 s"),
-        (format!("{}{}", entry("3", "[1]"), entry("3", "[1]")), "key 'set_point_schedule[1].time': 3 s does not come after"),
-        (entry("6", "[1]"), "2: key 'set_point_schedule[0].time': 6 s is outside the run; expected a time from 0 to the duration 5 s"),
+        (
+            format!("{}{}", entry("3", "[1]"), entry("2", "[1]")),
+            "5: key 'set_point_schedule[1].time': 2 s does not come after the previous entry's 3 s",
+        ),
+        (
+            format!("{}{}", entry("3", "[1]"), entry("3", "[1]")),
+            "key 'set_point_schedule[1].time': 3 s does not come after",
+        ),
+        (
+            entry("6", "[1]"),
+            "2: key 'set_point_schedule[0].time': 6 s is outside the run; expected a time from 0 to the duration 5 s",
+        ),
         (entry("-1", "[1]"), "key 'set_point_schedule[0].time': -1 s is outside the run"),
-        (entry("1", "[1, 2]"), "3: key 'set_point_schedule[0].value': has 2 values, expected 1 (one per state of plant.A)"),
+        (
+            entry("1", "[1, 2]"),
+            "3: key 'set_point_schedule[0].value': has 2 values, expected 1 (one per state of plant.A)",
+        ),
         ("[[set_point_schedule]]\ntime = 1\n".to_string(), "key 'set_point_schedule[0]': an entry needs both `time`"),
-        ("[[set_point_schedule]]\ntime = 1\nvalue = [1]\nvalu = 2\n".to_string(), "did you mean 'set_point_schedule.value'?"),
+        (
+            "[[set_point_schedule]]\ntime = 1\nvalue = [1]\nvalu = 2\n".to_string(),
+            "did you mean 'set_point_schedule.value'?",
+        ),
         ("set_point_schedule = 1\n".to_string(), "key 'set_point_schedule': expected entries [[set_point_schedule]]"),
     ];
     for (i, (text, needle)) in cases.iter().enumerate() {

@@ -374,7 +374,8 @@ impl Saturation {
     /// `u` clamped into the limits, and whether the integration whose effect
     /// on `u` is `error_effect` should be skipped.
     fn apply(&self, u: f64, error_effect: f64) -> (f64, bool) {
-        let clamped = u.clamp(self.min, self.max);
+        // Not `f64::clamp`, which panics on limits out of order.
+        let clamped = u.max(self.min).min(self.max);
         let outward = (u > self.max && error_effect > 0.0) || (u < self.min && error_effect < 0.0);
         (clamped, self.anti_windup && outward)
     }

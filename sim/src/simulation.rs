@@ -435,7 +435,10 @@ fn check_limits(settings: &RunSettings, inputs: usize) -> Result<(), SimulationE
             settings.scenario.gp()
         )));
     }
-    if min.len() != inputs || max.len() != inputs || min.iter().zip(max).any(|(lo, hi)| !(lo <= hi)) {
+    if min.len() != inputs
+        || max.len() != inputs
+        || min.iter().zip(max).any(|(lo, hi)| matches!(lo.partial_cmp(hi), None | Some(core::cmp::Ordering::Greater)))
+    {
         return Err(SimulationError::Settings(std::format!(
             "the input limits need one min ≤ max per input ({inputs}); got {} min and {} max",
             min.len(),

@@ -33,11 +33,8 @@ fn run(
     let mut agent = RuntimeAgent::new(&config, &[SET_POINT]).unwrap();
     let steps = seconds * 1000 + 1;
     let noise = |seed| table.noise_signal(seed, steps).unwrap();
-    let settings = RunSettings {
-        steps,
-        input_limits: plant_limits.map(|b| symmetric(b).to_f64()),
-        ..table.settings.clone()
-    };
+    let settings =
+        RunSettings { steps, input_limits: plant_limits.map(|b| symmetric(b).to_f64()), ..table.settings.clone() };
     let schedule: Vec<SetPointChange> =
         switch.map(|(step, value)| SetPointChange { step, set_point: vec![value] }).into_iter().collect();
     run_scheduled(&mut agent, &table.plant, &noise(seeds.0), &noise(seeds.1), &settings, &schedule).unwrap()

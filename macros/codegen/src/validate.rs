@@ -5,7 +5,9 @@
 use std::ops::Deref;
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
-use activeinf_exact::spec::{self, check_parts, AgentSpec, ForwardModelKind, InputLimits, SpecError, SpecParts, StencilName};
+use activeinf_exact::spec::{
+    self, check_parts, AgentSpec, ForwardModelKind, InputLimits, SpecError, SpecParts, StencilName,
+};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::Signed;
@@ -481,9 +483,8 @@ fn noise<'a>(
             .ok(),
     };
     let sigma_key = format!("{key}.sigma");
-    let sigma = block
-        .required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors)
-        .and_then(|v| {
+    let sigma =
+        block.required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors).and_then(|v| {
             let messages = (
                 "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`",
                 "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`",
