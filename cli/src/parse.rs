@@ -48,12 +48,15 @@ pub fn sigma_list(option: &str, text: &str) -> Result<Vec<Rational>, Failure> {
     Ok(values)
 }
 
-/// A comma-separated list of exact numbers `-2.5,1/3`.
+/// A comma-separated list of exact numbers `-2.5,1/3`, optionally in
+/// brackets as in a configuration file (`[-2.5, 1/3]`).
 pub fn list(option: &str, text: &str) -> Result<Vec<Rational>, Failure> {
-    if text.trim().is_empty() {
+    let trimmed = text.trim();
+    let inner = trimmed.strip_prefix('[').and_then(|t| t.strip_suffix(']')).unwrap_or(trimmed);
+    if inner.trim().is_empty() {
         return Err(usage(format!("{option}: expected a comma-separated list of numbers, got nothing")));
     }
-    text.split(',').map(|item| number(option, item)).collect()
+    inner.split(',').map(|item| number(option, item)).collect()
 }
 
 /// A matrix written as rows of exact numbers, `[[-1, 0.5], [1/3, 2]]`, read
@@ -108,6 +111,9 @@ mod tests {
     #[test]
     fn lists_and_limits() {
         assert_eq!(sigma_list("--sigma", "0.05, 1/3").unwrap(), vec![r(1, 20), r(1, 3)]);
+        assert_eq!(list("--input-min", "[-2.5, 1/3]").unwrap(), vec![r(-5, 2), r(1, 3)]);
+        assert_eq!(list("--input-min", "-2.5").unwrap(), vec![r(-5, 2)]);
+        assert!(message(list("--input-min", "[]").unwrap_err()).contains("got nothing"));
         assert!(message(sigma_list("--sigma", "0.05,0").unwrap_err()).contains("must be positive"));
         assert!(message(sigma_list("--sigma", "0.05,").unwrap_err()).contains("not a number"));
         assert!(message(check_order(13).unwrap_err()).contains("-p: embedding order 13 exceeds"));

@@ -287,6 +287,9 @@ impl From<PlantError> for SimulationError {
 
 /// Runs a scenario. `plant` holds the initial state x₀ (zeroth order for the
 /// generalised scenarios); the agent's initial belief and action are its own.
+/// With [`RunSettings::input_limits`] (on-line scenario) the plant receives
+/// the agent's input clamped into them; what is recorded is the agent's own
+/// ũ, which an agent without the same limits may drive past them.
 pub fn run(
     agent: &mut dyn Agent,
     plant: &LtiPlant,
@@ -368,7 +371,8 @@ fn run_with<A: Agent + ?Sized>(
 /// [`run`]: per sample the plant emits `y_k` with the `u_k` it holds, the
 /// controller's [`step`](Controller::step) reads `y_k` and gives `u_{k+1}`,
 /// and the plant advances with `u_k`. The plant holds `u = 0` until the
-/// first step. What is recorded at `k` is `x_k`, `u_k`, `y_k` (as the
+/// first step. With [`RunSettings::input_limits`] the plant receives each
+/// `u` clamped into them, and that is what is recorded. What is recorded at `k` is `x_k`, `u_k`, `y_k` (as the
 /// output) and the noise; a controller has no belief or free energy, so
 /// those stay empty. A run stops early once the state, the output or the
 /// action leaves the divergence bound.

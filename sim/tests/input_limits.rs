@@ -4,7 +4,7 @@
 
 use activeinf_exact::parse_rational;
 use activeinf_exact::spec::InputLimits;
-use activeinf_sim::baselines::{Pid, PidGains, Saturation};
+use activeinf_sim::baselines::{EulerModel, Lqg, LqrWeights, Pid, PidGains, Saturation, WhiteNoiseModel};
 use activeinf_sim::noise::NoiseSignal;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
 use activeinf_sim::simulation::{
@@ -145,6 +145,30 @@ fn the_pid_baseline_saturates_with_conditional_integration() {
     // within a few hundredths of the set point.
     assert!(with < 2.05, "with anti-windup: peak {with}");
     assert!(without > with + 0.1, "without anti-windup: peak {without}, with: {with}");
+}
+
+/// The LQG baseline under the same saturation, |u| ≤ 2.2: its one-step
+/// prediction uses the clamped input the plant receives, and with
+/// conditional integration its integral does not wind up during the rise.
+#[test]
+fn the_lqg_baseline_saturates_with_conditional_integration() {
+    let peak = |anti_windup: bool| {
+        let table = table_5_1();
+        let model = EulerModel { a: -1.0, b: 1.0, c: 1.0, h: 0.001 };
+        let weights = LqrWeights { state: 10.0, integral: 100.0, input: 1.0 };
+        let noise = WhiteNoiseModel::from_sigma(0.05, 0.05);
+        let mut lqg =
+            Lqg::new(model, weights, noise, 2.0).unwrap().with_limits(Saturation { min: -2.2, max: 2.2, anti_windup });
+        let zeros = NoiseSignal::from_sample_major(1, vec![0.0; 5001]).unwrap();
+        let settings = RunSettings { input_limits: Some([vec![-2.2], vec![2.2]]), ..table.settings.clone() };
+        let t = run_controller(&mut lqg, &table.plant, &zeros, &zeros, &settings).unwrap();
+        assert!(t.action.column(0).all(|u| u.abs() <= 2.2));
+        let xs: Vec<f64> = t.state.column(0).collect();
+        (xs.iter().copied().fold(f64::NEG_INFINITY, f64::max), xs[5000])
+    };
+    let ((with, end_with), (without, _)) = (peak(true), peak(false));
+    assert!((end_with - 2.0).abs() < 0.01, "x(5 s) = {end_with}");
+    assert!(with < without, "with anti-windup: peak {with}; without: {without}");
 }
 
 /// The numbers of docs/findings.md ("Actuator limits"): 20 s runs, set
