@@ -53,6 +53,7 @@ fn main() {
         accuracy: 1,
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
         action_delivery: ActionDelivery::ZeroOrder,
+        input_limits: None,
     };
     let mut agent = UnitMass::new([1.0, 0.0]);
     let trajectory = run(&mut agent, &plant, &process, &observation, &settings).expect("matching dimensions");

@@ -19,6 +19,8 @@
 //! Keys may come in any order; `accuracy`, `stencil`, `stride`,
 //! `update_form`, `forward_model`, `prior_dynamics`, `integrator`,
 //! `precision` and `D` are optional.
+//! `update_form`, `forward_model`, `input_limits`, `precision` and `D` are
+//! optional.
 //!
 //! - `integrator: exponential` replaces the thesis's forward-Euler update
 //!   (default `euler`, which diverges once `|λ|h > 2` for an eigenvalue λ of
@@ -62,6 +64,22 @@
 //!   stabilising K: for a double integrator `[[0, 1], [−ω², −2ω]]`
 //!   (critically damped at ω). `examples/position.rs` controls a unit
 //!   mass's position this way.
+//! - `input_limits: { min: [..], max: [..] }` (one exact number per input,
+//!   `min < max`) bounds the action: after every update ũ⁽⁰⁾ is clamped
+//!   into `[min, max]`, so `step` returns and `generalised_action()[..l]`
+//!   holds the input the actuator can apply, and an input that was clamped
+//!   has its higher orders ũ⁽ᵏ⁾, k ≥ 1, set to zero. ũ⁽⁰⁾ integrates the
+//!   output error, so without the projection it would keep growing while the
+//!   actuator is saturated (wind-up) and hold the plant at the limit long
+//!   after the error changes sign; clamped, it leaves the limit as soon as
+//!   the gradient points inward. The zeroed higher orders are the
+//!   derivatives of an input held constant, they stop integrating an error
+//!   the saturated input cannot remove, and they keep `action_at(τ)` on the
+//!   limit too. The limits are `INPUT_LIMITS` (`[min, max]`, with
+//!   `INPUT_LIMITS_EXACT`); without the key nothing is clamped and nothing
+//!   is emitted for it. A set point that needs a steady-state input outside
+//!   the limits is not reached: the plant settles where the limit holds it
+//!   (`activeinf simulate` warns about it).
 //! - `stride: k` makes the stencil read every k-th sample, so the estimate of
 //!   `y^(d)` amplifies sample errors by `1/(k h)^d` instead of `1/h^d`; the
 //!   window then holds `(p + o − 1)·k + 1` samples.
@@ -90,6 +108,10 @@
 //! `integrator: exponential`, an exponential update whose f64 flow matrix
 //! disagrees with the exact series, non-positive sample time, σ or smoothness, the
 //! wrong number of σ, non-numbers, and duplicate, missing or misspelt keys
+//! does not), `accuracy: 0`, orders or sizes beyond the
+//! caps, unknown stencils or forward models, non-positive sample time, σ or smoothness, the
+//! wrong number of σ or of input limits, an upper input limit not above its
+//! lower one (at `max[i]`), non-numbers, and duplicate, missing or misspelt keys
 //! (with the closest known key suggested). All errors of an invocation are
 //! reported together. A failed exact verification is a compile error too,
 //! and then nothing is emitted.
@@ -103,6 +125,7 @@
 //!   `OBSERVATION_PRECISION`, `STATE_ERROR_OPERATOR` (D̃ − Ã), `OUTPUT_MATRIX`,
 //!   `FORWARD_MODEL`, each `[[f64; C]; R]` with a `NAME_EXACT` twin of `&str`
 //!   rationals: the factors of eq. 5.2–5.5 that the update multiplies by;
+//!   with `input_limits`, also `INPUT_LIMITS` (`2 × l`: min, max);
 //! - `UPDATE_FORM` and `MULTIPLY_ADDS`: how the full-order step evaluates
 //!   perception and what it costs. `"factored"` multiplies by the sparse
 //!   factors in turn; `"transition"` (models small enough that even a dense
@@ -115,7 +138,9 @@
 //!   `with_initial_action`, `with_learning_rates`;
 //! - `step(y) -> u`, or `observe(y)` then `update()`, as in the on-line
 //!   scenario of listing B.9 (`gp = 0`), including the embedding order that
-//!   grows while the window fills;
+//!   grows while the window fills (with `input_limits`, `update()` ends with
+//!   the projection onto them); `set_reference(μ̃_ref)` changes the
+//!   reference between samples (a set-point schedule);
 //! - accessors `belief()`, `generalised_output()`, `generalised_action()`,
 //!   `free_energy()`, `active_order()`, `learning_rates()`,
 //!   `set_learning_rates()`, and `action_at(τ)`, the Taylor expansion
@@ -135,6 +160,8 @@ pub use activeinf_runtime as runtime;
 pub mod __private {
     pub use activeinf_runtime::agent::{step, Agent, Controller, Dimensions, LearningRates};
     pub use activeinf_runtime::exponential::flow_of_parts;
-    pub use activeinf_runtime::generated::{action_at, leading, set_point_reference, transition_matrix, SampleWindow};
+    pub use activeinf_runtime::generated::{
+        action_at, clamp_action, leading, set_point_reference, transition_matrix, SampleWindow,
+    };
     pub use activeinf_runtime::sparse::{AgentState, OrderTables, SparseMatrix};
 }

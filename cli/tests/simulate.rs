@@ -76,6 +76,8 @@ fn every_example_config_runs() {
         ("double_integrator.toml", 0, 3, 0, 10001, 1.0),
         ("dc_motor_position.toml", 0, 3, 0, 10001, 1.0),
         ("dc_motor_speed.toml", 0, 2, 0, 5001, 100.0),
+        // Runs 10 s and lowers its set point to 1 at 5 s.
+        ("table5_1_limits.toml", 0, 3, 0, 10001, 1.0),
     ];
     let found: Vec<String> = file_names(&configs()).into_iter().filter(|n| n.ends_with(".toml")).collect();
     let mut names: Vec<String> = expected.iter().map(|e| e.0.to_string()).collect();

@@ -256,6 +256,83 @@ pub struct AgentSpec {
     pub update_form: Option<UpdateForm>,
     /// How the update is integrated over a sample.
     pub integrator: Integrator,
+    /// Bounds on the applied action ũ⁽⁰⁾, if given (`input_limits`).
+    pub input_limits: Option<InputLimits>,
+}
+
+/// Bounds on the action the plant receives, one `[min, max]` per input
+/// (`input_limits: { min: [..], max: [..] }`): the applied action is ũ⁽⁰⁾
+/// clamped into them, and the action update is projected so that ũ⁽⁰⁾ never
+/// leaves them (see `activeinf_runtime::generated::clamp_action`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct InputLimits {
+    /// Lower bound per input.
+    pub min: Vec<Rational>,
+    /// Upper bound per input, each above its `min`.
+    pub max: Vec<Rational>,
+}
+
+impl InputLimits {
+    /// The bounds correctly rounded to 64-bit floats, `[min, max]`.
+    pub fn to_f64(&self) -> [Vec<f64>; 2] {
+        [self.min.iter().map(to_f64).collect(), self.max.iter().map(to_f64).collect()]
+    }
+
+    /// Whether every entry of `u` lies within the limits, exactly.
+    pub fn contain(&self, u: &[Rational]) -> bool {
+        u.iter().zip(self.min.iter().zip(&self.max)).all(|(u, (lo, hi))| lo <= u && u <= hi)
+    }
+}
+
+/// The input limits are one `min` and one `max` per input (`inputs`, the
+/// columns of B, when known), each a 64-bit float, with `min < max` per
+/// entry. Errors name the entry: `input_limits.min[1]`.
+pub fn check_input_limits(limits: &InputLimits, inputs: Option<usize>) -> Vec<SpecError> {
+    let mut errors = Vec::new();
+    for (side, bound, values) in [("min", "lower", &limits.min), ("max", "upper", &limits.max)] {
+        let key = format!("input_limits.{side}");
+        if let Some(l) = inputs.filter(|&l| l != values.len()) {
+            errors.push(SpecError::new(
+                key,
+                format!(
+                    "{} for {} of B",
+                    count(values.len(), &format!("{bound} limit"), &format!("{bound} limits")),
+                    count(l, "input", "inputs")
+                ),
+                format!("one {bound} limit per input (a column of plant.B)"),
+            ));
+            continue;
+        }
+        errors.extend(values.iter().enumerate().filter_map(|(i, v)| check_f64(&format!("{key}[{i}]"), v).err()));
+    }
+    if !errors.is_empty() {
+        return errors;
+    }
+    for (i, (lo, hi)) in limits.min.iter().zip(&limits.max).enumerate() {
+        if lo >= hi {
+            errors.push(SpecError::new(
+                format!("input_limits.max[{i}]"),
+                format!("the upper limit {} of input {i} is not above its lower limit {}", shown(hi), shown(lo)),
+                "min < max for every input",
+            ));
+        }
+    }
+    errors
+}
+
+/// The steady-state input of a set point, exactly: the least-squares
+/// solution `u_ss = −(BᵀB)⁻¹ Bᵀ A x_ref` of `0 = A x_ref + B u_ss`, and
+/// whether it solves the equation exactly (the set point is an
+/// equilibrium). `None` when BᵀB is singular (inputs that act alike, no
+/// unique u_ss).
+pub fn steady_state_input(a: &Matrix, b: &Matrix, set_point: &[Rational]) -> Option<(Vec<Rational>, bool)> {
+    let bt = b.transpose();
+    let gram_inverse = bt.mul(b).inverse().ok()?;
+    let drift = a.mul_vec(set_point);
+    let u: Vec<Rational> = gram_inverse.mul_vec(&bt.mul_vec(&drift)).into_iter().map(|v| -v).collect();
+    let residual = b.mul_vec(&u);
+    let exact = residual.iter().zip(&drift).all(|(bu, ax)| (bu + ax).is_zero());
+    Some((u, exact))
 }
 
 impl AgentSpec {
@@ -265,6 +342,7 @@ impl AgentSpec {
         let mut parts = SpecParts::of_agent(&self.agent, &self.embedding, &self.sample_time);
         parts.perception_rate = Some(&self.perception_rate);
         parts.action_rate = Some(&self.action_rate);
+        parts.input_limits = self.input_limits.as_ref();
         check_parts(&parts)
     }
 }
@@ -311,6 +389,8 @@ pub struct SpecParts<'a> {
     pub perception_rate: Option<&'a Rational>,
     /// α_u.
     pub action_rate: Option<&'a Rational>,
+    /// Bounds on the applied action, if given.
+    pub input_limits: Option<&'a InputLimits>,
 }
 
 impl<'a> SpecParts<'a> {
@@ -332,6 +412,7 @@ impl<'a> SpecParts<'a> {
             observation_smoothness: Some(&agent.observation.smoothness),
             perception_rate: None,
             action_rate: None,
+            input_limits: None,
         }
     }
 }
@@ -379,6 +460,9 @@ pub fn check_parts(parts: &SpecParts) -> Vec<SpecError> {
         if let Some(rate) = rate {
             errors.extend(check_rate(which, rate).err());
         }
+    }
+    if let Some(limits) = parts.input_limits {
+        errors.extend(check_input_limits(limits, parts.b.map(Matrix::cols)));
     }
     errors
 }
@@ -1188,6 +1272,48 @@ mod tests {
         let e = PlantIntegration::from_name("zoj").unwrap_err();
         assert_eq!(e.key.as_str(), "plant_integration");
         assert!(e.to_string().contains("did you mean `zoh`?"), "{e}");
+    }
+
+    #[test]
+    fn input_limits_name_their_entry() {
+        let limits = |min: &[&str], max: &[&str]| InputLimits {
+            min: min.iter().map(|t| q(t)).collect(),
+            max: max.iter().map(|t| q(t)).collect(),
+        };
+        assert!(check_input_limits(&limits(&["-1", "-2"], &["1", "1/3"]), Some(2)).is_empty());
+        let errors = check_input_limits(&limits(&["-1", "1/2"], &["1", "1/3"]), Some(2));
+        assert_eq!(errors.len(), 1);
+        assert_eq!(errors[0].key.as_str(), "input_limits.max[1]");
+        assert_eq!(errors[0].key.list(), "input_limits.max");
+        assert!(errors[0].to_string().contains("1/3 of input 1 is not above its lower limit 0.5"), "{}", errors[0]);
+        // Equal limits leave no room either.
+        assert_eq!(check_input_limits(&limits(&["1"], &["1"]), Some(1)).len(), 1);
+        let errors = check_input_limits(&limits(&["-1"], &["1", "2"]), Some(1));
+        let keys: Vec<&str> = errors.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["input_limits.max"]);
+        assert!(errors[0].to_string().starts_with("2 upper limits for 1 input of B"), "{}", errors[0]);
+        // Through the one checker, with B's columns.
+        let b = Matrix::identity(1);
+        let bad = limits(&["2"], &["1"]);
+        let parts = SpecParts { b: Some(&b), input_limits: Some(&bad), ..SpecParts::default() };
+        assert_eq!(check_parts(&parts)[0].key.as_str(), "input_limits.max[0]");
+        assert!(limits(&["-1"], &["1"]).contain(&[q("1")]) && !limits(&["-1"], &["1"]).contain(&[q("11/10")]));
+    }
+
+    #[test]
+    fn steady_state_inputs_solve_the_equilibrium_in_least_squares() {
+        let m = |rows: &[&[&str]]| Matrix::from_rows(rows.iter().map(|r| r.iter().map(|t| q(t)).collect()).collect());
+        // x' = −x + u at x = 2: u = 2, exactly.
+        assert_eq!(steady_state_input(&m(&[&["-1"]]), &m(&[&["1"]]), &[q("2")]), Some((vec![q("2")], true)));
+        // x' = −3x + 2u at x = 1/3: u = 1/2.
+        assert_eq!(steady_state_input(&m(&[&["-3"]]), &m(&[&["2"]]), &[q("1/3")]), Some((vec![q("1/2")], true)));
+        // Two states, one input: A x = (−1, −2) needs B u = (1, 2), which
+        // u (1, 1)ᵀ cannot give; least squares: u = (1 + 2)/2.
+        let a = m(&[&["-1", "0"], &["0", "-2"]]);
+        let b = m(&[&["1"], &["1"]]);
+        assert_eq!(steady_state_input(&a, &b, &[q("1"), q("1")]), Some((vec![q("3/2")], false)));
+        // Two inputs acting alike: no unique u_ss.
+        assert_eq!(steady_state_input(&m(&[&["-1"]]), &m(&[&["1", "1"]]), &[q("1")]), None);
     }
 
     #[test]

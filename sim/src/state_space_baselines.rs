@@ -567,6 +567,7 @@ mod tests {
             accuracy: 1,
             divergence_bound: 1e6,
             action_delivery: Default::default(),
+            input_limits: None,
         };
         run_controller(controller, &plant, &make(n, 0), &make(q, 1), &settings).unwrap()
     }

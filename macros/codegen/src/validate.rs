@@ -6,7 +6,7 @@ use std::ops::Deref;
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_exact::spec::{
-    self, check_parts, AgentSpec, ForwardModelKind, Integrator, SpecError, SpecParts, StencilName,
+    self, check_parts, AgentSpec, ForwardModelKind, InputLimits, Integrator, SpecError, SpecParts, StencilName,
 };
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
@@ -68,7 +68,9 @@ const TOP_KEYS: &[&str] = &[
     "forward_model",
     "prior_dynamics",
     "integrator",
+    "input_limits",
 ];
+const LIMIT_KEYS: &[&str] = &["min", "max"];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
 const OBSERVATION_NOISE_KEYS: &[&str] = &["sigma", "smoothness", "precision"];
@@ -183,6 +185,8 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
             errors.push(value, e);
         }
     }
+    // None: invalid (reported); Some(None): not given.
+    let input_limits = input_limits(&top, &mut places, &mut errors);
 
     check_sizes(a.as_ref(), b.as_ref(), c.as_ref(), order, &places, &mut errors);
     let parts = SpecParts {
@@ -201,6 +205,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
         observation_smoothness: observation.as_ref().and_then(|n| n.smoothness.as_ref()),
         perception_rate: perception_rate.as_ref(),
         action_rate: action_rate.as_ref(),
+        input_limits: input_limits.as_ref().and_then(Option::as_ref),
     };
     for error in check_parts(&parts) {
         places.report(error, &mut errors);
@@ -230,6 +235,7 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
                 None => None,
             },
             integrator: integrator?,
+            input_limits: input_limits?,
         })
     })();
     let span = name.span();
@@ -499,34 +505,72 @@ fn noise<'a>(
     let sigma_key = format!("{key}.sigma");
     let sigma =
         block.required("sigma", "one standard deviation per channel, e.g. `sigma: [0.05]`", errors).and_then(|v| {
-            places.push(&sigma_key, v);
-            match v {
-                Value::List(list) if list.items.iter().all(|i| matches!(i, ListItem::Number(_))) => {
-                    let numbers = list.items.iter().filter_map(|item| match item {
-                        ListItem::Number(n) => Some(n),
-                        ListItem::Row { .. } => None,
-                    });
-                    let mut sigma = Vec::new();
-                    for (i, n) in numbers.enumerate() {
-                        places.push_entry(format!("{sigma_key}[{i}]"), n);
-                        sigma.push(exact(n, &sigma_key, errors));
-                    }
-                    sigma.into_iter().collect::<Option<Vec<_>>>()
-                }
-                Value::Number(_) => {
-                    errors.push(v, "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`");
-                    None
-                }
-                other => {
-                    errors.push(other, "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`");
-                    None
-                }
-            }
+            let messages = (
+                "write σ as a list with one entry per channel, e.g. `sigma: [0.05]`",
+                "expected a list of standard deviations, e.g. `sigma: [0.05, 0.1]`",
+            );
+            exact_list(v, &sigma_key, messages, places, errors)
         });
     let smoothness = block
         .required("smoothness", "the kernel width s, e.g. `smoothness: 0.1`", errors)
         .and_then(|v| places.read(v, &format!("{key}.smoothness"), errors, number));
     Some(NoiseValues { sigma, smoothness, precision })
+}
+
+/// A list of exact numbers under `key`, the list and each entry
+/// (`key[i]`) recorded in `places`; `messages` say what to write instead of
+/// a bare number and of anything else.
+fn exact_list<'a>(
+    value: &'a Value,
+    key: &str,
+    messages: (&str, &str),
+    places: &mut Places<'a>,
+    errors: &mut Errors,
+) -> Option<Vec<Rational>> {
+    places.push(key, value);
+    match value {
+        Value::List(list) if list.items.iter().all(|i| matches!(i, ListItem::Number(_))) => {
+            let numbers = list.items.iter().filter_map(|item| match item {
+                ListItem::Number(n) => Some(n),
+                ListItem::Row { .. } => None,
+            });
+            let mut values = Vec::new();
+            for (i, n) in numbers.enumerate() {
+                places.push_entry(format!("{key}[{i}]"), n);
+                values.push(exact(n, key, errors));
+            }
+            values.into_iter().collect::<Option<Vec<_>>>()
+        }
+        Value::Number(_) => {
+            errors.push(value, messages.0);
+            None
+        }
+        other => {
+            errors.push(other, messages.1);
+            None
+        }
+    }
+}
+
+/// `input_limits: { min: [..], max: [..] }`, if given: both lists read,
+/// their rules the checker's.
+fn input_limits<'a>(top: &Block<'a>, places: &mut Places<'a>, errors: &mut Errors) -> Option<Option<InputLimits>> {
+    let Some(value) = top.get("input_limits") else { return Some(None) };
+    let fields = block_fields(value, errors)?;
+    let block = Block::new(fields, LIMIT_KEYS, "input_limits", value.span(), errors);
+    let mut side = |side: &str, errors: &mut Errors| {
+        let (bound, example) = if side == "min" { ("lower", "-2.5") } else { ("upper", "2.5") };
+        let what = format!("one {bound} limit per input, e.g. `{side}: [{example}]`");
+        let v = block.required(side, &what, errors)?;
+        let messages = (
+            format!("write the limits as a list with one entry per input, e.g. `{side}: [{example}]`"),
+            format!("expected a list of numbers, one per input, e.g. `{side}: [{example}, {example}]`"),
+        );
+        exact_list(v, &format!("input_limits.{side}"), (&messages.0, &messages.1), places, errors)
+    };
+    let min = side("min", errors);
+    let max = side("max", errors);
+    Some(Some(InputLimits { min: min?, max: max? }))
 }
 
 /// The matrix under key `path` (`plant.A`): rows of exact numbers, checked

@@ -53,26 +53,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
     let [n_, q_, l_, p_, np_, qp_, lp_] = [cx.n, cx.q, cx.l, cx.p, cx.np, cx.qp, cx.lp].map(index);
     let scratch_len = cx.scratch_len();
     let (form_init, on_rates, on_reference) = (&form.init, &form.on_rates, &form.on_reference);
-    let update = if cx.exponential {
-        quote! {
-            /// One sample of perception (eq. 5.4) and action (eq. 5.5) as the exact flow of
-            /// their linear dynamics with ỹ held over the sample (`integrator: exponential`).
-            pub fn update(&mut self) {
-                self.update_exponential();
-            }
-        }
-    } else {
-        quote! {
-            /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5).
-            pub fn update(&mut self) {
-                if self.window.order() == #p_ {
-                    self.update_full();
-                } else {
-                    self.update_warm_up();
-                }
-            }
-        }
-    };
+    let update = update(cx);
     quote! {
         /// An agent steering its belief to `set_point` (higher derivatives zero):
         /// `μ̃_ref = [set_point, 0, …]` and `ξ̃ = (D̃ − Ã) μ̃_ref`.
@@ -201,6 +182,56 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         pub fn set_learning_rates(&mut self, rates: #private::LearningRates) {
             self.rates = rates;
             #on_rates
+        }
+    }
+}
+
+/// `update`: the step at the active order, then, with input limits, the
+/// projection of the action onto them (the runtime's `clamp_action`).
+fn update(cx: &Context) -> TokenStream {
+    let private = &cx.private;
+    let [l_, p_] = [cx.l, cx.p].map(index);
+    let (doc, step) = if cx.exponential {
+        (
+            "One sample of perception (eq. 5.4) and action (eq. 5.5) as the exact flow of their linear dynamics \
+             with ỹ held over the sample (`integrator: exponential`)",
+            quote! { self.update_exponential(); },
+        )
+    } else {
+        (
+            "One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5)",
+            quote! {
+                if self.window.order() == #p_ {
+                    self.update_full();
+                } else {
+                    self.update_warm_up();
+                }
+            },
+        )
+    };
+    match &cx.d.model.input_limits {
+        None => {
+            let doc = format!(" {doc}.");
+            quote! {
+                #[doc = #doc]
+                pub fn update(&mut self) {
+                    #step
+                }
+            }
+        }
+        Some(_) => {
+            let doc = format!(
+                " {doc}, then the action projected onto [`Self::INPUT_LIMITS`]: an input whose ũ⁽⁰⁾ left them is \
+                 put back on the limit and its higher orders zeroed."
+            );
+            quote! {
+                #[doc = #doc]
+                pub fn update(&mut self) {
+                    #step
+                    let [min, max] = &Self::INPUT_LIMITS;
+                    #private::clamp_action(&mut self.action, #l_, min, max);
+                }
+            }
         }
     }
 }
