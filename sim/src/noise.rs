@@ -23,7 +23,11 @@
 //! ```
 
 use core::fmt;
+use std::sync::{Arc, Mutex};
 use std::vec::Vec;
+
+use rustfft::num_complex::Complex;
+use rustfft::{Fft, FftPlannerScalar};
 
 /// The kernel keeps the taps with `|t| ≤ KERNEL_CUTOFF · s`.
 ///
@@ -69,15 +73,52 @@ impl ColouredNoise {
     /// # Ok::<(), activeinf_sim::noise::NoiseError>(())
     /// ```
     pub fn generate(&self, dt: f64, samples: usize) -> Result<NoiseSignal, NoiseError> {
-        if self.sigma.is_empty() {
-            return Err(NoiseError::NoChannels);
+        let taps = self.checked_kernel(dt)?;
+        let channels = self.sigma.len();
+        let too_large = NoiseError::TooLarge { channels, samples, taps: taps.len() };
+        let total = samples.checked_mul(channels).ok_or(too_large.clone())?;
+        let mut data = zeroed(total).ok_or(too_large.clone())?;
+        if samples == 0 {
+            return Ok(NoiseSignal { channels, samples, data });
         }
-        for (channel, &value) in self.sigma.iter().enumerate() {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(NoiseError::Sigma { channel, value });
+        let mut convolver = FftConvolver::new(&taps, samples).ok_or(too_large)?;
+        let mut stream = Xoshiro256StarStar::from_seed(self.seed);
+        for (channel, &sigma) in self.sigma.iter().enumerate() {
+            let mut gaussian = Gaussian::new(stream.clone());
+            for value in convolver.white.iter_mut() {
+                *value = gaussian.next();
             }
+            let filtered = convolver.correlate();
+            for (k, &sum) in filtered.iter().enumerate() {
+                data[k * channels + channel] = sigma * sum;
+            }
+            stream.jump();
         }
-        let taps = gaussian_kernel(self.smoothness, dt)?;
+        Ok(NoiseSignal { channels, samples, data })
+    }
+
+    /// The same signal as [`generate`](Self::generate) by the direct sum of
+    /// eq. 3.1: `O(samples · taps)` operations instead of
+    /// `O(samples · log taps)`, in a fixed summation order built from
+    /// additions and multiplications only, so that a seed gives the same bits on
+    /// every platform whatever its `sin` and `cos`. The two differ by the
+    /// rounding of the FFT, which [`fft_error_bound`] bounds.
+    ///
+    /// # Errors
+    ///
+    /// As [`generate`](Self::generate).
+    ///
+    /// ```
+    /// use activeinf_sim::noise::ColouredNoise;
+    ///
+    /// let noise = ColouredNoise { sigma: vec![1.0], smoothness: 0.05, seed: 1 };
+    /// let (fast, direct) = (noise.generate(0.01, 500)?, noise.generate_direct(0.01, 500)?);
+    /// let worst = fast.as_slice().iter().zip(direct.as_slice()).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    /// assert!(worst < 1e-12);
+    /// # Ok::<(), activeinf_sim::noise::NoiseError>(())
+    /// ```
+    pub fn generate_direct(&self, dt: f64, samples: usize) -> Result<NoiseSignal, NoiseError> {
+        let taps = self.checked_kernel(dt)?;
         let channels = self.sigma.len();
         let too_large = NoiseError::TooLarge { channels, samples, taps: taps.len() };
         let white_len = samples.checked_add(taps.len() - 1).ok_or(too_large.clone())?;
@@ -105,6 +146,180 @@ impl ColouredNoise {
             stream.jump();
         }
         Ok(NoiseSignal { channels, samples, data })
+    }
+
+    /// The kernel, after checking `sigma`.
+    fn checked_kernel(&self, dt: f64) -> Result<Vec<f64>, NoiseError> {
+        if self.sigma.is_empty() {
+            return Err(NoiseError::NoChannels);
+        }
+        for (channel, &value) in self.sigma.iter().enumerate() {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(NoiseError::Sigma { channel, value });
+            }
+        }
+        gaussian_kernel(self.smoothness, dt)
+    }
+}
+
+/// The FFT length for a kernel of `taps` taps: the power of two at least
+/// four times as long (so that at least three quarters of each transform is
+/// new output), and at least 64. It depends on the kernel only, never on the
+/// run length, which keeps a longer run an extension of a shorter one.
+/// `None` if it overflows.
+pub fn fft_len(taps: usize) -> Option<usize> {
+    taps.checked_mul(4)?.checked_next_power_of_two().map(|n| n.max(64))
+}
+
+/// An upper bound on `max_k |generate_k − generate_direct_k|` for one
+/// channel of standard deviation `sigma`: `taps` kernel taps of 2-norm
+/// `kernel_norm` (1 up to the truncation, see [`gaussian_kernel`]), the
+/// largest 2-norm `white_norm` of the unit white noise that one transform
+/// reads (two segments of `fft_len(taps) − taps + 1` samples) and the
+/// largest `Σ_j |w_{k+j} h_j|` of the direct sum, `direct_magnitude`.
+///
+/// Each transform of length `N = 2^L` is computed by L stages of butterflies
+/// whose every output has relative error at most `η = μ + γ₄(√2 + μ)`
+/// (Higham, *Accuracy and Stability of Numerical Algorithms*, §24.1), with
+/// `μ ≤ 16u` the error of a twiddle factor computed from a rounded angle
+/// (`u = 2⁻⁵³`), so a transform's error in 2-norm is at most
+/// `δ‖X‖₂`, `δ = Lη/(1 − Lη)`. The convolution is `y = W⁻¹(Wx ⊙ Wh)/N`; with
+/// `‖Wx‖₂ = √N‖x‖₂`, `‖Wh‖_∞ ≤ ‖h‖₁ ≤ √N‖h‖₂` and one rounding per complex
+/// product (`√2·γ₂`) its error in 2-norm, and so at any one sample, is
+/// at most `(3δ + √2·γ₂ + 3δ²)·√N·‖x‖₂‖h‖₂`. A sample sums the
+/// outputs of at most two transforms, the direct sum of `taps` products
+/// errs by at most `γ_taps·Σ|w h|`, and both are multiplied by σ, which
+/// rounds once more. The bound is loose by orders of magnitude (it adds
+/// worst cases that do not occur together); it is meant to show that the
+/// two methods agree to far below the noise's own size, not how closely.
+pub fn fft_error_bound(sigma: f64, taps: usize, kernel_norm: f64, white_norm: f64, direct_magnitude: f64) -> f64 {
+    let u = f64::EPSILON / 2.0;
+    let gamma = |k: f64| k * u / (1.0 - k * u);
+    let n = fft_len(taps).unwrap_or(usize::MAX) as f64;
+    let stages = n.log2();
+    let mu = 16.0 * u;
+    let eta = mu + gamma(4.0) * (core::f64::consts::SQRT_2 + mu);
+    let delta = stages * eta / (1.0 - stages * eta);
+    let per_transform =
+        (3.0 * delta + core::f64::consts::SQRT_2 * gamma(2.0) + 3.0 * delta * delta) * n.sqrt() * white_norm * kernel_norm;
+    let fft = 2.0 * per_transform;
+    let direct = gamma(taps as f64) * direct_magnitude;
+    let largest = direct_magnitude + fft + direct;
+    sigma * (fft + direct) * (1.0 + u) + 2.0 * u * sigma * largest
+}
+
+/// The forward transform of one length and a kernel's spectrum in it,
+/// scaled by `1/N` (exact: N is a power of two).
+struct KernelTransform {
+    taps: Vec<f64>,
+    fft: Arc<dyn Fft<f64>>,
+    spectrum: Vec<Complex<f64>>,
+}
+
+/// The last kernel transformed, shared by every later signal with the same
+/// taps (a run's process and observation noise often have one kernel):
+/// planning a transform (its twiddle factors) costs more than using it.
+static LAST_KERNEL: Mutex<Option<Arc<KernelTransform>>> = Mutex::new(None);
+
+impl KernelTransform {
+    /// The transform of `taps`, from [`LAST_KERNEL`] when it holds the same
+    /// taps. `None` if the buffers do not fit in memory.
+    fn of(taps: &[f64]) -> Option<Arc<KernelTransform>> {
+        // The cache only ever holds a finished transform, so one left by a
+        // panicking thread is still whole.
+        let mut last = LAST_KERNEL.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some(kernel) = last.as_ref().filter(|k| k.taps == taps) {
+            return Some(Arc::clone(kernel));
+        }
+        let n = fft_len(taps.len())?;
+        // The scalar planner: the SIMD ones may order operations
+        // differently on different processors.
+        let fft = FftPlannerScalar::new().plan_fft_forward(n);
+        let mut spectrum = complex_zeros(n)?;
+        for (s, &h) in spectrum.iter_mut().zip(taps) {
+            s.re = h;
+        }
+        let mut scratch = complex_zeros(fft.get_inplace_scratch_len())?;
+        fft.process_with_scratch(&mut spectrum, &mut scratch);
+        let scale = 1.0 / n as f64;
+        spectrum.iter_mut().for_each(|s| *s = s.scale(scale));
+        let kernel = Arc::new(KernelTransform { taps: taps.to_vec(), fft, spectrum });
+        *last = Some(Arc::clone(&kernel));
+        Some(kernel)
+    }
+}
+
+fn complex_zeros(len: usize) -> Option<Vec<Complex<f64>>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len).ok()?;
+    v.resize(len, Complex::new(0.0, 0.0));
+    Some(v)
+}
+
+/// Correlation of white noise with a symmetric kernel by overlap-add FFTs
+/// of one fixed length: two segments of real white noise ride in one
+/// complex transform (the kernel is real, so the real and imaginary parts
+/// of the result are the two segments' convolutions).
+struct FftConvolver {
+    /// The unit white noise the caller fills: whole pairs of segments, at
+    /// least `samples + taps − 1` long (the tail beyond that is drawn from
+    /// the same stream, so a shorter run reads a prefix of a longer one's).
+    white: Vec<f64>,
+    kernel: Arc<KernelTransform>,
+    buffer: Vec<Complex<f64>>,
+    scratch: Vec<Complex<f64>>,
+    accumulator: Vec<f64>,
+    segment: usize,
+    samples: usize,
+}
+
+impl FftConvolver {
+    /// `None` if the buffers do not fit in memory.
+    fn new(taps: &[f64], samples: usize) -> Option<Self> {
+        let kernel = KernelTransform::of(taps)?;
+        let n = kernel.spectrum.len();
+        let segment = n - taps.len() + 1;
+        let white_len = samples.checked_add(taps.len() - 1)?;
+        let pairs = white_len.div_ceil(2 * segment);
+        let white = zeroed(pairs.checked_mul(2 * segment)?)?;
+        let accumulator = zeroed(white.len().checked_add(n)?)?;
+        let scratch = complex_zeros(kernel.fft.get_inplace_scratch_len())?;
+        let buffer = complex_zeros(n)?;
+        Some(FftConvolver { white, kernel, buffer, scratch, accumulator, segment, samples })
+    }
+
+    /// `Σ_j white[k + j]·h_j` for `k = 0 … samples − 1`. The segments are
+    /// added in order, so every sample's sum has the same terms in the same
+    /// order whatever the run length.
+    fn correlate(&mut self) -> &[f64] {
+        let (l, n) = (self.segment, self.buffer.len());
+        self.accumulator.iter_mut().for_each(|a| *a = 0.0);
+        for (pair, white) in self.white.chunks_exact(2 * l).enumerate() {
+            let (first, second) = white.split_at(l);
+            for (b, (&re, &im)) in self.buffer.iter_mut().zip(first.iter().zip(second)) {
+                *b = Complex::new(re, im);
+            }
+            self.buffer[l..].iter_mut().for_each(|b| *b = Complex::new(0.0, 0.0));
+            self.kernel.fft.process_with_scratch(&mut self.buffer, &mut self.scratch);
+            // The inverse transform as conj(F(conj(X·H))): conjugation is
+            // exact, and one plan serves both directions.
+            for (b, s) in self.buffer.iter_mut().zip(&self.kernel.spectrum) {
+                *b = (*b * s).conj();
+            }
+            self.kernel.fft.process_with_scratch(&mut self.buffer, &mut self.scratch);
+            let start = 2 * pair * l;
+            for (a, b) in self.accumulator[start..start + n].iter_mut().zip(&self.buffer) {
+                *a += b.re;
+            }
+            // Imaginary parts of the conjugate: negated.
+            for (a, b) in self.accumulator[start + l..start + l + n].iter_mut().zip(&self.buffer) {
+                *a -= b.im;
+            }
+        }
+        // Full-convolution index k + taps − 1 is window k of the correlation
+        // (the taps are symmetric).
+        let taps = self.kernel.taps.len();
+        &self.accumulator[taps - 1..taps - 1 + self.samples]
     }
 }
 
@@ -771,10 +986,12 @@ mod tests {
 
     #[test]
     fn output_is_pinned() {
-        // Bit patterns of this implementation's output, so that any change
+        // Bit patterns of the direct sum's output, so that any change
         // to the generator, the Gaussian method, the kernel or the summation
         // order shows up as a failure instead of silently new noise.
-        let w = ColouredNoise { sigma: vec![1.0, 0.25], smoothness: 0.01, seed: 2020 }.generate(1e-3, 1000).unwrap();
+        let w = ColouredNoise { sigma: vec![1.0, 0.25], smoothness: 0.01, seed: 2020 }
+            .generate_direct(1e-3, 1000)
+            .unwrap();
         let got: Vec<u64> = [w.sample(0), w.sample(1), w.sample(999)].concat().iter().map(|v| v.to_bits()).collect();
         let expected: [u64; 6] = [
             13828172835970221927,
@@ -783,6 +1000,72 @@ mod tests {
             4594766227578027618,
             13814181572427198525,
             13824095963794412130,
+        ];
+        assert_eq!(got, expected, "{:?}", [w.sample(0), w.sample(1), w.sample(999)].concat());
+    }
+
+    /// `max_k |a_k − b_k|` over one channel.
+    fn largest_difference(a: &NoiseSignal, b: &NoiseSignal, channel: usize) -> f64 {
+        a.channel(channel).zip(b.channel(channel)).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    }
+
+    /// The white noise of channel `channel` as `generate_direct` reads it.
+    fn white(seed: u64, channel: usize, len: usize) -> Vec<f64> {
+        let mut stream = Xoshiro256StarStar::from_seed(seed);
+        for _ in 0..channel {
+            stream.jump();
+        }
+        let mut gaussian = Gaussian::new(stream);
+        (0..len).map(|_| gaussian.next()).collect()
+    }
+
+    #[test]
+    fn fft_agrees_with_the_direct_sum_within_the_analytic_bound() {
+        // Table 5.1's noise (s = 0.1 s, h = 1 ms, 5001 samples), one with
+        // several transforms per run, and kernels of a few taps.
+        for (sigma, s, dt, samples, seed) in [
+            (vec![0.05], 0.1, 1e-3, 5001, 1u64),
+            (vec![1.0, 3.0], 0.01, 1e-3, 20_000, 7),
+            (vec![2.0], 0.002, 1e-3, 777, 3),
+            (vec![1.0], 0.1, 0.7, 50, 9),
+        ] {
+            let noise = ColouredNoise { sigma: sigma.clone(), smoothness: s, seed };
+            let (fast, direct) = (noise.generate(dt, samples).unwrap(), noise.generate_direct(dt, samples).unwrap());
+            let taps = gaussian_kernel(s, dt).unwrap();
+            let segment = fft_len(taps.len()).unwrap() - taps.len() + 1;
+            let kernel_norm = taps.iter().map(|h| h * h).sum::<f64>().sqrt();
+            for (channel, &sd) in sigma.iter().enumerate() {
+                let w = white(seed, channel, samples + taps.len() - 1);
+                let white_norm = w
+                    .chunks(2 * segment)
+                    .map(|pair| pair.iter().map(|x| x * x).sum::<f64>().sqrt())
+                    .fold(0.0, f64::max);
+                let magnitude = w
+                    .windows(taps.len())
+                    .map(|window| window.iter().zip(&taps).map(|(x, h)| (x * h).abs()).sum::<f64>())
+                    .fold(0.0, f64::max);
+                let bound = fft_error_bound(sd, taps.len(), kernel_norm, white_norm, magnitude);
+                let found = largest_difference(&fast, &direct, channel);
+                assert!(found <= bound, "s = {s}, dt = {dt}, channel {channel}: {found:e} > bound {bound:e}");
+                // The bound says the methods agree far below the signal's size.
+                assert!(bound < 1e-8 * sd, "bound {bound:e} for σ = {sd}");
+            }
+        }
+    }
+
+    #[test]
+    fn fft_output_is_pinned() {
+        // Bit patterns of the FFT path (scalar planner), so that a change of
+        // the transform length, the segmentation or the planner shows up.
+        let w = ColouredNoise { sigma: vec![1.0, 0.25], smoothness: 0.01, seed: 2020 }.generate(1e-3, 1000).unwrap();
+        let got: Vec<u64> = [w.sample(0), w.sample(1), w.sample(999)].concat().iter().map(|v| v.to_bits()).collect();
+        let expected: [u64; 6] = [
+            13828172835970221931,
+            4594193897437672420,
+            13827763317869724475,
+            4594766227578027614,
+            13814181572427198488,
+            13824095963794412125,
         ];
         assert_eq!(got, expected, "{:?}", [w.sample(0), w.sample(1), w.sample(999)].concat());
     }
