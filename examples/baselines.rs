@@ -15,9 +15,16 @@
 //! seeds ([`TUNING_SEEDS`]) and are scored on the disjoint table seeds
 //! ([`TABLE_SEEDS`]); `--tune` repeats the searches and reports whether
 //! they still find the recorded settings.
+//!
+//! The searches use every core (rayon): independent searches, grid points
+//! and seeds run in parallel, and every result is reduced in the serial
+//! order, so the choices are those of a run on one thread. Grid points that
+//! differ only in their learning rates share one exact derivation
+//! ([`Derived`]: the rates enter the loop affinely, [`RateSplit`]).
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
+use std::sync::Mutex;
 
 use activeinf::runtime::agent::{self, Agent, LearningRates};
 use activeinf_exact::agent_model::ObservationPrecision;
@@ -29,9 +36,10 @@ use activeinf_sim::baselines::{
 use activeinf_sim::noise::NoiseSignal;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
 use activeinf_sim::simulation::{run, run_controller, Trajectory};
-use activeinf_sim::stability::{analyse, transition};
+use activeinf_sim::stability::{spectral_radius, transition, ActionDelivery, RateSplit, Transition};
 use activeinf_sim::thesis::{table_5_1, SETTLING_TIME, SET_POINT};
 use num_traits::Zero;
+use rayon::prelude::*;
 
 /// h in seconds, for the classical designs.
 const H: f64 = 0.001;
@@ -155,8 +163,12 @@ impl AiOptions {
 
     /// The spectral radius of the noise-free loop once the window is full.
     fn spectral_radius(&self) -> f64 {
-        let t = transition(&self.config(), &self.perception, &self.action).expect("a valid configuration");
-        analyse(&t).map(|s| s.spectral_radius).unwrap_or(f64::INFINITY)
+        radius(&transition(&self.config(), &self.perception, &self.action).expect("a valid configuration"))
+    }
+
+    /// Whether `other` differs from `self` at most in its learning rates.
+    fn same_agent_as(&self, other: &AiOptions) -> bool {
+        (self.order, self.embedding, self.precision) == (other.order, other.embedding, other.precision)
     }
 
     fn agent(&self) -> RuntimeAgent {
@@ -177,6 +189,59 @@ impl AiOptions {
             ObservationPrecision::Estimator => ", estimator precision",
         };
         format!("{embedding}{precision}, α_μ = {}, α_u = {}", rate(&self.perception), rate(&self.action))
+    }
+}
+
+fn radius(t: &Transition) -> f64 {
+    spectral_radius(t).unwrap_or(f64::INFINITY)
+}
+
+/// The exact derivations an agent's options need, shared by every point
+/// that differs from it only in its learning rates: the run-time agent's
+/// matrices do not depend on the rates, and the loop's transition matrix is
+/// affine in them ([`RateSplit`]), so each point's matrix is exact and its
+/// spectral radius the one [`AiOptions::spectral_radius`] gives.
+struct Derived {
+    options: AiOptions,
+    split: Option<RateSplit>,
+    /// The agent, behind a lock only because its free-energy scratch makes it
+    /// `!Sync`; it is cloned, never stepped.
+    agent: Mutex<RuntimeAgent>,
+}
+
+impl Derived {
+    fn new(options: &AiOptions) -> Self {
+        let split = RateSplit::new(&options.config(), ActionDelivery::ZeroOrder).expect("a valid configuration");
+        Derived { options: options.clone(), split, agent: Mutex::new(options.agent()) }
+    }
+
+    /// One derivation per agent among `options`, in parallel.
+    fn all(options: &[AiOptions]) -> Vec<Derived> {
+        let mut distinct: Vec<&AiOptions> = Vec::new();
+        for o in options {
+            if !distinct.iter().any(|d| d.same_agent_as(o)) {
+                distinct.push(o);
+            }
+        }
+        distinct.par_iter().map(|o| Derived::new(o)).collect()
+    }
+
+    fn find<'a>(all: &'a [Derived], options: &AiOptions) -> &'a Derived {
+        all.iter().find(|d| d.options.same_agent_as(options)).expect("derived for every option")
+    }
+
+    fn spectral_radius(&self, options: &AiOptions) -> f64 {
+        match &self.split {
+            Some(split) => radius(&split.at(&options.perception, &options.action)),
+            None => options.spectral_radius(),
+        }
+    }
+
+    /// The agent of `options`, as [`AiOptions::agent`] builds it.
+    fn agent(&self, options: &AiOptions) -> RuntimeAgent {
+        let mut agent = self.agent.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).clone();
+        agent.set_learning_rates(options.config().rates);
+        agent
     }
 }
 
@@ -244,6 +309,7 @@ struct Scored {
 
 /// A prepared controller: built (and, for the Active Inference agent,
 /// derived exactly) once, cloned per run.
+#[derive(Clone)]
 enum Prepared {
     Pid(Pid),
     Lqg(Lqg),
@@ -268,15 +334,22 @@ fn diverged(t: &Trajectory) -> Result<(), f64> {
 }
 
 impl Prepared {
-    fn score(&self, w: &NoiseSignal, z: &NoiseSignal) -> Outcome {
+    /// The outcome of a run of this controller on every pair of noises, in
+    /// parallel, in the order of `pairs`.
+    fn score_all(&self, pairs: &[(NoiseSignal, NoiseSignal)]) -> Vec<Outcome> {
+        let copies: Vec<Prepared> = pairs.iter().map(|_| self.clone()).collect();
+        copies.into_par_iter().zip(pairs.par_iter()).map(|(controller, (w, z))| controller.score(w, z)).collect()
+    }
+
+    fn score(self, w: &NoiseSignal, z: &NoiseSignal) -> Outcome {
         match self {
-            Prepared::Pid(p) => {
-                let t = simulate_controller(&mut p.clone(), w, z);
+            Prepared::Pid(mut p) => {
+                let t = simulate_controller(&mut p, w, z);
                 diverged(&t)?;
                 Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING_TIME, None), prediction: None })
             }
             Prepared::Lqg(l) => {
-                let mut recorded = RecordedLqg { lqg: l.clone(), predicted: Vec::new(), filtered: Vec::new() };
+                let mut recorded = RecordedLqg { lqg: l, predicted: Vec::new(), filtered: Vec::new() };
                 let t = simulate_controller(&mut recorded, w, z);
                 diverged(&t)?;
                 Ok(Scored {
@@ -284,8 +357,8 @@ impl Prepared {
                     prediction: Some(run_metrics(&t, SET_POINT, SETTLING_TIME, Some(&recorded.predicted))),
                 })
             }
-            Prepared::Ai(a) => {
-                let t = simulate(&mut a.clone(), w, z);
+            Prepared::Ai(mut a) => {
+                let t = simulate(&mut a, w, z);
                 diverged(&t)?;
                 let belief: Vec<f64> = t.belief.column(0).collect();
                 Ok(Scored { metrics: run_metrics(&t, SET_POINT, SETTLING_TIME, Some(&belief)), prediction: None })
@@ -297,10 +370,15 @@ impl Prepared {
 /// Mean settled RMSE of x over the tuning seeds; infinite if any run
 /// diverges or, with a `peak_limit`, if any run's |u| exceeds it.
 fn tuning_cost(controller: &Controller, noise: &Noise, peak_limit: Option<f64>) -> f64 {
-    let prepared = controller.prepare();
+    prepared_cost(&controller.prepare(), noise, peak_limit)
+}
+
+/// [`tuning_cost`] of a prepared controller; the runs go in parallel, the
+/// sum in seed order.
+fn prepared_cost(prepared: &Prepared, noise: &Noise, peak_limit: Option<f64>) -> f64 {
     let mut sum = 0.0;
-    for (w, z) in &noise.tuning {
-        match prepared.score(w, z) {
+    for outcome in prepared.score_all(&noise.tuning) {
+        match outcome {
             Ok(s) if s.metrics.peak.full <= peak_limit.unwrap_or(f64::INFINITY) => sum += s.metrics.tracking.settled,
             _ => return f64::INFINITY,
         }
@@ -357,6 +435,19 @@ fn refine(
     (best, best_cost)
 }
 
+/// The first grid point of least cost (and its cost), the costs evaluated
+/// in parallel; infinite costs everywhere give an empty point.
+fn grid_minimum(grid: Vec<Vec<Rational>>, cost: impl Fn(&[Rational]) -> f64 + Sync) -> (Vec<Rational>, f64) {
+    let costs: Vec<f64> = grid.par_iter().map(|p| cost(p)).collect();
+    let mut best = (Vec::new(), f64::INFINITY);
+    for (p, c) in grid.into_iter().zip(costs) {
+        if c < best.1 {
+            best = (p, c);
+        }
+    }
+    best
+}
+
 fn decimals(values: &[&str]) -> Vec<Rational> {
     values.iter().map(|v| q(v)).collect()
 }
@@ -375,8 +466,7 @@ fn tune_pid(noise: &Noise, log: &mut String) -> PidGains {
         filter_time: to_f64(&p[3]),
     };
     let cost = |p: &[Rational]| tuning_cost(&Controller::Pid(gains(p)), noise, None);
-    let mut best = (Vec::new(), f64::INFINITY);
-    let mut evaluated = 0;
+    let mut grid = Vec::new();
     for kp in decimals(&["0", "0.5", "1", "2", "4", "8", "16", "32"]) {
         for ki in decimals(&["0.5", "1", "2", "4", "8", "16", "32", "64"]) {
             for kd in decimals(&["0", "0.01", "0.03", "0.1"]) {
@@ -384,16 +474,12 @@ fn tune_pid(noise: &Noise, log: &mut String) -> PidGains {
                     if kd.is_zero() && tf != q("0.02") {
                         continue; // T_f does nothing without a derivative term
                     }
-                    let p = vec![kp.clone(), ki.clone(), kd.clone(), tf];
-                    let c = cost(&p);
-                    evaluated += 1;
-                    if c < best.1 {
-                        best = (p, c);
-                    }
+                    grid.push(vec![kp.clone(), ki.clone(), kd.clone(), tf]);
                 }
             }
         }
     }
+    let (evaluated, best) = (grid.len(), grid_minimum(grid, cost));
     let _ = writeln!(log, "PID grid: {evaluated} points, best {:?} cost {:.5}", gains(&best.0), best.1);
     let limits = bounds(&[("0", "1000"), ("0", "1000"), ("0", "10"), ("0.001", "1")]);
     let (p, c) = refine(best, &limits, cost);
@@ -419,8 +505,7 @@ fn tune_lqg(noise: &Noise, tune_kalman: bool, peak_limit: Option<f64>, log: &mut
     let cost = |p: &[Rational]| tuning_cost(&controller(p), noise, peak_limit);
     let decades = |from: i32, to: i32| (from..=to).map(|e| q(&format!("1e{e}"))).collect::<Vec<_>>();
     let kalman_factors = if tune_kalman { decades(-4, 8) } else { vec![q("1")] };
-    let mut best = (Vec::new(), f64::INFINITY);
-    let mut evaluated = 0;
+    let mut grid = Vec::new();
     for qx in decades(-2, 6) {
         for qi in decades(-2, 8) {
             for f in &kalman_factors {
@@ -428,14 +513,11 @@ fn tune_lqg(noise: &Noise, tune_kalman: bool, peak_limit: Option<f64>, log: &mut
                 if tune_kalman {
                     p.push(f.clone());
                 }
-                let c = cost(&p);
-                evaluated += 1;
-                if c < best.1 {
-                    best = (p, c);
-                }
+                grid.push(p);
             }
         }
     }
+    let (evaluated, best) = (grid.len(), grid_minimum(grid, cost));
     let name = match (tune_kalman, peak_limit) {
         (true, _) => "LQG (Kalman Q tuned)".to_string(),
         (false, Some(limit)) => format!("LQG (peak abs(u) ≤ {limit})"),
@@ -476,35 +558,52 @@ const NEARLY_STABLE: f64 = 1.0 + 1e-5;
 fn tune_ai(p: usize, noise: &Noise, log: &mut String) -> Option<AiOptions> {
     let perception = decimals(&["0.02", "0.2", "1"]);
     let action = decimals(&["0.001", "0.002", "0.005", "0.01", "0.02", "0.05", "0.1", "0.2", "0.5", "1", "2"]);
-    let mut grid = Vec::new();
     // At p = 0 ỹ is the sample itself, so the two precisions coincide.
     let precisions: &[ObservationPrecision] = if p == 0 {
         &[ObservationPrecision::Ideal]
     } else {
         &[ObservationPrecision::Ideal, ObservationPrecision::Estimator]
     };
-    for embedding in embeddings(p) {
+    search_ai(ai_grid(p, &embeddings(p), precisions, &perception, &action), noise, log)
+}
+
+/// Every combination of the options, embedding first, rates last.
+fn ai_grid(
+    p: usize,
+    embeddings: &[Embedding],
+    precisions: &[ObservationPrecision],
+    perception: &[Rational],
+    action: &[Rational],
+) -> Vec<AiOptions> {
+    let mut grid = Vec::new();
+    for &embedding in embeddings {
         for &precision in precisions {
-            for a_mu in &perception {
-                for a_u in &action {
-                    let o = AiOptions { order: p, embedding, precision, perception: a_mu.clone(), action: a_u.clone() };
-                    let rho = o.spectral_radius();
-                    grid.push((o, rho));
+            for a_mu in perception {
+                for a_u in action {
+                    grid.push(AiOptions { order: p, embedding, precision, perception: a_mu.clone(), action: a_u.clone() });
                 }
             }
         }
     }
+    grid
+}
+
+/// [`tune_ai`] on a given grid (all of one order p).
+fn search_ai(grid: Vec<AiOptions>, noise: &Noise, log: &mut String) -> Option<AiOptions> {
+    let p = grid.first()?.order;
+    let derived = Derived::all(&grid);
+    let radii: Vec<f64> = grid.par_iter().map(|o| Derived::find(&derived, o).spectral_radius(o)).collect();
+    let grid: Vec<(AiOptions, f64)> = grid.into_iter().zip(radii).collect();
     let strict = grid.iter().filter(|(_, rho)| *rho < 1.0).count();
     let (limit, kind) = if strict > 0 { (1.0, "ρ < 1") } else { (NEARLY_STABLE, "ρ < 1 + 1e-5 (none has ρ < 1)") };
     let least = grid.iter().map(|(_, rho)| *rho).fold(f64::INFINITY, f64::min);
+    let ai_cost = |o: &AiOptions| prepared_cost(&Prepared::Ai(Derived::find(&derived, o).agent(o)), noise, None);
+    let kept_points: Vec<&AiOptions> = grid.iter().filter(|(_, rho)| *rho < limit).map(|(o, _)| o).collect();
+    let costs: Vec<f64> = kept_points.par_iter().map(|o| ai_cost(o)).collect();
     let mut best: Option<(AiOptions, f64)> = None;
     let (mut kept, mut survived) = (0, 0);
-    for (o, rho) in &grid {
-        if *rho >= limit {
-            continue;
-        }
+    for (o, c) in kept_points.into_iter().zip(costs) {
         kept += 1;
-        let c = tuning_cost(&Controller::Ai(o.clone()), noise, None);
         if c.is_finite() {
             survived += 1;
         }
@@ -520,10 +619,11 @@ fn tune_ai(p: usize, noise: &Noise, log: &mut String) -> Option<AiOptions> {
     let (start, start_cost) = best?;
     let _ = writeln!(log, "AI p = {p} grid best: {} cost {:.5}", start.describe(), start_cost);
     let with_rates = |r: &[Rational]| AiOptions { perception: r[0].clone(), action: r[1].clone(), ..start.clone() };
+    let start_derived = Derived::find(&derived, &start);
     let cost = |r: &[Rational]| {
         let o = with_rates(r);
-        if o.spectral_radius() < limit {
-            tuning_cost(&Controller::Ai(o), noise, None)
+        if start_derived.spectral_radius(&o) < limit {
+            ai_cost(&o)
         } else {
             f64::INFINITY
         }
@@ -531,7 +631,13 @@ fn tune_ai(p: usize, noise: &Noise, log: &mut String) -> Option<AiOptions> {
     let limits = bounds(&[("1e-6", "1e6"), ("1e-6", "1e6")]);
     let (rates, c) = refine((vec![start.perception.clone(), start.action.clone()], start_cost), &limits, cost);
     let best = with_rates(&rates);
-    let _ = writeln!(log, "AI p = {p} refined: {} cost {:.5} (ρ = {:.7})", best.describe(), c, best.spectral_radius());
+    let _ = writeln!(
+        log,
+        "AI p = {p} refined: {} cost {:.5} (ρ = {:.7})",
+        best.describe(),
+        c,
+        start_derived.spectral_radius(&best)
+    );
     Some(best)
 }
 
@@ -578,8 +684,7 @@ impl Row {
 }
 
 fn evaluate(name: &str, settings: String, controller: &Controller, noise: &Noise) -> Row {
-    let prepared = controller.prepare();
-    let outcomes = noise.table.iter().map(|(w, z)| prepared.score(w, z)).collect();
+    let outcomes = controller.prepare().score_all(&noise.table);
     Row { name: name.to_string(), settings, outcomes }
 }
 
@@ -660,25 +765,40 @@ fn print_tables(rows: &[Row]) {
     }
 }
 
-/// Repeats every search on the tuning seeds, logging as it goes.
-fn tune(noise: &Noise) -> Tuned {
+/// Runs one search with a log of its own.
+fn logged<T>(search: impl FnOnce(&mut String) -> T) -> (T, String) {
     let mut log = String::new();
-    let flush = |log: &mut String| {
+    let found = search(&mut log);
+    (found, log)
+}
+
+/// Repeats every search on the tuning seeds, all at once, and prints their
+/// logs in a fixed order.
+fn tune(noise: &Noise) -> Tuned {
+    let (((pid, lqg), (lqg_kalman, lqg_limited)), ai) = rayon::join(
+        || {
+            rayon::join(
+                || rayon::join(|| logged(|log| tune_pid(noise, log)), || logged(|log| tune_lqg(noise, false, None, log).0)),
+                || {
+                    rayon::join(
+                        || logged(|log| tune_lqg(noise, true, None, log)),
+                        || logged(|log| tune_lqg(noise, false, Some(PEAK_LIMIT), log).0),
+                    )
+                },
+            )
+        },
+        || (0..=8).into_par_iter().map(|p| logged(|log| tune_ai(p, noise, log))).collect::<Vec<_>>(),
+    );
+    for log in [&pid.1, &lqg.1, &lqg_kalman.1, &lqg_limited.1].into_iter().chain(ai.iter().map(|(_, log)| log)) {
         print!("{log}");
-        log.clear();
-    };
-    let pid = tune_pid(noise, &mut log);
-    flush(&mut log);
-    let lqg = tune_lqg(noise, false, None, &mut log).0;
-    let lqg_kalman = tune_lqg(noise, true, None, &mut log);
-    let lqg_limited = tune_lqg(noise, false, Some(PEAK_LIMIT), &mut log).0;
-    flush(&mut log);
-    let mut ai = Vec::new();
-    for p in 0..=8 {
-        ai.push(tune_ai(p, noise, &mut log));
-        flush(&mut log);
     }
-    Tuned { pid, lqg, lqg_kalman, lqg_limited, ai }
+    Tuned {
+        pid: pid.0,
+        lqg: lqg.0,
+        lqg_kalman: lqg_kalman.0,
+        lqg_limited: lqg_limited.0,
+        ai: ai.into_iter().map(|(best, _)| best).collect(),
+    }
 }
 
 fn lqg_settings(weights: LqrWeights, noise_model: WhiteNoiseModel, kalman: &str) -> String {
@@ -759,4 +879,63 @@ fn main() {
         }
     }
     print_tables(&rows);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small_noise() -> Noise {
+        let table = table_5_1();
+        Noise { table: Vec::new(), tuning: TUNING_SEEDS[..3].iter().map(|&pair| table.noise_signals(pair)).collect() }
+    }
+
+    fn small_grid() -> Vec<AiOptions> {
+        let strided = Embedding::Stencil { stencil: Stencil::Backward, accuracy: 1, stride: 5 };
+        ai_grid(
+            1,
+            &[Embedding::stencil(Stencil::Backward, 1), strided],
+            &[ObservationPrecision::Ideal, ObservationPrecision::Estimator],
+            &decimals(&["0.2", "1"]),
+            &decimals(&["0.01", "0.1"]),
+        )
+    }
+
+    /// The cost as the search computed it before it shared derivations and
+    /// ran in parallel: a fresh derivation, runs and sum in seed order.
+    fn serial_cost(o: &AiOptions, noise: &Noise) -> f64 {
+        let mut sum = 0.0;
+        for (w, z) in &noise.tuning {
+            match Prepared::Ai(o.agent()).score(w, z) {
+                Ok(s) => sum += s.metrics.tracking.settled,
+                Err(_) => return f64::INFINITY,
+            }
+        }
+        sum / noise.tuning.len() as f64
+    }
+
+    #[test]
+    fn shared_derivations_and_parallel_runs_change_nothing() {
+        let (noise, grid) = (small_noise(), small_grid());
+        let derived = Derived::all(&grid);
+        assert_eq!(derived.len(), 4, "one derivation per embedding and precision");
+        for o in &grid {
+            let shared = Derived::find(&derived, o);
+            assert_eq!(shared.spectral_radius(o).to_bits(), o.spectral_radius().to_bits(), "{}", o.describe());
+            let parallel = prepared_cost(&Prepared::Ai(shared.agent(o)), &noise, None);
+            assert_eq!(parallel.to_bits(), serial_cost(o, &noise).to_bits(), "{}", o.describe());
+        }
+    }
+
+    #[test]
+    fn a_search_finds_the_same_on_one_thread_and_on_several() {
+        let noise = small_noise();
+        let search = |threads| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("a thread pool");
+            pool.install(|| logged(|log| search_ai(small_grid(), &noise, log)))
+        };
+        let (one, several) = (search(1), search(4));
+        assert!(one.1.contains("AI p = 1: 16 grid points"), "{}", one.1);
+        assert_eq!(one, several);
+    }
 }

@@ -35,6 +35,7 @@ use activeinf_sim::runtime_agent::AgentConfig;
 use activeinf_sim::simulation::{run, summarise, ActionDelivery, RunSettings};
 use activeinf_sim::stability::{analyse, transition};
 use activeinf_sim::thesis::{table_5_1, SETTLING_TIME, SET_POINT};
+use rayon::prelude::*;
 
 table_5_1! {
     /// The thesis's table 5.1 agent (p = 3).
@@ -102,23 +103,25 @@ activeinf::activeinf! {
 }
 
 /// Builds a fresh agent for one run.
-type MakeAgent = dyn Fn() -> Box<dyn Agent>;
+type MakeAgent = dyn Fn() -> Box<dyn Agent + Send> + Sync;
 const SEEDS: u64 = 20;
 
+/// The runs go on every core (rayon); the statistics are taken in seed
+/// order, so they are those of a serial loop.
 fn rmse_over_seeds(make: &MakeAgent, action_delivery: ActionDelivery) -> (f64, f64, usize) {
     let table = table_5_1();
     let settings = RunSettings { action_delivery, ..table.settings.clone() };
-    let mut rmse = Vec::new();
-    let mut diverged = 0;
-    for seed in 0..SEEDS {
-        let (w, z) = table.noise_signals((1000 + 2 * seed, 1001 + 2 * seed));
-        let mut agent = make();
-        let t = run(agent.as_mut(), &table.plant, &w, &z, &settings).expect("consistent dimensions");
-        match t.divergence {
-            Some(_) => diverged += 1,
-            None => rmse.push(summarise(&t, &[SET_POINT], SETTLING_TIME).rmse_x[0]),
-        }
-    }
+    let outcomes: Vec<Option<f64>> = (0..SEEDS)
+        .into_par_iter()
+        .map(|seed| {
+            let (w, z) = table.noise_signals((1000 + 2 * seed, 1001 + 2 * seed));
+            let mut agent = make();
+            let t = run(agent.as_mut(), &table.plant, &w, &z, &settings).expect("consistent dimensions");
+            t.divergence.is_none().then(|| summarise(&t, &[SET_POINT], SETTLING_TIME).rmse_x[0])
+        })
+        .collect();
+    let rmse: Vec<f64> = outcomes.iter().flatten().copied().collect();
+    let diverged = outcomes.len() - rmse.len();
     let mean = rmse.iter().sum::<f64>() / rmse.len().max(1) as f64;
     let var = rmse.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / (rmse.len().max(2) - 1) as f64;
     (mean, var.sqrt(), diverged)
@@ -143,12 +146,13 @@ fn main() {
     println!("  thesis parameters at p = 5:  {:.3}", spectral_radius(5, "0.1", 1, Ideal));
     println!("  p = 5, stride 40, s_z 0.01:  {:.7}", spectral_radius(5, "0.01", 40, Ideal));
     println!("  true s_z = 0.1, by observation precision (ideal S⁻¹ | estimator):");
-    for p in 4..=8 {
-        for stride in [40, 60] {
-            let ideal = spectral_radius(p, "0.1", stride, Ideal);
-            let estimator = spectral_radius(p, "0.1", stride, Estimator);
-            println!("    p = {p}, stride {stride}: {ideal:.7} | {estimator:.7}");
-        }
+    let cases: Vec<(usize, usize)> = (4..=8).flat_map(|p| [(p, 40), (p, 60)]).collect();
+    let radii: Vec<(f64, f64)> = cases
+        .par_iter()
+        .map(|&(p, stride)| (spectral_radius(p, "0.1", stride, Ideal), spectral_radius(p, "0.1", stride, Estimator)))
+        .collect();
+    for ((p, stride), (ideal, estimator)) in cases.iter().zip(radii) {
+        println!("    p = {p}, stride {stride}: {ideal:.7} | {estimator:.7}");
     }
     let held = ActionDelivery::ZeroOrder;
     let agents: [(&str, &MakeAgent); 5] = [

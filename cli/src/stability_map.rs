@@ -46,7 +46,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
 use activeinf_exact::{parse_rational, to_f64, Rational};
-use activeinf_sim::stability::{analyse, RateSplit, Transition};
+use activeinf_sim::stability::{spectral_radius, RateSplit, Transition};
 use clap::Args;
 use rayon::prelude::*;
 use serde_json::Value;
@@ -579,7 +579,7 @@ fn name_axis(failure: Failure, axes: [&Axis; 2]) -> Failure {
 /// ρ of one transition matrix. A failed eigenvalue iteration leaves a blank
 /// cell rather than discarding the rest of the map.
 fn radius(t: &Transition) -> f64 {
-    analyse(t).map_or(f64::NAN, |s| s.spectral_radius)
+    spectral_radius(t).unwrap_or(f64::NAN)
 }
 
 /// ρ at every point, with one set of derivations per group of points that
@@ -876,7 +876,7 @@ mod tests {
             single.perception_rate.value = parse_rational("0.632456").unwrap();
             single.embedding_order.value = 4;
             let agent = exact_agent(&single).unwrap();
-            let s = analyse(&exact_transition(&single, &agent).unwrap()).unwrap();
+            let s = activeinf_sim::stability::analyse(&exact_transition(&single, &agent).unwrap()).unwrap();
             assert_eq!(map.xs[index].text, "0.632456", "{spec}");
             assert_eq!(map.radius[1][index], s.spectral_radius, "{spec}");
         }

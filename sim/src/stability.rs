@@ -318,16 +318,8 @@ fn balanced(m: &DMatrix<f64>) -> DMatrix<f64> {
 /// Eigenvalues of the transition matrix (f64), with the unread ũ orders
 /// taken out exactly first.
 pub fn analyse(t: &Transition) -> Result<Stability, AnalysisError> {
-    let keep: Vec<usize> = (0..t.matrix.rows()).filter(|i| !t.unread.contains(i)).collect();
-    let k = keep.len();
-    let reduced = DMatrix::from_fn(k, k, |i, j| to_f64(&t.matrix[(keep[i], keep[j])]));
-    // The QR iteration without a bound can cycle on some matrices; bound it
-    // and report failure instead of hanging. Balancing first keeps it from
-    // stalling on the loop's mix of 1/h^d gains and small couplings.
-    let schur = nalgebra::linalg::Schur::try_new(balanced(&reduced), f64::EPSILON, 100_000 + 1000 * k)
-        .ok_or_else(|| AnalysisError("the eigenvalue iteration did not converge".into()))?;
-    let eigenvalues = schur.complex_eigenvalues();
-    let spectral_radius = eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max);
+    let (keep, reduced, eigenvalues) = eigenvalues(t)?;
+    let spectral_radius = largest_magnitude(&eigenvalues);
     let mut unstable: Vec<Mode> = eigenvalues
         .iter()
         .filter(|z| z.norm() >= 1.0)
@@ -341,6 +333,39 @@ pub fn analyse(t: &Transition) -> Result<Stability, AnalysisError> {
         marginal_unread: t.unread.len(),
         dimension: t.matrix.rows(),
     })
+}
+
+/// The spectral radius of the transition matrix: [`analyse`]'s, without
+/// locating the unstable modes (an inverse iteration per unstable
+/// eigenvalue, which costs more than the eigenvalues themselves), for
+/// searches that only compare radii.
+///
+/// # Errors
+///
+/// As [`analyse`].
+pub fn spectral_radius(t: &Transition) -> Result<f64, AnalysisError> {
+    eigenvalues(t).map(|(_, _, eigenvalues)| largest_magnitude(&eigenvalues))
+}
+
+fn largest_magnitude(eigenvalues: &[Complex<f64>]) -> f64 {
+    eigenvalues.iter().map(|z| z.norm()).fold(0.0, f64::max)
+}
+
+/// The kept state indices, the rounded matrix on them and its eigenvalues.
+type Eigenvalues = (Vec<usize>, DMatrix<f64>, Vec<Complex<f64>>);
+
+/// The eigenvalues of `M` with the unread ũ orders taken out exactly.
+fn eigenvalues(t: &Transition) -> Result<Eigenvalues, AnalysisError> {
+    let keep: Vec<usize> = (0..t.matrix.rows()).filter(|i| !t.unread.contains(i)).collect();
+    let k = keep.len();
+    let reduced = DMatrix::from_fn(k, k, |i, j| to_f64(&t.matrix[(keep[i], keep[j])]));
+    // The QR iteration without a bound can cycle on some matrices; bound it
+    // and report failure instead of hanging. Balancing first keeps it from
+    // stalling on the loop's mix of 1/h^d gains and small couplings.
+    let schur = nalgebra::linalg::Schur::try_new(balanced(&reduced), f64::EPSILON, 100_000 + 1000 * k)
+        .ok_or_else(|| AnalysisError("the eigenvalue iteration did not converge".into()))?;
+    let eigenvalues = schur.complex_eigenvalues().iter().copied().collect();
+    Ok((keep, reduced, eigenvalues))
 }
 
 /// Where the eigenvector of `lambda` lives, by inverse iteration on the
@@ -463,6 +488,17 @@ mod tests {
         assert_eq!(s3.marginal_unread, 3);
         let s4 = analyse(&transition(&table_5_1(4), &q("0.2"), &q("0.1")).unwrap()).unwrap();
         assert!(!s4.stable, "p = 4 diverges in the thesis: ρ = {}", s4.spectral_radius);
+    }
+
+    #[test]
+    fn spectral_radius_is_analyse_without_the_modes() {
+        // Stable (p = 3) and unstable (p = 4, 6: several modes to locate).
+        for (p, a_u) in [(3, "0.1"), (4, "0.1"), (6, "1")] {
+            let t = transition(&table_5_1(p), &q("0.2"), &q(a_u)).unwrap();
+            let full = analyse(&t).unwrap();
+            assert_eq!(spectral_radius(&t).unwrap().to_bits(), full.spectral_radius.to_bits(), "p = {p}");
+            assert_eq!(full.unstable_modes.is_empty(), p == 3);
+        }
     }
 
     /// Routh–Hurwitz against polynomials with known roots.
