@@ -160,8 +160,12 @@ pub struct Series {
 }
 
 impl Series {
-    fn new(width: usize) -> Self {
-        Series { width, data: Vec::new() }
+    /// Room for `rows` rows is reserved up front when it can be, so that
+    /// recording never copies; a run that cannot reserve grows as it goes.
+    fn new(width: usize, rows: usize) -> Self {
+        let mut data = Vec::new();
+        let _ = rows.checked_mul(width).map(|len| data.try_reserve_exact(len));
+        Series { width, data }
     }
     fn push(&mut self, row: &[f64]) {
         self.data.extend_from_slice(&row[..self.width]);
@@ -315,7 +319,7 @@ pub fn run_controller(
     check_noise(process, observation, (n, q), settings.steps)?;
     let dt = to_f64(&settings.sample_time);
     let mut plant = plant.clone();
-    let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, 0), n, (n, q));
+    let mut t = empty_trajectory(settings.scenario, settings.steps, dt, (n, q, l, 0), n, (n, q));
     let (mut y, mut u, mut next) = (std::vec![0.0; q], std::vec![0.0; l], std::vec![0.0; l]);
     for k in 0..settings.steps {
         let (w, z) = (process.sample(k), observation.sample(k));
@@ -363,6 +367,7 @@ fn check_noise(
 
 fn empty_trajectory(
     scenario: Scenario,
+    rows: usize,
     dt: f64,
     dims: (usize, usize, usize, usize),
     state_width: usize,
@@ -373,13 +378,13 @@ fn empty_trajectory(
         scenario,
         dt,
         dims,
-        state: Series::new(state_width),
-        belief: Series::new(n * (p + 1)),
-        action: Series::new(l * (p + 1)),
-        output: Series::new(q * (p + 1)),
-        process_noise: Series::new(noise_widths.0),
-        observation_noise: Series::new(noise_widths.1),
-        free_energy: Vec::new(),
+        state: Series::new(state_width, rows),
+        belief: Series::new(n * (p + 1), rows),
+        action: Series::new(l * (p + 1), rows),
+        output: Series::new(q * (p + 1), rows),
+        process_noise: Series::new(noise_widths.0, rows),
+        observation_noise: Series::new(noise_widths.1, rows),
+        free_energy: Series::new(1, rows).data,
         divergence: None,
     }
 }
@@ -394,7 +399,7 @@ fn run_online(
 ) -> Trajectory {
     let d = agent.dimensions();
     let (n, q, l) = (d.states, d.outputs, d.inputs);
-    let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, d.order), n, (n, q));
+    let mut t = empty_trajectory(settings.scenario, settings.steps, dt, (n, q, l, d.order), n, (n, q));
     let mut y = std::vec![0.0; q];
     let weights: Vec<f64> =
         settings.action_delivery.period_weights(d.order, &settings.sample_time).iter().map(to_f64).collect();
@@ -445,7 +450,7 @@ fn run_generalised(
 ) -> Trajectory {
     let d = agent.dimensions();
     let (n, q, l, p) = (d.states, d.outputs, d.inputs, d.order);
-    let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, p), n * (p + 1), (n * (p + 1), q * (p + 1)));
+    let mut t = empty_trajectory(settings.scenario, settings.steps, dt, (n, q, l, p), n * (p + 1), (n * (p + 1), q * (p + 1)));
     let mut copies: Vec<LtiPlant> = (0..=p)
         .map(|order| {
             let mut copy = plant.clone();
