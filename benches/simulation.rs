@@ -53,10 +53,11 @@ fn benches(c: &mut Criterion) {
     });
     group.finish();
 
-    c.bench_function("coloured_noise_5001x2", |b| {
-        let source = ColouredNoise { sigma: table.noise.sigma.repeat(2), ..table.noise.clone() };
-        b.iter(|| black_box(&source).generate(table.dt(), STEPS).unwrap())
-    });
+    let mut group = c.benchmark_group("coloured_noise_5001x2");
+    let source = ColouredNoise { sigma: table.noise.sigma.repeat(2), ..table.noise.clone() };
+    group.bench_function("fft", |b| b.iter(|| black_box(&source).generate(table.dt(), STEPS).unwrap()));
+    group.bench_function("direct", |b| b.iter(|| black_box(&source).generate_direct(table.dt(), STEPS).unwrap()));
+    group.finish();
 
     let mut group = c.benchmark_group("agent_step_p3");
     let mut generated = Table51::new([SET_POINT]);

@@ -580,7 +580,13 @@ fn ai_grid(
         for &precision in precisions {
             for a_mu in perception {
                 for a_u in action {
-                    grid.push(AiOptions { order: p, embedding, precision, perception: a_mu.clone(), action: a_u.clone() });
+                    grid.push(AiOptions {
+                        order: p,
+                        embedding,
+                        precision,
+                        perception: a_mu.clone(),
+                        action: a_u.clone(),
+                    });
                 }
             }
         }
@@ -778,7 +784,12 @@ fn tune(noise: &Noise) -> Tuned {
     let (((pid, lqg), (lqg_kalman, lqg_limited)), ai) = rayon::join(
         || {
             rayon::join(
-                || rayon::join(|| logged(|log| tune_pid(noise, log)), || logged(|log| tune_lqg(noise, false, None, log).0)),
+                || {
+                    rayon::join(
+                        || logged(|log| tune_pid(noise, log)),
+                        || logged(|log| tune_lqg(noise, false, None, log).0),
+                    )
+                },
                 || {
                     rayon::join(
                         || logged(|log| tune_lqg(noise, true, None, log)),

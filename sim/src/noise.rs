@@ -200,8 +200,10 @@ pub fn fft_error_bound(sigma: f64, taps: usize, kernel_norm: f64, white_norm: f6
     let mu = 16.0 * u;
     let eta = mu + gamma(4.0) * (core::f64::consts::SQRT_2 + mu);
     let delta = stages * eta / (1.0 - stages * eta);
-    let per_transform =
-        (3.0 * delta + core::f64::consts::SQRT_2 * gamma(2.0) + 3.0 * delta * delta) * n.sqrt() * white_norm * kernel_norm;
+    let per_transform = (3.0 * delta + core::f64::consts::SQRT_2 * gamma(2.0) + 3.0 * delta * delta)
+        * n.sqrt()
+        * white_norm
+        * kernel_norm;
     let fft = 2.0 * per_transform;
     let direct = gamma(taps as f64) * direct_magnitude;
     let largest = direct_magnitude + fft + direct;
@@ -989,9 +991,8 @@ mod tests {
         // Bit patterns of the direct sum's output, so that any change
         // to the generator, the Gaussian method, the kernel or the summation
         // order shows up as a failure instead of silently new noise.
-        let w = ColouredNoise { sigma: vec![1.0, 0.25], smoothness: 0.01, seed: 2020 }
-            .generate_direct(1e-3, 1000)
-            .unwrap();
+        let w =
+            ColouredNoise { sigma: vec![1.0, 0.25], smoothness: 0.01, seed: 2020 }.generate_direct(1e-3, 1000).unwrap();
         let got: Vec<u64> = [w.sample(0), w.sample(1), w.sample(999)].concat().iter().map(|v| v.to_bits()).collect();
         let expected: [u64; 6] = [
             13828172835970221927,

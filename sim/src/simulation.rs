@@ -450,7 +450,8 @@ fn run_generalised(
 ) -> Trajectory {
     let d = agent.dimensions();
     let (n, q, l, p) = (d.states, d.outputs, d.inputs, d.order);
-    let mut t = empty_trajectory(settings.scenario, settings.steps, dt, (n, q, l, p), n * (p + 1), (n * (p + 1), q * (p + 1)));
+    let mut t =
+        empty_trajectory(settings.scenario, settings.steps, dt, (n, q, l, p), n * (p + 1), (n * (p + 1), q * (p + 1)));
     let mut copies: Vec<LtiPlant> = (0..=p)
         .map(|order| {
             let mut copy = plant.clone();
