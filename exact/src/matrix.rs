@@ -4,6 +4,8 @@ use alloc::vec::Vec;
 use core::fmt;
 use core::ops::{Index, IndexMut};
 
+use num_bigint::BigInt;
+use num_integer::Integer;
 use num_traits::{One, Zero};
 
 use super::Rational;
@@ -98,25 +100,28 @@ impl Matrix {
         Self::from_fn(self.cols, self.rows, |i, j| self[(j, i)].clone())
     }
 
-    /// The matrix product, skipping exact zeros of `self`.
+    /// The matrix product. Each row of `self` and each column of `rhs` is
+    /// brought to integers over one common denominator, so the sums are
+    /// integer sums and each entry is reduced once, not after every term.
     pub fn mul(&self, rhs: &Matrix) -> Self {
         assert_eq!(self.cols, rhs.rows, "inner dimensions differ");
-        let mut out = Self::zeros(self.rows, rhs.cols);
-        for i in 0..self.rows {
-            for k in 0..self.cols {
-                let a = &self[(i, k)];
-                if a.is_zero() {
-                    continue;
-                }
-                for j in 0..rhs.cols {
-                    let b = &rhs[(k, j)];
-                    if !b.is_zero() {
-                        out[(i, j)] += a * b;
-                    }
+        let rows: Vec<IntegerVector> = self.row_iter().map(IntegerVector::new).collect();
+        let columns: Vec<IntegerVector> =
+            (0..rhs.cols).map(|j| IntegerVector::from_iter((0..rhs.rows).map(|k| &rhs[(k, j)]))).collect();
+        Self::from_fn(self.rows, rhs.cols, |i, j| {
+            let (row, column) = (&rows[i], &columns[j]);
+            let mut sum = BigInt::zero();
+            for (a, b) in row.numerators.iter().zip(&column.numerators) {
+                if !a.is_zero() && !b.is_zero() {
+                    sum += a * b;
                 }
             }
-        }
-        out
+            if sum.is_zero() {
+                Rational::zero()
+            } else {
+                Rational::new(sum, &row.denominator * &column.denominator)
+            }
+        })
     }
 
     /// `self * x` for a column vector `x`.
@@ -189,57 +194,58 @@ impl Matrix {
         Self::from_fn(rows, cols, |i, j| self[(row + i, col + j)].clone())
     }
 
-    /// The exact inverse by Gauss–Jordan elimination, or [`SingularMatrix`].
+    /// The exact inverse, or [`SingularMatrix`].
+    ///
+    /// Each row is scaled to integers (`N = diag(L) A`, `A⁻¹ = N⁻¹ diag(L)`)
+    /// and `[N | I]` is reduced by fraction-free Gauss–Jordan elimination
+    /// (Bareiss): every entry stays an integer minor of `[N | I]`, the
+    /// division by the previous pivot is exact, and no gcd is taken until
+    /// the last step, one per entry.
     pub fn inverse(&self) -> Result<Self, SingularMatrix> {
         assert_eq!(self.rows, self.cols, "only square matrices have inverses");
         let n = self.rows;
-        let mut a = self.clone();
-        let mut inv = Self::identity(n);
-        for col in 0..n {
-            let pivot = (col..n).find(|&r| !a[(r, col)].is_zero()).ok_or(SingularMatrix)?;
-            if pivot != col {
-                a.swap_rows(pivot, col);
-                inv.swap_rows(pivot, col);
-            }
-            let p = a[(col, col)].recip();
-            a.scale_row(col, &p);
-            inv.scale_row(col, &p);
-            for r in 0..n {
-                if r == col || a[(r, col)].is_zero() {
+        let scaled: Vec<IntegerVector> = self.row_iter().map(IntegerVector::new).collect();
+        let width = 2 * n;
+        let mut a: Vec<Vec<BigInt>> = scaled
+            .iter()
+            .enumerate()
+            .map(|(i, row)| {
+                let mut out = row.numerators.clone();
+                out.extend((0..n).map(|j| if i == j { BigInt::one() } else { BigInt::zero() }));
+                out
+            })
+            .collect();
+        let mut previous = BigInt::one();
+        for k in 0..n {
+            let pivot_row = (k..n).find(|&r| !a[r][k].is_zero()).ok_or(SingularMatrix)?;
+            a.swap(k, pivot_row);
+            let pivot_line = a[k].clone();
+            let pivot = &pivot_line[k];
+            for (i, line) in a.iter_mut().enumerate() {
+                if i == k {
                     continue;
                 }
-                let factor = a[(r, col)].clone();
-                a.sub_row_multiple(r, col, &factor);
-                inv.sub_row_multiple(r, col, &factor);
+                let factor = line[k].clone();
+                for j in 0..width {
+                    let (x, y) = (&line[j], &pivot_line[j]);
+                    if x.is_zero() && (factor.is_zero() || y.is_zero()) {
+                        continue;
+                    }
+                    let value = pivot * x - &factor * y;
+                    line[j] = if previous.is_one() { value } else { value / &previous };
+                }
             }
+            previous = pivot.clone();
         }
-        Ok(inv)
-    }
-
-    fn swap_rows(&mut self, a: usize, b: usize) {
-        for j in 0..self.cols {
-            self.data.swap(a * self.cols + j, b * self.cols + j);
-        }
-    }
-
-    fn scale_row(&mut self, r: usize, k: &Rational) {
-        for j in 0..self.cols {
-            let idx = r * self.cols + j;
-            if !self.data[idx].is_zero() {
-                self.data[idx] *= k;
+        // The left half is now diagonal: row i reads a[i][i] x = a[i][n + j].
+        Ok(Self::from_fn(n, n, |i, j| {
+            let numerator = &a[i][n + j];
+            if numerator.is_zero() {
+                Rational::zero()
+            } else {
+                Rational::new(numerator * &scaled[j].denominator, a[i][i].clone())
             }
-        }
-    }
-
-    /// row[r] -= factor * row[src]
-    fn sub_row_multiple(&mut self, r: usize, src: usize, factor: &Rational) {
-        for j in 0..self.cols {
-            let s = &self.data[src * self.cols + j];
-            if !s.is_zero() {
-                let delta = factor * s;
-                self.data[r * self.cols + j] -= delta;
-            }
-        }
+        }))
     }
 
     /// True if every entry is exactly zero.
@@ -250,6 +256,34 @@ impl Matrix {
     /// Number of entries that are not exactly zero.
     pub fn nonzeros(&self) -> usize {
         self.data.iter().filter(|x| !x.is_zero()).count()
+    }
+}
+
+/// A vector of rationals as integers over one common denominator:
+/// `v[i] = numerators[i] / denominator`, the denominator the least common
+/// multiple of the entries' denominators.
+struct IntegerVector {
+    numerators: Vec<BigInt>,
+    denominator: BigInt,
+}
+
+impl IntegerVector {
+    fn new(values: &[Rational]) -> Self {
+        Self::from_iter(values.iter())
+    }
+
+    fn from_iter<'a>(values: impl Iterator<Item = &'a Rational> + Clone) -> Self {
+        let denominator = values.clone().filter(|v| !v.is_zero()).fold(BigInt::one(), |acc, v| {
+            if v.denom().is_one() {
+                acc
+            } else {
+                acc.lcm(v.denom())
+            }
+        });
+        let numerators = values
+            .map(|v| if v.denom() == &denominator { v.numer().clone() } else { v.numer() * (&denominator / v.denom()) })
+            .collect();
+        IntegerVector { numerators, denominator }
     }
 }
 
@@ -292,6 +326,85 @@ mod tests {
         assert_eq!(m.inverse().unwrap(), expected);
         let singular = Matrix::from_rows(alloc::vec![alloc::vec![q(1), q(2)], alloc::vec![q(2), q(4)]]);
         assert_eq!(singular.inverse(), Err(SingularMatrix));
+    }
+
+    /// The textbook algorithms on reduced rationals, term by term: the
+    /// second implementation the integer forms are checked against.
+    fn reference_mul(a: &Matrix, b: &Matrix) -> Matrix {
+        Matrix::from_fn(a.rows, b.cols, |i, j| {
+            (0..a.cols).fold(Rational::zero(), |acc, k| acc + &a[(i, k)] * &b[(k, j)])
+        })
+    }
+
+    fn reference_inverse(m: &Matrix) -> Option<Matrix> {
+        let n = m.rows;
+        let mut a = m.clone();
+        let mut inv = Matrix::identity(n);
+        for col in 0..n {
+            let pivot = (col..n).find(|&r| !a[(r, col)].is_zero())?;
+            for j in 0..n {
+                a.data.swap(pivot * n + j, col * n + j);
+                inv.data.swap(pivot * n + j, col * n + j);
+            }
+            let p = a[(col, col)].recip();
+            for j in 0..n {
+                a[(col, j)] *= &p;
+                inv[(col, j)] *= &p;
+            }
+            for r in (0..n).filter(|&r| r != col) {
+                let factor = a[(r, col)].clone();
+                for j in 0..n {
+                    let (x, y) = (&factor * &a[(col, j)], &factor * &inv[(col, j)]);
+                    a[(r, j)] -= x;
+                    inv[(r, j)] -= y;
+                }
+            }
+        }
+        Some(inv)
+    }
+
+    #[test]
+    fn integer_forms_agree_with_the_textbook_algorithms() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = |zeros: bool| {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            if zeros && seed % 3 == 0 {
+                return Rational::zero();
+            }
+            Rational::new(BigInt::from((seed >> 8) % 2001) - 1000, BigInt::from(1 + (seed >> 32) % 97))
+        };
+        let mut singular = 0;
+        for n in 1..=7 {
+            for zeros in [false, true] {
+                let a = Matrix::from_fn(n, n, |_, _| next(zeros));
+                let b = Matrix::from_fn(n, n + 1, |_, _| next(zeros));
+                assert_eq!(a.mul(&b), reference_mul(&a, &b), "n = {n}");
+                match reference_inverse(&a) {
+                    Some(inv) => assert_eq!(a.inverse(), Ok(inv), "n = {n}"),
+                    None => {
+                        singular += 1;
+                        assert_eq!(a.inverse(), Err(SingularMatrix));
+                    }
+                }
+            }
+            // A zero leading pivot forces a row exchange; a repeated row makes it singular.
+            let mut swapped =
+                Matrix::from_fn(n, n, |i, j| if (i + 1) % n == j { next(false) } else { Rational::zero() });
+            if n > 1 {
+                swapped[(0, 0)] = Rational::zero();
+            }
+            assert_eq!(swapped.inverse().ok(), reference_inverse(&swapped), "n = {n}");
+            if n > 1 {
+                let mut repeated = Matrix::from_fn(n, n, |_, _| next(false));
+                for j in 0..n {
+                    repeated[(n - 1, j)] = repeated[(0, j)].clone();
+                }
+                assert_eq!(repeated.inverse(), Err(SingularMatrix));
+            }
+        }
+        assert!(singular < 14, "most random matrices are invertible");
     }
 
     #[test]
