@@ -190,33 +190,10 @@ impl DifferenceMatrix {
         assert!(p <= degree && degree < window, "need p ≤ degree < window");
         let offsets: Vec<i64> = (-(window as i64 - 1)..=0).collect();
         let m = degree + 1;
-        // Normal matrix VᵀV of power sums, V[j][i] = t_j^i.
-        let mut power_sums = alloc::vec![BigInt::zero(); 2 * m - 1];
-        for &t in &offsets {
-            let mut power = BigInt::one();
-            for sum in power_sums.iter_mut() {
-                *sum += &power;
-                power *= t;
-            }
-        }
-        let normal = Matrix::from_fn(m, m, |i, k| Rational::from_integer(power_sums[i + k].clone()));
-        let inverse = normal.inverse().expect("distinct nodes make VᵀV positive definite");
         let mut weights = Matrix::zeros(p + 1, window);
-        let mut factorial = BigInt::one();
-        for d in 0..=p {
-            if d > 1 {
-                factorial *= d;
-            }
+        for (d, (coefficients, denominator)) in least_squares_polynomials(p, degree, window).into_iter().enumerate() {
             for (c, &t) in offsets.iter().enumerate() {
-                // w_c = d! · Σ_i (VᵀV)⁻¹[d][i] t_c^i
-                let mut acc = Rational::zero();
-                let mut power = Rational::one();
-                let tq = Rational::from_integer(BigInt::from(t));
-                for i in 0..m {
-                    acc += &inverse[(d, i)] * &power;
-                    power *= &tq;
-                }
-                weights[(d, c)] = acc * Rational::from_integer(factorial.clone());
+                weights[(d, c)] = Rational::new(horner(&coefficients, t), denominator.clone());
             }
         }
         DifferenceMatrix {
@@ -288,6 +265,44 @@ impl DifferenceMatrix {
     pub fn for_channels(&self, h: &Rational, q: usize) -> Matrix {
         self.scaled(h).kron(&Matrix::identity(q))
     }
+}
+
+/// Row `d` of the least-squares embedding as an integer polynomial over
+/// one denominator: `w(t) = Σ_i coefficients[i] t^i / denominator` with
+/// `coefficients[i] / denominator = d! (VᵀV)⁻¹[d][i]`, `VᵀV` the normal
+/// matrix of power sums over the nodes `t = −(window−1) … 0`. Evaluating
+/// these in integers replaces `window · (degree+1)` rational products.
+pub fn least_squares_polynomials(p: usize, degree: usize, window: usize) -> Vec<(Vec<BigInt>, BigInt)> {
+    assert!(p <= degree && degree < window, "need p ≤ degree < window");
+    let m = degree + 1;
+    // Normal matrix VᵀV of power sums, V[j][i] = t_j^i.
+    let mut power_sums = alloc::vec![BigInt::zero(); 2 * m - 1];
+    for t in -(window as i64 - 1)..=0 {
+        let mut power = BigInt::one();
+        for sum in power_sums.iter_mut() {
+            *sum += &power;
+            power *= t;
+        }
+    }
+    let normal = Matrix::from_fn(m, m, |i, k| Rational::from_integer(power_sums[i + k].clone()));
+    let inverse = normal.inverse().expect("distinct nodes make VᵀV positive definite");
+    let mut factorial = BigInt::one();
+    (0..=p)
+        .map(|d| {
+            if d > 1 {
+                factorial *= d;
+            }
+            let row = inverse.row(d);
+            let denominator = row.iter().fold(BigInt::one(), |acc, v| num_integer::Integer::lcm(&acc, v.denom()));
+            let coefficients = row.iter().map(|v| v.numer() * (&denominator / v.denom()) * &factorial).collect();
+            (coefficients, denominator)
+        })
+        .collect()
+}
+
+/// `Σ_i coefficients[i] t^i`.
+fn horner(coefficients: &[BigInt], t: i64) -> BigInt {
+    coefficients.iter().rev().fold(BigInt::zero(), |acc, c| acc * t + c)
 }
 
 /// How the generalised output is estimated from samples.
@@ -571,6 +586,30 @@ mod tests {
             .zip(&alternating)
             .fold(Rational::zero(), |acc, (w, y)| acc + w * y);
         assert!(crate::to_f64(&gain).abs() < 0.01 * crate::to_f64(&plain).abs(), "{gain} vs {plain}");
+    }
+
+    /// The least-squares weights evaluated term by term in rationals from
+    /// the normal equations, as a second implementation of the integer
+    /// polynomials.
+    #[test]
+    fn least_squares_integer_form_agrees_with_the_rational_normal_equations() {
+        for (p, degree, window) in [(0, 0, 1), (1, 1, 5), (2, 3, 10), (3, 4, 17), (5, 5, 64), (4, 6, 100)] {
+            let m = degree + 1;
+            let offsets: Vec<i64> = (-(window as i64 - 1)..=0).collect();
+            let normal = Matrix::from_fn(m, m, |i, k| {
+                offsets.iter().fold(Rational::zero(), |acc, &t| acc + num_traits::pow(r(t, 1), i + k))
+            });
+            let inverse = normal.inverse().unwrap();
+            let e = DifferenceMatrix::least_squares(p, degree, window);
+            for d in 0..=p {
+                let factorial: i64 = (1..=d as i64).product();
+                for (c, &t) in offsets.iter().enumerate() {
+                    let w =
+                        (0..m).fold(Rational::zero(), |acc, i| acc + &inverse[(d, i)] * num_traits::pow(r(t, 1), i));
+                    assert_eq!(e.weights[(d, c)], w * r(factorial, 1), "p = {p} degree = {degree} d = {d} t = {t}");
+                }
+            }
+        }
     }
 
     #[test]
