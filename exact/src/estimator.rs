@@ -30,7 +30,7 @@ use num_integer::Integer;
 use num_traits::{One, Signed, Zero};
 
 use super::covariance::{autocorrelation_derivative, channel_precision};
-use super::stencil::DifferenceMatrix;
+use super::stencil::{least_squares_polynomials, DifferenceMatrix};
 use super::{Matrix, Rational, SingularMatrix};
 
 /// The largest `bits` [`exp_neg`] accepts.
@@ -159,6 +159,147 @@ struct Pair {
     coefficients: Vec<(usize, BigInt)>,
 }
 
+/// The coefficients of every pair `d ≤ d'` by direct convolution of the
+/// two rows: `Σ_{i,j} a_i b_j` at lag `|j_i − j_j|`, `O(window²)` per pair.
+fn pairs_by_convolution(stencil: &DifferenceMatrix, rows: &[IntegerRow], span: usize) -> Vec<Pair> {
+    let size = stencil.order + 1;
+    let mut pairs = Vec::new();
+    for d in 0..size {
+        for e in d..size {
+            let mut dense = alloc::vec![BigInt::zero(); span + 1];
+            for (i, a) in &rows[d].entries {
+                for (j, b) in &rows[e].entries {
+                    dense[(i - j).unsigned_abs() as usize] += a * b;
+                }
+            }
+            let coefficients = dense.into_iter().enumerate().filter(|(_, c)| !c.is_zero()).collect();
+            pairs.push(Pair { row: d, col: e, coefficients });
+        }
+    }
+    pairs
+}
+
+/// The same coefficients as [`pairs_by_convolution`] for a least-squares
+/// stencil, whose rows are polynomials of degree `m − 1` in the offset
+/// (`a_t = α_d q_d(t)`, [`least_squares_polynomials`]): with
+/// `P_n(L) = Σ_{t=L−(w−1)}^{0} t^n`,
+///
+/// ```text
+/// Σ_t q_d(t) q_e(t − L) = Σ_k X_{d,k}(L) Y_{e,k}(L),
+/// X_{d,k}(L) = Σ_i q_d[i] P_{i+k}(L),   Y_{e,k}(L) = Σ_{j≥k} q_e[j] C(j,k) (−L)^(j−k),
+/// ```
+///
+/// so a lag costs `O(rows · m²)` instead of `O(window)` per pair. `None`
+/// (use the convolution) unless the rows are exactly these polynomials.
+fn least_squares_pairs(stencil: &DifferenceMatrix, rows: &[IntegerRow], h: &Rational) -> Option<Vec<Pair>> {
+    let degree = stencil.least_squares_degree?;
+    let window = stencil.window_len();
+    let contiguous = stencil.offsets.iter().zip(-(window as i64 - 1)..=0).all(|(&a, b)| a == b);
+    if stencil.stride != 1 || !contiguous || stencil.order > degree || degree >= window {
+        return None;
+    }
+    // a_t = α_d q_d(t) with α_d = D_d / (L_d h^d); checked entry by entry.
+    let mut h_power = Rational::one();
+    let mut polynomials = Vec::with_capacity(rows.len());
+    let mut alphas = Vec::with_capacity(rows.len());
+    for ((q, denominator), row) in least_squares_polynomials(stencil.order, degree, window).into_iter().zip(rows) {
+        let alpha = Rational::new(row.denominator.clone(), denominator) / &h_power;
+        h_power *= h;
+        let mut entries = row.entries.iter().peekable();
+        for t in -(window as i64 - 1)..=0 {
+            let value = q.iter().rev().fold(BigInt::zero(), |acc, c| acc * t + c);
+            let expected = match entries.peek() {
+                Some((j, a)) if *j == t => {
+                    entries.next();
+                    a * alpha.denom()
+                }
+                _ => BigInt::zero(),
+            };
+            if value * alpha.numer() != expected {
+                return None;
+            }
+        }
+        polynomials.push(q);
+        alphas.push(alpha);
+    }
+
+    let m = degree + 1;
+    let size = polynomials.len();
+    let binomial: Vec<Vec<BigInt>> = (0..m)
+        .map(|j| {
+            let mut row = alloc::vec![BigInt::one(); j + 1];
+            for k in 1..j {
+                row[k] = binomial_coefficient(j, k);
+            }
+            row
+        })
+        .collect();
+    // P_n(0) over the whole window; P_n(L + 1) drops the oldest node.
+    let mut power_sums = alloc::vec![BigInt::zero(); 2 * m - 1];
+    for t in -(window as i64 - 1)..=0 {
+        let mut power = BigInt::one();
+        for sum in power_sums.iter_mut() {
+            *sum += &power;
+            power *= t;
+        }
+    }
+    let mut pairs: Vec<Pair> =
+        (0..size).flat_map(|d| (d..size).map(move |e| Pair { row: d, col: e, coefficients: Vec::new() })).collect();
+    let scales: Vec<(BigInt, BigInt)> = pairs
+        .iter()
+        .map(|pair| {
+            let alpha = &alphas[pair.row] * &alphas[pair.col];
+            (alpha.numer().clone(), alpha.denom().clone())
+        })
+        .collect();
+    for lag in 0..window {
+        if lag > 0 {
+            let oldest = lag as i64 - window as i64;
+            let mut power = BigInt::one();
+            for sum in power_sums.iter_mut() {
+                *sum -= &power;
+                power *= oldest;
+            }
+        }
+        let minus_lag: Vec<BigInt> =
+            (0..m).scan(BigInt::one(), |p, _| Some(core::mem::replace(p, &*p * -(lag as i64)))).collect();
+        let x: Vec<Vec<BigInt>> = polynomials
+            .iter()
+            .map(|q| {
+                (0..m)
+                    .map(|k| q.iter().enumerate().fold(BigInt::zero(), |acc, (i, c)| acc + c * &power_sums[i + k]))
+                    .collect()
+            })
+            .collect();
+        let y: Vec<Vec<BigInt>> = polynomials
+            .iter()
+            .map(|q| {
+                (0..m)
+                    .map(|k| (k..m).fold(BigInt::zero(), |acc, j| acc + &q[j] * &binomial[j][k] * &minus_lag[j - k]))
+                    .collect()
+            })
+            .collect();
+        let dot = |a: &[BigInt], b: &[BigInt]| a.iter().zip(b).fold(BigInt::zero(), |acc, (u, v)| acc + u * v);
+        for (pair_index, pair) in pairs.iter_mut().enumerate() {
+            let (d, e) = (pair.row, pair.col);
+            let mut sum = dot(&x[d], &y[e]);
+            if lag > 0 {
+                sum += dot(&x[e], &y[d]);
+            }
+            if !sum.is_zero() {
+                // Σ a_i b_j = α_d α_e Σ q_d q_e, an integer: the division is exact.
+                let coefficient = sum * &scales[pair_index].0 / &scales[pair_index].1;
+                pair.coefficients.push((lag, coefficient));
+            }
+        }
+    }
+    Some(pairs)
+}
+
+fn binomial_coefficient(n: usize, k: usize) -> BigInt {
+    (0..k).fold(BigInt::one(), |acc, i| acc * (n - i) / (i + 1))
+}
+
 /// The covariance `M = E_h R E_hᵀ` of the estimate that `stencil` at sample
 /// time `h` delivers from noise with autocorrelation `exp(−τ²/(4s²))` and unit
 /// variance: `(p+1) × (p+1)` and symmetric.
@@ -208,21 +349,11 @@ pub fn estimator_covariance_with_precision(
     // Integer coefficients of ρ at each lag for every pair d ≤ d':
     // M[d][d'] = Σ_lag coefficient(lag) ρ(lag h) / (D_d D_d').
     let span = stencil.offsets.iter().max().zip(stencil.offsets.iter().min()).map_or(0, |(a, b)| (a - b) as usize);
+    let pairs = least_squares_pairs(stencil, &rows, h).unwrap_or_else(|| pairs_by_convolution(stencil, &rows, span));
     let mut used = alloc::vec![false; span + 1];
-    let mut pairs: Vec<Pair> = Vec::new();
-    for d in 0..size {
-        for e in d..size {
-            let mut dense = alloc::vec![BigInt::zero(); span + 1];
-            for (i, a) in &rows[d].entries {
-                for (j, b) in &rows[e].entries {
-                    dense[(i - j).unsigned_abs() as usize] += a * b;
-                }
-            }
-            let sparse: Vec<(usize, BigInt)> = dense.into_iter().enumerate().filter(|(_, c)| !c.is_zero()).collect();
-            for (lag, _) in &sparse {
-                used[*lag] = true;
-            }
-            pairs.push(Pair { row: d, col: e, coefficients: sparse });
+    for pair in &pairs {
+        for (lag, _) in &pair.coefficients {
+            used[*lag] = true;
         }
     }
     let lags: Vec<usize> = (0..=span).filter(|&lag| used[lag]).collect();
@@ -574,6 +705,43 @@ mod tests {
             assert!(within_diagonal_scale(&m, &dense, &pow2(-64)), "p = {} h = {h}", e.order);
             assert!(m != dense, "the 600-bit product should differ from the 64-bit result");
         }
+    }
+
+    /// The polynomial form of the least-squares coefficients against the
+    /// direct convolution of the rows, lag by lag and pair by pair.
+    #[test]
+    fn least_squares_pairs_equal_the_convolution() {
+        for (p, degree, window, h) in [
+            (0, 0, 1, r(1, 1000)),
+            (1, 1, 5, r(1, 10)),
+            (2, 3, 10, r(1, 1000)),
+            (4, 5, 40, r(3, 7)),
+            (3, 3, 4, r(1, 2)),
+            (6, 8, 120, r(1, 1000)),
+        ] {
+            let e = DifferenceMatrix::least_squares(p, degree, window);
+            let scaled = e.scaled(&h);
+            let rows: Vec<IntegerRow> = (0..=p).map(|d| IntegerRow::new(scaled.row(d), &e.offsets)).collect();
+            let fast = least_squares_pairs(&e, &rows, &h).expect("a least-squares stencil");
+            let direct = pairs_by_convolution(&e, &rows, window - 1);
+            assert_eq!(fast.len(), direct.len());
+            for (a, b) in fast.iter().zip(&direct) {
+                assert_eq!((a.row, a.col), (b.row, b.col));
+                assert_eq!(
+                    a.coefficients,
+                    b.coefficients,
+                    "p = {p} degree = {degree} window = {window} pair {:?}",
+                    (a.row, a.col)
+                );
+            }
+        }
+        // Weights that are not the fit's polynomials fall back to the convolution.
+        let mut e = DifferenceMatrix::least_squares(2, 3, 10);
+        e.weights[(1, 4)] += r(1, 3);
+        let h = r(1, 100);
+        let scaled = e.scaled(&h);
+        let rows: Vec<IntegerRow> = (0..=2).map(|d| IntegerRow::new(scaled.row(d), &e.offsets)).collect();
+        assert!(least_squares_pairs(&e, &rows, &h).is_none());
     }
 
     /// Two requested precisions bracket the same exact covariance.
