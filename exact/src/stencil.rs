@@ -242,6 +242,34 @@ impl DifferenceMatrix {
         }
     }
 
+    /// The moments `Σ_j j^i w_j` of row `d` for `i < count`, summed in
+    /// integers over the row's common denominator (one reduction per moment).
+    pub fn row_moments(&self, d: usize, count: usize) -> Vec<Rational> {
+        let row = self.weights.row(d);
+        let denominator = row
+            .iter()
+            .filter(|w| !w.is_zero())
+            .fold(BigInt::one(), |acc, w| num_integer::Integer::lcm(&acc, w.denom()));
+        let terms: Vec<(BigInt, BigInt)> = self
+            .offsets
+            .iter()
+            .zip(row)
+            .filter(|(_, w)| !w.is_zero())
+            .map(|(&j, w)| (BigInt::from(j), w.numer() * (&denominator / w.denom())))
+            .collect();
+        let mut powers: Vec<BigInt> = terms.iter().map(|(_, numerator)| numerator.clone()).collect();
+        (0..count)
+            .map(|i| {
+                if i > 0 {
+                    for (power, (j, _)) in powers.iter_mut().zip(&terms) {
+                        *power *= j;
+                    }
+                }
+                Rational::new(powers.iter().sum(), denominator.clone())
+            })
+            .collect()
+    }
+
     /// Number of samples in the window.
     pub fn window_len(&self) -> usize {
         self.offsets.len()
@@ -608,6 +636,27 @@ mod tests {
                         (0..m).fold(Rational::zero(), |acc, i| acc + &inverse[(d, i)] * num_traits::pow(r(t, 1), i));
                     assert_eq!(e.weights[(d, c)], w * r(factorial, 1), "p = {p} degree = {degree} d = {d} t = {t}");
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn row_moments_are_the_rational_sums() {
+        for e in [
+            DifferenceMatrix::least_squares(3, 4, 30),
+            DifferenceMatrix::strided(Stencil::Central, 4, 2, 3),
+            DifferenceMatrix::new(Stencil::Forward, 3, 2),
+        ] {
+            for d in 0..=e.order {
+                let direct: Vec<Rational> = (0..e.window_len() + 2)
+                    .map(|i| {
+                        e.offsets
+                            .iter()
+                            .zip(e.weights.row(d))
+                            .fold(Rational::zero(), |acc, (&j, w)| acc + w * num_traits::pow(r(j, 1), i))
+                    })
+                    .collect();
+                assert_eq!(e.row_moments(d, e.window_len() + 2), direct, "d = {d}");
             }
         }
     }

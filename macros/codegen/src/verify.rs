@@ -94,10 +94,7 @@ pub fn moment_conditions(e: &DifferenceMatrix) -> Result<(), Violation> {
         for m in 2..=d {
             factorial *= m;
         }
-        for i in 0..count {
-            let moment = e.offsets.iter().zip(e.weights.row(d)).fold(Rational::zero(), |acc, (&j, w)| {
-                acc + w * Rational::from_integer(num_traits::pow(BigInt::from(j), i))
-            });
+        for (i, moment) in e.row_moments(d, count).into_iter().enumerate() {
             let expected = if i == d { Rational::from_integer(factorial.clone()) } else { Rational::zero() };
             if moment != expected {
                 return Err(Violation(format!(

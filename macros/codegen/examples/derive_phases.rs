@@ -1,0 +1,65 @@
+//! Where the derivation of one `activeinf!` invocation spends its time,
+//! phase by phase. Run it in the profile a user's build gives a proc macro
+//! (unoptimised): `cargo run -p activeinf-codegen --example derive_phases`.
+//! The model is that of `examples/configs/stable-p8.toml`.
+
+use std::time::Instant;
+
+use activeinf_codegen::{derive, emit, parse, validate, verify};
+use activeinf_exact::estimator::estimator_covariance;
+use activeinf_exact::orders::derive_order;
+
+const STABLE_P8: &str = "StableP8 {
+    plant: { A: [[-1]], B: [[1]], C: [[1]] },
+    embedding_order: 8, stencil: least_squares, window: 512, degree: 8, sample_time: 0.001,
+    process_noise: { sigma: [0.05], smoothness: 0.1 },
+    observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
+    learning_rate: { perception: 1/5, action: 3/200 },
+}";
+
+fn main() {
+    let text = std::env::args().nth(1).map_or_else(|| STABLE_P8.to_string(), |f| std::fs::read_to_string(f).unwrap());
+    let tokens: proc_macro2::TokenStream = text.parse().expect("tokens");
+    let time = |what: &str, t: Instant| println!("{what:<44} {:>9.3} s", t.elapsed().as_secs_f64());
+
+    let t = Instant::now();
+    let model = validate::validate(parse::parse(tokens).expect("parses")).expect("validates");
+    time("parse + validate", t);
+
+    let (agent, embedding, h) = (&model.agent, &model.embedding, &model.sample_time);
+    let p = agent.order;
+    for k in [1, p] {
+        let t = Instant::now();
+        let stencil = embedding.matrix(k, p);
+        time(&format!("order {k}: stencil"), t);
+        let t = Instant::now();
+        let m = estimator_covariance(&stencil, h, &agent.observation.smoothness);
+        time(&format!("order {k}: estimator covariance E_h R E_hᵀ"), t);
+        let t = Instant::now();
+        let precision = m.inverse().expect("invertible");
+        time(&format!("order {k}: its inverse"), t);
+        let t = Instant::now();
+        let factors = agent.with_order(k).factors_with(precision).expect("factors");
+        time(&format!("order {k}: agent factors"), t);
+        let t = Instant::now();
+        let _ = agent.with_order(k).fold_factors(factors);
+        time(&format!("order {k}: folding"), t);
+        let t = Instant::now();
+        let _ = derive_order(agent, embedding, h, k).expect("derives");
+        time(&format!("order {k}: derive_order (all of the above)"), t);
+    }
+
+    let t = Instant::now();
+    let derived = derive::derive(model).expect("derives");
+    time("derive (all orders)", t);
+    let t = Instant::now();
+    verify::verify(&derived).expect("verifies");
+    time("verify", t);
+    let t = Instant::now();
+    let code = emit::emit(&derived);
+    time("emit", t);
+    let t = Instant::now();
+    let size = code.to_string().len();
+    time("to_string", t);
+    println!("emitted {size} bytes");
+}
