@@ -237,41 +237,13 @@ impl AgentModel {
         let belief_hessian = process_part.add(&sz.kron(&ct_z.mul(&self.c)));
         let prior_gain = dt_sw.kron(w).sub(&sw.kron(&a_t.mul(w)));
         let output_gain = sz.kron(&ct_z);
-        let action_output_gain = forward_transpose_times_precision(&factors.forward, sz, z, p);
+        // A dense product, but in integers over each column's common
+        // denominator: cheaper than summing the Toeplitz blocks in rationals.
+        let action_output_gain = factors.forward.matrix.transpose().mul(&factors.observation_precision);
         let action_belief_gain = block_columns_times(&action_output_gain, q, &self.c, p);
 
         FoldedAgent { factors, belief_hessian, prior_gain, output_gain, action_output_gain, action_belief_gain }
     }
-}
-
-/// `G̃ᵀ (S⁻¹ ⊗ Z)` block by block. With `H_m` the Toeplitz blocks of G̃
-/// ([`ForwardModel::toeplitz_block`]), block `(a, b)` is
-/// `(Σ_{d ≤ a} S⁻¹[d][b] · H_{a−d}ᵀ) Z` for the upper-triangular
-/// steady-state G̃ and `(Σ_{d ≥ a} S⁻¹[d][b] · H_{d−a}ᵀ) Z` for the
-/// lower-triangular Markov G̃.
-fn forward_transpose_times_precision(forward: &ForwardModel, sz: &Matrix, z: &Matrix, p: usize) -> Matrix {
-    let toeplitz: Vec<Matrix> = (0..=p).map(|m| forward.toeplitz_block(m).transpose()).collect();
-    let (l, q) = (toeplitz[0].rows(), toeplitz[0].cols());
-    let mut out = Matrix::zeros(l * (p + 1), q * (p + 1));
-    for a in 0..=p {
-        for b in 0..=p {
-            let mut block = Matrix::zeros(l, q);
-            let terms = match forward.kind {
-                ForwardModelKind::SteadyState => 0..a + 1,
-                ForwardModelKind::Markov => a..p + 1,
-            };
-            for dd in terms {
-                let weight = &sz[(dd, b)];
-                if !weight.is_zero() {
-                    block = block.add(&toeplitz[dd.abs_diff(a)].scale(weight));
-                }
-            }
-            if !block.is_zero() {
-                out.set_block(a * l, b * q, &block.mul(z));
-            }
-        }
-    }
-    out
 }
 
 /// `M (I_{p+1} ⊗ C)` for `M` with `p+1` block columns of width `q`.

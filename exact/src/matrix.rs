@@ -8,6 +8,7 @@ use num_bigint::BigInt;
 use num_integer::Integer;
 use num_traits::{One, Zero};
 
+use super::number::product;
 use super::Rational;
 
 /// A dense row-major matrix of [`Rational`]s.
@@ -155,7 +156,7 @@ impl Matrix {
 
     /// Every entry times `k`.
     pub fn scale(&self, k: &Rational) -> Self {
-        Matrix { rows: self.rows, cols: self.cols, data: self.data.iter().map(|a| a * k).collect() }
+        Matrix { rows: self.rows, cols: self.cols, data: self.data.iter().map(|a| product(a, k)).collect() }
     }
 
     /// The Kronecker product `self ⊗ rhs`.
@@ -171,7 +172,7 @@ impl Matrix {
                     for l in 0..rhs.cols {
                         let b = &rhs[(k, l)];
                         if !b.is_zero() {
-                            out[(i * rhs.rows + k, j * rhs.cols + l)] = a * b;
+                            out[(i * rhs.rows + k, j * rhs.cols + l)] = product(a, b);
                         }
                     }
                 }

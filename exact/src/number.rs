@@ -144,6 +144,52 @@ pub fn to_f64(q: &Rational) -> f64 {
     }
 }
 
+/// `a · b`, reduced by the two cross gcds only: with `a`, `b` in lowest
+/// terms the cross-reduced product is in lowest terms, so the further gcd
+/// that `Ratio`'s own product takes is skipped.
+pub(crate) fn product(a: &Rational, b: &Rational) -> Rational {
+    if a.is_zero() || b.is_zero() {
+        return Rational::zero();
+    }
+    let (an, ad, bn, bd) = (a.numer(), a.denom(), b.numer(), b.denom());
+    let g1 = gcd_unless_one(an, bd);
+    let g2 = gcd_unless_one(bn, ad);
+    Rational::new_raw(divide(an, &g1) * divide(bn, &g2), divide(ad, &g2) * divide(bd, &g1))
+}
+
+/// `a / b` for `b ≠ 0`, reduced as [`product`] is.
+pub(crate) fn quotient(a: &Rational, b: &Rational) -> Rational {
+    assert!(!b.is_zero(), "division by zero");
+    if a.is_zero() {
+        return Rational::zero();
+    }
+    let (an, ad, bn, bd) = (a.numer(), a.denom(), b.numer(), b.denom());
+    let g1 = gcd_unless_one(an, bn);
+    let g2 = gcd_unless_one(ad, bd);
+    let (numer, denom) = (divide(an, &g1) * divide(bd, &g2), divide(ad, &g2) * divide(bn, &g1));
+    if denom.is_negative() {
+        Rational::new_raw(-numer, -denom)
+    } else {
+        Rational::new_raw(numer, denom)
+    }
+}
+
+fn gcd_unless_one(a: &BigInt, b: &BigInt) -> BigInt {
+    if a.is_one() || b.is_one() || *a == -BigInt::one() {
+        BigInt::one()
+    } else {
+        num_integer::Integer::gcd(a, b)
+    }
+}
+
+fn divide(a: &BigInt, g: &BigInt) -> BigInt {
+    if g.is_one() {
+        a.clone()
+    } else {
+        a / g
+    }
+}
+
 /// `-5/2`, `3`, `0`: the form used in JSON output and in generated docs.
 pub fn format_rational(q: &Rational) -> String {
     if q.denom().is_one() {
@@ -208,6 +254,25 @@ mod tests {
         assert_eq!(to_f64(&Rational::from_integer(BigInt::one() << 1024u32)), f64::INFINITY);
         assert_eq!(to_f64(&r(-1, 3)), -1.0 / 3.0);
         assert_eq!(to_f64(&Rational::zero()), 0.0);
+    }
+
+    #[test]
+    fn cross_reduced_products_are_the_reduced_ones() {
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..5_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let a = r((state % 2001) as i64 - 1000, 1 + ((state >> 12) % 360) as i64);
+            let b = r(((state >> 24) % 2001) as i64 - 1000, 1 + ((state >> 40) % 360) as i64);
+            assert_eq!(product(&a, &b), &a * &b, "{a} · {b}");
+            let (p, q) = (product(&a, &b), &a * &b);
+            assert_eq!((p.numer(), p.denom()), (q.numer(), q.denom()), "lowest terms");
+            if !b.is_zero() {
+                let (p, q) = (quotient(&a, &b), &a / &b);
+                assert_eq!((p.numer(), p.denom()), (q.numer(), q.denom()), "{a} / {b}");
+            }
+        }
     }
 
     #[test]

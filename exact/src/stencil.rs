@@ -12,6 +12,7 @@ use core::str::FromStr;
 use num_bigint::BigInt;
 use num_traits::{One, Zero};
 
+use super::number::quotient;
 use super::{Matrix, Rational};
 
 /// Which samples around `y_k` a derivative estimate uses (thesis table 4.1).
@@ -281,7 +282,7 @@ impl DifferenceMatrix {
         let mut out = self.weights.clone();
         for d in 0..=self.order {
             for c in 0..out.cols() {
-                out[(d, c)] = &self.weights[(d, c)] / &power;
+                out[(d, c)] = quotient(&self.weights[(d, c)], &power);
             }
             power *= h;
         }
