@@ -26,10 +26,10 @@
 use alloc::vec::Vec;
 
 use num_bigint::BigInt;
-use num_integer::Integer;
 use num_traits::{One, Signed, Zero};
 
 use super::covariance::{autocorrelation_derivative, channel_precision};
+use super::number::lcm;
 use super::stencil::{least_squares_polynomials, DifferenceMatrix};
 use super::{Matrix, Rational, SingularMatrix};
 
@@ -138,7 +138,7 @@ struct IntegerRow {
 
 impl IntegerRow {
     fn new(row: &[Rational], offsets: &[i64]) -> Self {
-        let denominator = row.iter().filter(|v| !v.is_zero()).fold(BigInt::one(), |acc, v| acc.lcm(v.denom()));
+        let denominator = row.iter().filter(|v| !v.is_zero()).fold(BigInt::one(), |acc, v| lcm(&acc, v.denom()));
         let entries: Vec<(i64, BigInt)> = row
             .iter()
             .zip(offsets)
@@ -189,7 +189,9 @@ fn pairs_by_convolution(stencil: &DifferenceMatrix, rows: &[IntegerRow], span: u
 /// X_{d,k}(L) = Σ_i q_d[i] P_{i+k}(L),   Y_{e,k}(L) = Σ_{j≥k} q_e[j] C(j,k) (−L)^(j−k),
 /// ```
 ///
-/// so a lag costs `O(rows · m²)` instead of `O(window)` per pair. `None`
+/// so a lag costs `O(rows · m²)` additions and `O(pairs · m)` products
+/// instead of `O(window)` products per pair: from one lag to the next, `X`
+/// loses one node and `Y` is shifted by one. `None`
 /// (use the convolution) unless the rows are exactly these polynomials.
 fn least_squares_pairs(stencil: &DifferenceMatrix, rows: &[IntegerRow], h: &Rational) -> Option<Vec<Pair>> {
     let degree = stencil.least_squares_degree?;
@@ -225,16 +227,7 @@ fn least_squares_pairs(stencil: &DifferenceMatrix, rows: &[IntegerRow], h: &Rati
 
     let m = degree + 1;
     let size = polynomials.len();
-    let binomial: Vec<Vec<BigInt>> = (0..m)
-        .map(|j| {
-            let mut row = alloc::vec![BigInt::one(); j + 1];
-            for k in 1..j {
-                row[k] = binomial_coefficient(j, k);
-            }
-            row
-        })
-        .collect();
-    // P_n(0) over the whole window; P_n(L + 1) drops the oldest node.
+    // X_{d,k}(0) from the power sums of the whole window.
     let mut power_sums = alloc::vec![BigInt::zero(); 2 * m - 1];
     for t in -(window as i64 - 1)..=0 {
         let mut power = BigInt::one();
@@ -243,6 +236,16 @@ fn least_squares_pairs(stencil: &DifferenceMatrix, rows: &[IntegerRow], h: &Rati
             power *= t;
         }
     }
+    let mut x: Vec<Vec<BigInt>> = polynomials
+        .iter()
+        .map(|q| {
+            (0..m)
+                .map(|k| q.iter().enumerate().fold(BigInt::zero(), |acc, (i, c)| acc + c * &power_sums[i + k]))
+                .collect()
+        })
+        .collect();
+    // Y_e(0) = q_e.
+    let mut y: Vec<Vec<BigInt>> = polynomials.clone();
     let mut pairs: Vec<Pair> =
         (0..size).flat_map(|d| (d..size).map(move |e| Pair { row: d, col: e, coefficients: Vec::new() })).collect();
     let scales: Vec<(BigInt, BigInt)> = pairs
@@ -254,31 +257,25 @@ fn least_squares_pairs(stencil: &DifferenceMatrix, rows: &[IntegerRow], h: &Rati
         .collect();
     for lag in 0..window {
         if lag > 0 {
+            // The node t = lag − window leaves the sums: X_{d,k} −= q_d(t) t^k.
             let oldest = lag as i64 - window as i64;
-            let mut power = BigInt::one();
-            for sum in power_sums.iter_mut() {
-                *sum -= &power;
-                power *= oldest;
+            for (q, xd) in polynomials.iter().zip(&mut x) {
+                let mut term = q.iter().rev().fold(BigInt::zero(), |acc, c| acc * oldest + c);
+                for xk in xd.iter_mut() {
+                    *xk -= &term;
+                    term *= oldest;
+                }
+            }
+            // Y_e: q_e(t − lag) from q_e(t − lag + 1), a Taylor shift by −1 in additions only.
+            for c in &mut y {
+                for i in 0..m - 1 {
+                    for j in (i..m - 1).rev() {
+                        let next = c[j + 1].clone();
+                        c[j] -= next;
+                    }
+                }
             }
         }
-        let minus_lag: Vec<BigInt> =
-            (0..m).scan(BigInt::one(), |p, _| Some(core::mem::replace(p, &*p * -(lag as i64)))).collect();
-        let x: Vec<Vec<BigInt>> = polynomials
-            .iter()
-            .map(|q| {
-                (0..m)
-                    .map(|k| q.iter().enumerate().fold(BigInt::zero(), |acc, (i, c)| acc + c * &power_sums[i + k]))
-                    .collect()
-            })
-            .collect();
-        let y: Vec<Vec<BigInt>> = polynomials
-            .iter()
-            .map(|q| {
-                (0..m)
-                    .map(|k| (k..m).fold(BigInt::zero(), |acc, j| acc + &q[j] * &binomial[j][k] * &minus_lag[j - k]))
-                    .collect()
-            })
-            .collect();
         let dot = |a: &[BigInt], b: &[BigInt]| a.iter().zip(b).fold(BigInt::zero(), |acc, (u, v)| acc + u * v);
         for (pair_index, pair) in pairs.iter_mut().enumerate() {
             let (d, e) = (pair.row, pair.col);
@@ -294,10 +291,6 @@ fn least_squares_pairs(stencil: &DifferenceMatrix, rows: &[IntegerRow], h: &Rati
         }
     }
     Some(pairs)
-}
-
-fn binomial_coefficient(n: usize, k: usize) -> BigInt {
-    (0..k).fold(BigInt::one(), |acc, i| acc * (n - i) / (i + 1))
 }
 
 /// The covariance `M = E_h R E_hᵀ` of the estimate that `stencil` at sample

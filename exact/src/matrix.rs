@@ -5,10 +5,9 @@ use core::fmt;
 use core::ops::{Index, IndexMut};
 
 use num_bigint::BigInt;
-use num_integer::Integer;
 use num_traits::{One, Zero};
 
-use super::number::product;
+use super::number::{lcm, product};
 use super::Rational;
 
 /// A dense row-major matrix of [`Rational`]s.
@@ -274,13 +273,7 @@ impl IntegerVector {
     }
 
     fn from_iter<'a>(values: impl Iterator<Item = &'a Rational> + Clone) -> Self {
-        let denominator = values.clone().filter(|v| !v.is_zero()).fold(BigInt::one(), |acc, v| {
-            if v.denom().is_one() {
-                acc
-            } else {
-                acc.lcm(v.denom())
-            }
-        });
+        let denominator = values.clone().filter(|v| !v.is_zero()).fold(BigInt::one(), |acc, v| lcm(&acc, v.denom()));
         let numerators = values
             .map(|v| if v.denom() == &denominator { v.numer().clone() } else { v.numer() * (&denominator / v.denom()) })
             .collect();

@@ -174,12 +174,29 @@ pub(crate) fn quotient(a: &Rational, b: &Rational) -> Rational {
     }
 }
 
-fn gcd_unless_one(a: &BigInt, b: &BigInt) -> BigInt {
-    if a.is_one() || b.is_one() || *a == -BigInt::one() {
-        BigInt::one()
-    } else {
-        num_integer::Integer::gcd(a, b)
+/// `gcd(a, b)`. One Euclidean step first: the binary gcd takes a step per
+/// bit of the larger operand, and here one operand is often far smaller
+/// (a power of the sample time's denominator against a weight's).
+pub(crate) fn gcd_unless_one(a: &BigInt, b: &BigInt) -> BigInt {
+    if a.is_one() || b.is_one() || *a == -BigInt::one() || *b == -BigInt::one() {
+        return BigInt::one();
     }
+    let (large, small) = if a.bits() >= b.bits() { (a, b) } else { (b, a) };
+    if small.is_zero() || large.bits() < small.bits() + 64 {
+        return num_integer::Integer::gcd(a, b);
+    }
+    num_integer::Integer::gcd(small, &(large % small))
+}
+
+/// `lcm(a, b)` of positive integers (denominators), by [`gcd_unless_one`].
+pub(crate) fn lcm(a: &BigInt, b: &BigInt) -> BigInt {
+    if a == b || b.is_one() {
+        return a.clone();
+    }
+    if a.is_one() {
+        return b.clone();
+    }
+    divide(a, &gcd_unless_one(a, b)) * b
 }
 
 fn divide(a: &BigInt, g: &BigInt) -> BigInt {
@@ -268,6 +285,8 @@ mod tests {
             assert_eq!(product(&a, &b), &a * &b, "{a} · {b}");
             let (p, q) = (product(&a, &b), &a * &b);
             assert_eq!((p.numer(), p.denom()), (q.numer(), q.denom()), "lowest terms");
+            let (x, y) = (BigInt::from(state as i128) << 90u32, BigInt::from((state >> 20) as i64 * 6));
+            assert_eq!(gcd_unless_one(&x, &y), num_integer::Integer::gcd(&x, &y));
             if !b.is_zero() {
                 let (p, q) = (quotient(&a, &b), &a / &b);
                 assert_eq!((p.numer(), p.denom()), (q.numer(), q.denom()), "{a} / {b}");

@@ -12,7 +12,7 @@ use core::str::FromStr;
 use num_bigint::BigInt;
 use num_traits::{One, Zero};
 
-use super::number::quotient;
+use super::number::{lcm, quotient};
 use super::{Matrix, Rational};
 
 /// Which samples around `y_k` a derivative estimate uses (thesis table 4.1).
@@ -247,10 +247,7 @@ impl DifferenceMatrix {
     /// integers over the row's common denominator (one reduction per moment).
     pub fn row_moments(&self, d: usize, count: usize) -> Vec<Rational> {
         let row = self.weights.row(d);
-        let denominator = row
-            .iter()
-            .filter(|w| !w.is_zero())
-            .fold(BigInt::one(), |acc, w| num_integer::Integer::lcm(&acc, w.denom()));
+        let denominator = row.iter().filter(|w| !w.is_zero()).fold(BigInt::one(), |acc, w| lcm(&acc, w.denom()));
         let terms: Vec<(BigInt, BigInt)> = self
             .offsets
             .iter()
@@ -322,7 +319,7 @@ pub fn least_squares_polynomials(p: usize, degree: usize, window: usize) -> Vec<
                 factorial *= d;
             }
             let row = inverse.row(d);
-            let denominator = row.iter().fold(BigInt::one(), |acc, v| num_integer::Integer::lcm(&acc, v.denom()));
+            let denominator = row.iter().fold(BigInt::one(), |acc, v| lcm(&acc, v.denom()));
             let coefficients = row.iter().map(|v| v.numer() * (&denominator / v.denom()) * &factorial).collect();
             (coefficients, denominator)
         })
