@@ -182,7 +182,20 @@ pub(crate) fn gcd_unless_one(a: &BigInt, b: &BigInt) -> BigInt {
         return BigInt::one();
     }
     let (large, small) = if a.bits() >= b.bits() { (a, b) } else { (b, a) };
-    if small.is_zero() || large.bits() < small.bits() + 64 {
+    if small.is_zero() {
+        return large.abs();
+    }
+    if small.bits() <= 128 {
+        // Both fit a u128 after one remainder: finish in machine integers.
+        let to_u128 =
+            |v: &BigInt| v.magnitude().iter_u64_digits().rev().fold(0u128, |acc, d| (acc << 64) | u128::from(d));
+        let (mut x, mut y) = (to_u128(small), to_u128(&(large % small)));
+        while y != 0 {
+            (x, y) = (y, x % y);
+        }
+        return BigInt::from(x);
+    }
+    if large.bits() < small.bits() + 64 {
         return num_integer::Integer::gcd(a, b);
     }
     num_integer::Integer::gcd(small, &(large % small))
@@ -286,6 +299,10 @@ mod tests {
             let (p, q) = (product(&a, &b), &a * &b);
             assert_eq!((p.numer(), p.denom()), (q.numer(), q.denom()), "lowest terms");
             let (x, y) = (BigInt::from(state as i128) << 90u32, BigInt::from((state >> 20) as i64 * 6));
+            assert_eq!(gcd_unless_one(&x, &y), num_integer::Integer::gcd(&x, &y));
+            let (x, y) = (-(BigInt::from(state) << 70u32), BigInt::from(state >> 3) << 60u32);
+            assert_eq!(gcd_unless_one(&x, &y), num_integer::Integer::gcd(&x, &y));
+            let (x, y) = (BigInt::from(state) << 200u32, (BigInt::from(state >> 9) << 150u32) + 1);
             assert_eq!(gcd_unless_one(&x, &y), num_integer::Integer::gcd(&x, &y));
             if !b.is_zero() {
                 let (p, q) = (quotient(&a, &b), &a / &b);
