@@ -22,8 +22,9 @@
 //! enough use K for perception too, as the run-time matrix
 //! `I + hD̃ − hα_μK` of one forward-Euler step (`UPDATE_FORM = "transition"`). The products are
 //! formed through the Kronecker structure (`D̃ = D ⊗ I_n`, `Ã = I ⊗ A`,
-//! `C̃ = I ⊗ C`, `Π = S⁻¹ ⊗ Σ⁻¹`) and the block-Toeplitz structure of G̃,
-//! never as dense products of the big matrices.
+//! `C̃ = I ⊗ C`, `Π = S⁻¹ ⊗ Σ⁻¹`); `G̃ᵀΠ_z` is one product in integers
+//! over common denominators, which costs less than summing G̃'s Toeplitz
+//! blocks in rationals.
 
 use alloc::vec::Vec;
 
