@@ -232,6 +232,17 @@ impl agent::Controller for RecordedLqg {
         self.lqg.step(y, action);
         self.filtered.push(self.lqg.estimate());
     }
+    fn step_missing(&mut self, action: &mut [f64]) {
+        self.predicted.push(self.lqg.prediction());
+        self.lqg.step_missing(action);
+        self.filtered.push(self.lqg.estimate());
+    }
+    fn missing_samples(&self) -> u64 {
+        self.lqg.missing_samples()
+    }
+    fn reset(&mut self) {
+        self.lqg.reset();
+    }
 }
 
 /// The scores of one run, with the Kalman prediction x̂⁻ as a second

@@ -92,7 +92,13 @@ pub use activeinf_runtime as runtime;
 /// Paths the generated code uses; not a public API.
 #[doc(hidden)]
 pub mod __private {
-    pub use activeinf_runtime::agent::{step, Agent, Controller, Dimensions, LearningRates};
-    pub use activeinf_runtime::generated::{action_at, leading, set_point_reference, transition_matrix, SampleWindow};
+    pub use activeinf_runtime::agent::{
+        all_within, first_outside, step, step_missing, try_step, Agent, Controller, Dimensions, Fault, FaultMonitor,
+        LearningRates, Rejected,
+    };
+    pub use activeinf_runtime::generated::{
+        action_at, leading, matrix_vector, observe_generalised, set_point_reference, substitute, transition_matrix,
+        SampleWindow,
+    };
     pub use activeinf_runtime::sparse::{AgentState, OrderTables, SparseMatrix};
 }

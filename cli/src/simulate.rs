@@ -244,6 +244,21 @@ impl Controller for Progress<'_> {
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
         agent::step(self, y, action);
     }
+    fn step_missing(&mut self, action: &mut [f64]) {
+        agent::step_missing(self, action);
+    }
+    fn try_step(&mut self, y: &[f64], action: &mut [f64]) -> Result<(), agent::Rejected> {
+        agent::try_step(self, y, action)
+    }
+    fn missing_samples(&self) -> u64 {
+        self.inner.missing_samples()
+    }
+    fn fault(&self) -> Option<agent::Fault> {
+        self.inner.fault()
+    }
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
 }
 
 impl Agent for Progress<'_> {
@@ -281,6 +296,16 @@ impl Agent for Progress<'_> {
     }
     fn set_learning_rates(&mut self, rates: LearningRates) {
         self.inner.set_learning_rates(rates);
+    }
+    fn observe_missing(&mut self) {
+        self.tick();
+        self.inner.observe_missing();
+    }
+    fn divergence_bound(&self) -> f64 {
+        self.inner.divergence_bound()
+    }
+    fn set_divergence_bound(&mut self, bound: f64) {
+        self.inner.set_divergence_bound(bound);
     }
 }
 

@@ -1,6 +1,17 @@
 //! The interfaces of the loop: [`Controller`], which every controller
 //! implements (the classical baselines too), and [`Agent`], which the agents
 //! `activeinf!` generates and the run-time-parameter agent implement on top.
+//!
+//! # Bad and missing samples, faults
+//!
+//! A controller never lets a non-finite value into its state and never
+//! returns a non-finite action. [`Controller::step`] treats a bad output
+//! sample (NaN, ±∞, or for an agent any value beyond its divergence bound)
+//! as missing, [`Controller::step_missing`] is a sample that did not arrive,
+//! and [`Controller::try_step`] refuses a bad sample without touching the
+//! state ([`Rejected`]). An agent whose own state stops being finite or
+//! leaves its divergence bound ([`DEFAULT_DIVERGENCE_BOUND`]) holds its last
+//! finite action and reports a [`Fault`] until [`Controller::reset`].
 
 /// Gradient-descent learning rates of eq. 5.4 (`perception`, α_μ) and
 /// eq. 5.5 (`action`, α_u).
@@ -27,8 +38,151 @@ pub struct Dimensions {
     pub window_len: usize,
 }
 
+/// The bound an agent's belief, action and output samples must stay within
+/// unless it is given another: far beyond any physical quantity in the
+/// units of a model, far below the f64 overflow that products of the
+/// window with `1/h^p` reach from samples near `f64::MAX`.
+pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e12;
+
+/// A refused output sample: [`Controller::try_step`] found component
+/// `output` not finite (or, for an agent, beyond its divergence bound) and
+/// left the controller's state as it was.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rejected {
+    /// Index of the first bad component of the sample.
+    pub output: usize,
+    /// Its value.
+    pub value: f64,
+}
+
+impl core::fmt::Display for Rejected {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "output {} of the sample is {}, not a finite value within the divergence bound", self.output, self.value)
+    }
+}
+
+/// What went wrong with an agent's own state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FaultKind {
+    /// An entry of the belief or the generalised action is NaN or ±∞.
+    NonFinite,
+    /// Every entry is finite, but one is beyond the divergence bound: the
+    /// loop diverges.
+    Diverged,
+}
+
+/// A fault of an agent: its state failed the check after the update of
+/// sample `sample` (counted from 0 since construction or the last
+/// [`Controller::reset`]). The agent holds its last finite action from then on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Fault {
+    /// What the check found.
+    pub kind: FaultKind,
+    /// The sample whose update failed.
+    pub sample: u64,
+}
+
+impl core::fmt::Display for Fault {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        let what = match self.kind {
+            FaultKind::NonFinite => "the state stopped being finite",
+            FaultKind::Diverged => "the state left the divergence bound",
+        };
+        write!(f, "{what} at sample {}; the last finite action is held until reset", self.sample)
+    }
+}
+
+/// The index and value of the first entry of `values` that is not finite
+/// or exceeds `bound` in magnitude.
+pub fn first_outside(values: &[f64], bound: f64) -> Option<Rejected> {
+    values.iter().position(|v| !within(*v, bound)).map(|output| Rejected { output, value: values[output] })
+}
+
+/// `|value| ≤ bound`: false for NaN and, for a finite bound, for ±∞.
+#[inline(always)]
+pub fn within(value: f64, bound: f64) -> bool {
+    value.abs() <= bound
+}
+
+/// Whether every entry of `values` is within `bound`, tested without
+/// branches (one comparison per entry, combined with `&`).
+#[inline(always)]
+pub fn all_within(values: &[f64], bound: f64) -> bool {
+    values.iter().fold(true, |ok, &v| ok & within(v, bound))
+}
+
+/// The bookkeeping an agent keeps for bad samples and faults: how many
+/// samples it has updated with and how many were missing, its divergence
+/// bound and its fault, if any.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaultMonitor {
+    samples: u64,
+    missing: u64,
+    bound: f64,
+    fault: Option<Fault>,
+}
+
+impl FaultMonitor {
+    /// A monitor with divergence bound [`DEFAULT_DIVERGENCE_BOUND`].
+    pub const NEW: Self = FaultMonitor { samples: 0, missing: 0, bound: DEFAULT_DIVERGENCE_BOUND, fault: None };
+
+    /// The divergence bound.
+    #[inline(always)]
+    pub fn bound(&self) -> f64 {
+        self.bound
+    }
+
+    /// Changes the divergence bound. A bound that is NaN or not positive
+    /// would fault every sample, so it is replaced by the default.
+    pub fn set_bound(&mut self, bound: f64) {
+        self.bound = if bound > 0.0 { bound } else { DEFAULT_DIVERGENCE_BOUND };
+    }
+
+    /// The fault, if the agent holds its action.
+    #[inline(always)]
+    pub fn fault(&self) -> Option<Fault> {
+        self.fault
+    }
+
+    /// Samples that were missing or bad and replaced by the agent's prediction.
+    pub fn missing_samples(&self) -> u64 {
+        self.missing
+    }
+
+    /// Counts a missing sample.
+    #[inline]
+    pub fn count_missing(&mut self) {
+        self.missing = self.missing.wrapping_add(1);
+    }
+
+    /// Counts an update.
+    #[inline(always)]
+    pub fn count_sample(&mut self) {
+        self.samples = self.samples.wrapping_add(1);
+    }
+
+    /// Records the fault of a state (`values`) that failed the check at the
+    /// current sample.
+    #[cold]
+    pub fn trip(&mut self, values: &[&[f64]]) {
+        let finite = values.iter().all(|part| part.iter().all(|v| v.is_finite()));
+        let kind = if finite { FaultKind::Diverged } else { FaultKind::NonFinite };
+        self.fault = Some(Fault { kind, sample: self.samples });
+    }
+
+    /// A fresh agent's monitor with the same bound.
+    pub fn reset(&mut self) {
+        *self = FaultMonitor { bound: self.bound, ..Self::NEW };
+    }
+}
+
 /// A discrete-time controller driven one sample at a time: what every
 /// controller has, an Active Inference [`Agent`] or a classical one.
+///
+/// A bad sample (one with a non-finite component) given to
+/// [`step`](Controller::step) is treated as missing, as by
+/// [`step_missing`](Controller::step_missing): no non-finite value gets into
+/// the state and no non-finite action comes out.
 pub trait Controller {
     /// Number of outputs q it reads per sample.
     fn outputs(&self) -> usize;
@@ -37,6 +191,33 @@ pub trait Controller {
     /// One sample period: reads the output sample `y` (length q) and writes
     /// the action `u` (length l) to apply until the next sample.
     fn step(&mut self, y: &[f64], action: &mut [f64]);
+    /// One sample period without an output sample (it did not arrive): the
+    /// controller runs on its own prediction of it.
+    fn step_missing(&mut self, action: &mut [f64]);
+    /// [`step`](Controller::step) if every component of `y` is good;
+    /// otherwise the state is left untouched, `action` is not written and
+    /// the error says which output was bad.
+    fn try_step(&mut self, y: &[f64], action: &mut [f64]) -> Result<(), Rejected> {
+        match first_outside(y, f64::MAX) {
+            Some(rejected) => Err(rejected),
+            None => {
+                self.step(y, action);
+                Ok(())
+            }
+        }
+    }
+    /// Samples [`step`](Controller::step) found bad and
+    /// [`step_missing`](Controller::step_missing) calls, since construction
+    /// or the last [`reset`](Controller::reset).
+    fn missing_samples(&self) -> u64;
+    /// The fault, if the controller holds its action; `None` for a
+    /// controller without a divergence check.
+    fn fault(&self) -> Option<Fault> {
+        None
+    }
+    /// Back to the state of a freshly made controller with the same
+    /// settings (reference, rates, gains, divergence bound); clears a fault.
+    fn reset(&mut self);
 }
 
 /// An Active Inference agent in generalised coordinates, driven one sample
@@ -82,6 +263,16 @@ pub trait Agent: Controller {
     fn learning_rates(&self) -> LearningRates;
     /// Changes the learning rates from the next update on.
     fn set_learning_rates(&mut self, rates: LearningRates);
+    /// Pushes the agent's own prediction of the output sample, `C μ̃⁽⁰⁾`
+    /// (plus `D ũ⁽⁰⁾` with a feedthrough), and forms ỹ: the
+    /// [`observe`](Agent::observe) of a sample that did not arrive.
+    fn observe_missing(&mut self);
+    /// The bound that output samples, belief and action must stay within
+    /// ([`DEFAULT_DIVERGENCE_BOUND`] unless changed).
+    fn divergence_bound(&self) -> f64;
+    /// Changes the divergence bound (a bound that is NaN or not positive
+    /// means the default).
+    fn set_divergence_bound(&mut self, bound: f64);
 }
 
 /// The [`Controller::step`] of an agent: [`observe`](Agent::observe) then
@@ -90,6 +281,32 @@ pub trait Agent: Controller {
 pub fn step<A: Agent + ?Sized>(agent: &mut A, y: &[f64], action: &mut [f64]) {
     agent.observe(y);
     agent.update();
-    let l = agent.dimensions().inputs;
-    action[..l].copy_from_slice(&agent.generalised_action()[..l]);
+    write_action(agent, action);
+}
+
+/// The [`Controller::step_missing`] of an agent:
+/// [`observe_missing`](Agent::observe_missing) then [`update`](Agent::update),
+/// and write the action.
+pub fn step_missing<A: Agent + ?Sized>(agent: &mut A, action: &mut [f64]) {
+    agent.observe_missing();
+    agent.update();
+    write_action(agent, action);
+}
+
+/// The [`Controller::try_step`] of an agent: refuses a sample with a
+/// component beyond the agent's divergence bound (or not finite).
+pub fn try_step<A: Agent + ?Sized>(agent: &mut A, y: &[f64], action: &mut [f64]) -> Result<(), Rejected> {
+    match first_outside(y, agent.divergence_bound()) {
+        Some(rejected) => Err(rejected),
+        None => {
+            step(agent, y, action);
+            Ok(())
+        }
+    }
+}
+
+fn write_action<A: Agent + ?Sized>(agent: &A, action: &mut [f64]) {
+    for (slot, u) in action.iter_mut().zip(agent.generalised_action()).take(agent.dimensions().inputs) {
+        *slot = *u;
+    }
 }

@@ -5,6 +5,7 @@
 //! fields, which its unrolled full-order update reads directly, and calls
 //! these for the rest.
 
+use crate::agent::within;
 use crate::sparse::{push_sample, OrderTables};
 
 /// The last output samples of an on-line agent (`LEN = q · WINDOW_LEN`
@@ -48,23 +49,26 @@ impl<const LEN: usize> SampleWindow<LEN> {
     #[cold]
     #[inline(never)]
     pub fn warm_up(&mut self, q: usize, tables: &[OrderTables<'_>], output: &mut [f64]) -> bool {
-        let full = tables.len() - 1;
-        if self.filled < tables[full].window_len {
+        let full = tables.len().saturating_sub(1);
+        let full_window = tables.last().map_or(0, |t| t.window_len);
+        if self.filled < full_window {
             self.filled += 1;
             self.order = tables.iter().rposition(|t| t.window_len <= self.filled).unwrap_or(0);
         }
         if self.order == full {
             return true;
         }
-        tables[self.order].differentiate(&self.samples, q, output);
+        if let Some(table) = tables.get(self.order) {
+            table.differentiate(&self.samples, q, output);
+        }
         false
     }
 
     /// Runs at embedding order `order` (clamped to the full order) as if
     /// its window were just full: for an agent handed ỹ directly.
     pub fn set_order(&mut self, order: usize, tables: &[OrderTables<'_>]) {
-        self.order = order.min(tables.len() - 1);
-        self.filled = tables[self.order].window_len;
+        self.order = order.min(tables.len().saturating_sub(1));
+        self.filled = tables.get(self.order).map_or(0, |t| t.window_len);
     }
 }
 
@@ -73,17 +77,61 @@ impl<const LEN: usize> SampleWindow<LEN> {
 #[inline]
 pub fn set_point_reference<const N: usize, const NP: usize>(set_point: [f64; N]) -> [f64; NP] {
     let mut reference = [0.0; NP];
-    reference[..N].copy_from_slice(&set_point);
+    for (r, s) in reference.iter_mut().zip(set_point) {
+        *r = s;
+    }
     reference
 }
 
 /// The first `L` entries of `values` as an array: a sample from a slice,
 /// or the zeroth order of a generalised vector.
+/// Entries `values` does not have stay zero.
 #[inline]
 pub fn leading<const L: usize>(values: &[f64]) -> [f64; L] {
     let mut first = [0.0; L];
-    first.copy_from_slice(&values[..L]);
+    for (slot, v) in first.iter_mut().zip(values) {
+        *slot = *v;
+    }
     first
+}
+
+/// `m x` for the first `C` entries of `x` (entries `x` does not have count
+/// as zero): the output a model predicts, `C μ⁽⁰⁾`, or its feedthrough `D u⁽⁰⁾`.
+#[inline]
+pub fn matrix_vector<const R: usize, const C: usize>(m: &[[f64; C]; R], x: &[f64]) -> [f64; R] {
+    let mut out = [0.0; R];
+    for (slot, row) in out.iter_mut().zip(m) {
+        *slot = row.iter().zip(x).map(|(a, b)| a * b).sum();
+    }
+    out
+}
+
+/// `sample` with every component beyond `bound` (or not finite) replaced
+/// by the same component of `predicted`: a bad or missing sample becomes
+/// the agent's own prediction of it.
+#[inline]
+pub fn substitute<const Q: usize>(mut sample: [f64; Q], predicted: [f64; Q], bound: f64) -> [f64; Q] {
+    for (v, p) in sample.iter_mut().zip(predicted) {
+        if !within(*v, bound) {
+            *v = p;
+        }
+    }
+    sample
+}
+
+/// Copies the generalised output `y` into `output`, keeping the previous
+/// value of each entry of `y` that is not finite or beyond `bound`; tells
+/// whether there was one (the sample then counts as missing).
+pub fn observe_generalised(output: &mut [f64], y: &[f64], bound: f64) -> bool {
+    let mut bad = false;
+    for (slot, &v) in output.iter_mut().zip(y) {
+        if within(v, bound) {
+            *slot = v;
+        } else {
+            bad = true;
+        }
+    }
+    bad
 }
 
 /// The action `τ` seconds after the last update as the Taylor expansion of
@@ -93,9 +141,11 @@ pub fn leading<const L: usize>(values: &[f64]) -> [f64; L] {
 pub fn action_at<const L: usize>(action: &[f64], inverse_factorials: &[f64], tau: f64) -> [f64; L] {
     let mut u = [0.0; L];
     for (i, slot) in u.iter_mut().enumerate() {
-        *slot = (0..inverse_factorials.len())
+        *slot = inverse_factorials
+            .iter()
+            .zip(action.iter().skip(i).step_by(L.max(1)))
             .rev()
-            .fold(0.0, |acc, k| acc * tau + inverse_factorials[k] * action[k * L + i]);
+            .fold(0.0, |acc, (f, u)| acc * tau + f * u);
     }
     u
 }

@@ -3,6 +3,12 @@
 //! p one sample at a time, and each order has its own precision matrices).
 //! At the full order generated code runs unrolled straight-line updates
 //! instead; this path keeps the warm-up small in code size.
+//!
+//! Nothing here can panic: every index is read with `get` or through
+//! iterators, so the optimiser sees no bounds check on the path of a
+//! generated agent's step. The tables are well formed by construction (the
+//! generator and the run-time agent write them); an entry out of range would
+//! read as zero and a scratch too short would leave the update undone.
 
 /// A constant matrix in compressed-row form holding only the entries that
 /// are not exactly zero.
@@ -28,26 +34,36 @@ impl SparseMatrix<'_> {
         }
     }
 
+    /// The columns and values of row `r` (empty for a row out of range).
+    #[inline]
+    fn row(&self, r: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let start = self.row_starts.get(r).map_or(0, |&s| s as usize);
+        let end = self.row_starts.get(r + 1).map_or(start, |&e| e as usize);
+        let columns = self.columns.get(start..end).unwrap_or(&[]);
+        let values = self.values.get(start..end).unwrap_or(&[]);
+        columns.iter().zip(values).map(|(&c, &v)| (c as usize, v))
+    }
+
     /// `Σ_c M[r][c] x[c]`.
     pub fn row_dot(&self, r: usize, x: &[f64]) -> f64 {
-        let (start, end) = (self.row_starts[r] as usize, self.row_starts[r + 1] as usize);
-        self.columns[start..end].iter().zip(&self.values[start..end]).map(|(&c, &v)| v * x[c as usize]).sum()
+        self.row(r).map(|(c, v)| v * x.get(c).copied().unwrap_or(0.0)).sum()
     }
 
     /// `out[c] += Σ_r M[r][c] x[r]` for `c < cols`: the product with `Mᵀ`,
     /// added to `out`.
     pub fn transpose_mul_add(&self, x: &[f64], out: &mut [f64]) {
         for (r, &xr) in x.iter().enumerate().take(self.rows) {
-            let (start, end) = (self.row_starts[r] as usize, self.row_starts[r + 1] as usize);
-            for (&c, &v) in self.columns[start..end].iter().zip(&self.values[start..end]) {
-                out[c as usize] += v * xr;
+            for (c, v) in self.row(r) {
+                if let Some(slot) = out.get_mut(c) {
+                    *slot += v * xr;
+                }
             }
         }
     }
 
     /// `xᵀ M x`.
     pub fn quadratic_form(&self, x: &[f64]) -> f64 {
-        (0..self.rows).map(|r| x[r] * self.row_dot(r, x)).sum()
+        x.iter().take(self.rows).enumerate().map(|(r, xr)| xr * self.row_dot(r, x)).sum()
     }
 
     /// Number of stored (non-zero) entries: the multiply-adds of one product.
@@ -107,8 +123,8 @@ impl OrderTables<'_> {
     /// ỹ of this order from the newest `window_len` samples of a window of
     /// `q`-channel samples stored oldest first.
     pub fn differentiate(&self, window: &[f64], q: usize, out: &mut [f64]) {
-        let start = window.len() - self.window_len * q;
-        self.difference.mul_into(&window[start..], out);
+        let start = window.len().saturating_sub(self.window_len * q);
+        self.difference.mul_into(window.get(start..).unwrap_or(&[]), out);
     }
 
     /// One forward-Euler step of eq. 5.4–5.5 at this order with time step
@@ -119,13 +135,14 @@ impl OrderTables<'_> {
         let n_k = n * (self.order + 1);
         let q_k = self.output.rows;
         let l_k = state.inputs * (self.order + 1);
-        let (deviation, rest) = state.scratch.split_at_mut(n_k);
-        let (weighted_state_error, rest) = rest.split_at_mut(n_k);
-        let (output_error, rest) = rest.split_at_mut(q_k);
-        let (weighted_output_error, rest) = rest.split_at_mut(q_k);
-        let (belief_gradient, rest) = rest.split_at_mut(n_k);
-        let action_gradient = &mut rest[..l_k];
-        let belief = &state.belief[..n_k];
+        let scratch = state.scratch;
+        let Some((deviation, rest)) = scratch.split_at_mut_checked(n_k) else { return };
+        let Some((weighted_state_error, rest)) = rest.split_at_mut_checked(n_k) else { return };
+        let Some((output_error, rest)) = rest.split_at_mut_checked(q_k) else { return };
+        let Some((weighted_output_error, rest)) = rest.split_at_mut_checked(q_k) else { return };
+        let Some((belief_gradient, rest)) = rest.split_at_mut_checked(n_k) else { return };
+        let Some(action_gradient) = rest.get_mut(..l_k) else { return };
+        let Some(belief) = state.belief.get(..n_k) else { return };
         // ε_μ = (D̃−Ã)_k (μ̃ − μ̃_ref): the order-k prior ξ̃_k = (D̃−Ã)_k μ̃_ref
         // is not a truncation of the full-order one, so it is not stored.
         // ε_μ lives in the gradient's storage until Π_w ε_μ is formed.
@@ -134,8 +151,8 @@ impl OrderTables<'_> {
         }
         self.state_error_operator.mul_into(deviation, belief_gradient);
         self.process_precision.mul_into(belief_gradient, weighted_state_error);
-        for (r, e) in output_error.iter_mut().enumerate() {
-            *e = state.output[r] - self.output.row_dot(r, belief);
+        for ((r, e), y) in output_error.iter_mut().enumerate().zip(state.output) {
+            *e = y - self.output.row_dot(r, belief);
         }
         // −Π_z ε_y, so that both gradients below are sums.
         self.observation_precision.mul_into(output_error, weighted_output_error);
@@ -150,10 +167,12 @@ impl OrderTables<'_> {
         self.forward_model.transpose_mul_add(weighted_output_error, action_gradient);
         // In place from the lowest order up: μ̃[r] reads μ̃[r + n] before it changes.
         for (r, gradient) in belief_gradient.iter().enumerate() {
-            let drift = if r + n < n_k { state.belief[r + n] } else { 0.0 };
-            state.belief[r] += dt * (drift - rates.perception * gradient);
+            let drift = if r + n < n_k { state.belief.get(r + n).copied().unwrap_or(0.0) } else { 0.0 };
+            if let Some(mu) = state.belief.get_mut(r) {
+                *mu += dt * (drift - rates.perception * gradient);
+            }
         }
-        for (u, g) in state.action[..l_k].iter_mut().zip(action_gradient.iter()) {
+        for (u, g) in state.action.iter_mut().take(l_k).zip(action_gradient.iter()) {
             *u += dt * rates.action * g;
         }
     }
@@ -170,14 +189,15 @@ impl OrderTables<'_> {
     ) -> f64 {
         let n_k = states * (self.order + 1);
         let q_k = outputs * (self.order + 1);
-        let (eps_mu, rest) = scratch.split_at_mut(n_k);
-        let eps_y = &mut rest[..q_k];
+        let (eps_mu, rest) = scratch.split_at_mut(n_k.min(scratch.len()));
+        let rest_len = rest.len();
+        let eps_y = &mut rest[..q_k.min(rest_len)];
+        let (belief_k, reference_k) = (&belief[..n_k.min(belief.len())], &reference[..n_k.min(reference.len())]);
         for (r, e) in eps_mu.iter_mut().enumerate() {
-            *e = self.state_error_operator.row_dot(r, &belief[..n_k])
-                - self.state_error_operator.row_dot(r, &reference[..n_k]);
+            *e = self.state_error_operator.row_dot(r, belief_k) - self.state_error_operator.row_dot(r, reference_k);
         }
-        for (r, e) in eps_y.iter_mut().enumerate() {
-            *e = output[r] - self.output.row_dot(r, belief);
+        for ((r, e), y) in eps_y.iter_mut().enumerate().zip(output) {
+            *e = y - self.output.row_dot(r, belief);
         }
         0.5 * (self.process_precision.quadratic_form(eps_mu) + self.observation_precision.quadratic_form(eps_y))
     }
@@ -195,7 +215,11 @@ pub fn active_order(window_lens: &[usize], filled: usize) -> usize {
 #[inline(always)]
 pub fn push_sample(window: &mut [f64], sample: &[f64]) {
     let q = sample.len();
+    // The checked difference shows the optimiser that q ≤ len, so neither
+    // the shift nor the copy (of len − kept = q values) has a reachable panic.
+    let Some(kept) = window.len().checked_sub(q) else { return };
     window.copy_within(q.., 0);
-    let len = window.len();
-    window[len - q..].copy_from_slice(sample);
+    if let Some(newest) = window.get_mut(kept..) {
+        newest.copy_from_slice(sample);
+    }
 }

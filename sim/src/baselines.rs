@@ -339,7 +339,10 @@ pub struct PidGains {
 /// ```
 ///
 /// There is no saturation and hence no anti-windup. The controller keeps
-/// no state estimate.
+/// no state estimate, so a missing (or non-finite) sample cannot be
+/// predicted: [`step_missing`](Controller::step_missing) holds the last
+/// action and leaves the integral and the filter as they are. It has no
+/// divergence check ([`fault`](Controller::fault) is always `None`).
 #[derive(Debug, Clone)]
 pub struct Pid {
     gains: PidGains,
@@ -349,13 +352,25 @@ pub struct Pid {
     filtered: f64,
     derivative: f64,
     started: bool,
+    action: f64,
+    missing: u64,
 }
 
 impl Pid {
     /// A controller for set point `set_point` at sample time `h`, with zero
     /// integral and initial action 0 (as the Active Inference agent starts).
     pub fn new(gains: PidGains, set_point: f64, h: f64) -> Self {
-        Pid { gains, set_point, h, integral: 0.0, filtered: 0.0, derivative: 0.0, started: false }
+        Pid {
+            gains,
+            set_point,
+            h,
+            integral: 0.0,
+            filtered: 0.0,
+            derivative: 0.0,
+            started: false,
+            action: 0.0,
+            missing: 0,
+        }
     }
 
     /// The gains in use.
@@ -377,6 +392,9 @@ impl Controller for Pid {
     /// the error, and writes `u_{k+1}`.
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
         let y = y[0];
+        if !y.is_finite() {
+            return self.step_missing(action);
+        }
         if self.started {
             let previous = self.filtered;
             self.filtered += self.h / (self.gains.filter_time + self.h) * (y - previous);
@@ -391,7 +409,22 @@ impl Controller for Pid {
         let g = self.gains;
         let error = self.set_point - y;
         self.integral += self.h * error;
-        action[0] = g.proportional * error + g.integral * self.integral - g.derivative * self.derivative;
+        self.action = g.proportional * error + g.integral * self.integral - g.derivative * self.derivative;
+        action[0] = self.action;
+    }
+
+    /// Holds the last action.
+    fn step_missing(&mut self, action: &mut [f64]) {
+        self.missing += 1;
+        action[0] = self.action;
+    }
+
+    fn missing_samples(&self) -> u64 {
+        self.missing
+    }
+
+    fn reset(&mut self) {
+        *self = Pid::new(self.gains, self.set_point, self.h);
     }
 }
 
@@ -459,9 +492,17 @@ impl WhiteNoiseModel {
 /// [`step`](Controller::step) with `y_k`. The one-step prediction x̂⁻_k, which like
 /// the Active Inference belief uses only `y_0 … y_{k−1}`, is
 /// [`prediction`](Lqg::prediction).
+///
+/// A missing (or non-finite) sample skips the measurement update: the
+/// filter runs on its prediction (x̂_k = x̂⁻_k) and the integral on the
+/// predicted output `c x̂⁻_k`. It has no divergence check
+/// ([`fault`](Controller::fault) is always `None`).
 #[derive(Debug, Clone)]
 pub struct Lqg {
     model: EulerModel,
+    weights: LqrWeights,
+    noise: WhiteNoiseModel,
+    missing: u64,
     set_point: f64,
     steady_input: f64,
     kalman: f64,
@@ -491,6 +532,9 @@ impl Lqg {
         let (gain, _) = lqr_gain(&f, &[g, 0.0], &[weights.state, 0.0, 0.0, weights.integral], &[weights.input], 2, 1)?;
         Ok(Lqg {
             model,
+            weights,
+            noise,
+            missing: 0,
             set_point,
             steady_input: model.steady_input(set_point),
             kalman: kalman[0],
@@ -536,10 +580,46 @@ impl Controller for Lqg {
     /// The measurement update with `y_k`, the integral, the prediction
     /// x̂⁻_{k+1} and `u_{k+1}`.
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
+        let y = y[0];
+        if !y.is_finite() {
+            return self.step_missing(action);
+        }
+        self.advance(Some(y), action);
+    }
+
+    /// The prediction in place of the measurement update.
+    fn step_missing(&mut self, action: &mut [f64]) {
+        self.missing += 1;
+        self.advance(None, action);
+    }
+
+    fn missing_samples(&self) -> u64 {
+        self.missing
+    }
+
+    fn reset(&mut self) {
+        // The design succeeded once with these very inputs.
+        if let Ok(fresh) = Lqg::new(self.model, self.weights, self.noise, self.set_point) {
+            *self = fresh;
+        }
+    }
+}
+
+impl Lqg {
+    /// One sample with the measurement `y`, or without one.
+    fn advance(&mut self, y: Option<f64>, action: &mut [f64]) {
         let m = &self.model;
         let r = self.set_point;
-        let y = y[0];
-        self.estimate = self.prediction + self.kalman * (y - m.c * self.prediction);
+        let y = match y {
+            Some(y) => {
+                self.estimate = self.prediction + self.kalman * (y - m.c * self.prediction);
+                y
+            }
+            None => {
+                self.estimate = self.prediction;
+                m.c * self.prediction
+            }
+        };
         self.integral += m.h * (y - m.c * r);
         self.prediction = m.state_gain() * self.estimate + m.input_gain() * self.action;
         self.action = self.steady_input - self.feedback[0] * (self.prediction - r) - self.feedback[1] * self.integral;

@@ -18,7 +18,8 @@ use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::spec::{check_agent, AgentSpec, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
-use activeinf_runtime::agent::{self, Agent, Controller, Dimensions, LearningRates};
+use activeinf_runtime::agent::{self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Rejected};
+use activeinf_runtime::generated::observe_generalised;
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
@@ -173,6 +174,14 @@ pub struct RuntimeAgent {
     output: Vec<f64>,
     action: Vec<f64>,
     reference: Vec<f64>,
+    /// C (`q × n`, row-major) and D (`q × l`, if any): the prediction of a missing sample.
+    output_matrix: Vec<f64>,
+    feedthrough: Option<Vec<f64>>,
+    monitor: FaultMonitor,
+    /// The action of the last update that passed the check (length l).
+    held: Vec<f64>,
+    /// A sample with its bad components replaced (length q).
+    sample: Vec<f64>,
     scratch: Vec<f64>,
     /// Free-energy scratch: `free_energy(&self)` must not allocate per call.
     energy_scratch: core::cell::RefCell<Vec<f64>>,
@@ -214,6 +223,11 @@ impl RuntimeAgent {
             output: vec![0.0; q * (p + 1)],
             action: vec![0.0; l * (p + 1)],
             reference,
+            output_matrix: model.c.row_iter().flatten().map(to_f64).collect(),
+            feedthrough: model.d.as_ref().map(|d| d.row_iter().flatten().map(to_f64).collect()),
+            monitor: FaultMonitor::NEW,
+            held: vec![0.0; l],
+            sample: vec![0.0; q],
             scratch: vec![0.0; OrderTables::scratch_len(n, q, l, p)],
             energy_scratch: core::cell::RefCell::new(vec![0.0; (n + q) * (p + 1)]),
         })
@@ -240,6 +254,59 @@ impl RuntimeAgent {
     pub fn sample_time(&self) -> f64 {
         self.sample_time
     }
+
+    /// Output `i` as the agent predicts it, `(C μ̃⁽⁰⁾ + D ũ⁽⁰⁾)_i`.
+    fn predicted_output(&self, i: usize) -> f64 {
+        let Dimensions { states: n, inputs: l, .. } = self.dimensions;
+        let dot = |row: &[f64], x: &[f64]| row.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        let mut y = dot(&self.output_matrix[i * n..(i + 1) * n], &self.belief);
+        if let Some(d) = &self.feedthrough {
+            y += dot(&d[i * l..(i + 1) * l], &self.action);
+        }
+        y
+    }
+
+    /// `y` in [`Self::sample`], each bad component (all, for `None`) replaced
+    /// by its prediction; counted as missing.
+    #[cold]
+    fn substitute(&mut self, y: Option<&[f64]>) {
+        self.monitor.count_missing();
+        let bound = self.monitor.bound();
+        for i in 0..self.dimensions.outputs {
+            let value = y.and_then(|y| y.get(i).copied()).filter(|v| agent::within(*v, bound));
+            self.sample[i] = value.unwrap_or_else(|| self.predicted_output(i));
+        }
+    }
+
+    /// Pushes [`Self::sample`] and forms ỹ.
+    fn push(&mut self) {
+        let q = self.dimensions.outputs;
+        push_sample(&mut self.window, &self.sample[..q]);
+        if self.filled < self.dimensions.window_len {
+            self.filled += 1;
+            self.order = active_order(&self.window_lens, self.filled);
+        }
+        self.orders[self.order].view().differentiate(&self.window, q, &mut self.output);
+    }
+
+    /// The fault path of [`Agent::update`]: records the fault, clears the
+    /// state and restores the held action.
+    #[cold]
+    fn hold(&mut self) {
+        self.monitor.trip(&[&self.belief, &self.action]);
+        self.clear_state();
+        let l = self.dimensions.inputs;
+        self.action[..l].copy_from_slice(&self.held);
+    }
+
+    /// A fresh agent's window, belief, output and action.
+    fn clear_state(&mut self) {
+        for v in [&mut self.window, &mut self.belief, &mut self.output, &mut self.action] {
+            v.fill(0.0);
+        }
+        self.filled = 0;
+        self.order = 0;
+    }
 }
 
 impl Controller for RuntimeAgent {
@@ -254,6 +321,30 @@ impl Controller for RuntimeAgent {
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
         agent::step(self, y, action);
     }
+
+    fn step_missing(&mut self, action: &mut [f64]) {
+        agent::step_missing(self, action);
+    }
+
+    fn try_step(&mut self, y: &[f64], action: &mut [f64]) -> Result<(), Rejected> {
+        agent::try_step(self, y, action)
+    }
+
+    fn missing_samples(&self) -> u64 {
+        self.monitor.missing_samples()
+    }
+
+    fn fault(&self) -> Option<Fault> {
+        self.monitor.fault()
+    }
+
+    /// A fresh agent with the same reference, learning rates and divergence
+    /// bound (the initial belief and action are zero).
+    fn reset(&mut self) {
+        self.clear_state();
+        self.held.fill(0.0);
+        self.monitor.reset();
+    }
 }
 
 impl Agent for RuntimeAgent {
@@ -263,22 +354,44 @@ impl Agent for RuntimeAgent {
 
     fn observe(&mut self, y: &[f64]) {
         let q = self.dimensions.outputs;
-        push_sample(&mut self.window, &y[..q]);
-        if self.filled < self.dimensions.window_len {
-            self.filled += 1;
-            self.order = active_order(&self.window_lens, self.filled);
+        if all_within(&y[..q], self.monitor.bound()) {
+            self.sample.copy_from_slice(&y[..q]);
+        } else {
+            self.substitute(Some(y));
         }
-        self.orders[self.order].view().differentiate(&self.window, q, &mut self.output);
+        self.push();
+    }
+
+    fn observe_missing(&mut self) {
+        self.substitute(None);
+        self.push();
     }
 
     fn observe_generalised(&mut self, y: &[f64], order: usize) {
         self.order = order.min(self.dimensions.order);
         self.filled = self.window_lens[self.order];
-        let len = self.output.len();
-        self.output.copy_from_slice(&y[..len]);
+        if observe_generalised(&mut self.output, y, self.monitor.bound()) {
+            self.monitor.count_missing();
+        }
     }
 
+    fn divergence_bound(&self) -> f64 {
+        self.monitor.bound()
+    }
+
+    fn set_divergence_bound(&mut self, bound: f64) {
+        self.monitor.set_bound(bound);
+    }
+
+    /// One step of perception and action, then the check of the new belief
+    /// and action (see [`Agent`]'s fault rules); while the agent holds its
+    /// action after a fault, nothing.
     fn update(&mut self) {
+        if self.monitor.fault().is_some() {
+            return;
+        }
+        let l = self.dimensions.inputs;
+        self.held.copy_from_slice(&self.action[..l]);
         let state = AgentState {
             states: self.dimensions.states,
             inputs: self.dimensions.inputs,
@@ -289,6 +402,11 @@ impl Agent for RuntimeAgent {
             scratch: &mut self.scratch,
         };
         self.orders[self.order].view().update(state, self.rates, self.sample_time);
+        let bound = self.monitor.bound();
+        if !(all_within(&self.belief, bound) & all_within(&self.action, bound)) {
+            self.hold();
+        }
+        self.monitor.count_sample();
     }
 
     fn belief(&self) -> &[f64] {

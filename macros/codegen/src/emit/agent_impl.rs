@@ -11,7 +11,7 @@ use super::Context;
 pub(super) fn agent_impl(cx: &Context) -> TokenStream {
     let private = &cx.private;
     let name = &cx.d.model.name;
-    let [n_, q_, l_, p_, w_, qp_] = [cx.n, cx.q, cx.l, cx.p, cx.w, cx.qp].map(index);
+    let [n_, q_, l_, p_, w_] = [cx.n, cx.q, cx.l, cx.p, cx.w].map(index);
     quote! {
         impl #private::Controller for #name {
             fn outputs(&self) -> usize {
@@ -22,6 +22,21 @@ pub(super) fn agent_impl(cx: &Context) -> TokenStream {
             }
             fn step(&mut self, y: &[f64], action: &mut [f64]) {
                 #private::step(self, y, action);
+            }
+            fn step_missing(&mut self, action: &mut [f64]) {
+                #private::step_missing(self, action);
+            }
+            fn try_step(&mut self, y: &[f64], action: &mut [f64]) -> Result<(), #private::Rejected> {
+                #private::try_step(self, y, action)
+            }
+            fn missing_samples(&self) -> u64 {
+                self.monitor.missing_samples()
+            }
+            fn fault(&self) -> Option<#private::Fault> {
+                self.monitor.fault()
+            }
+            fn reset(&mut self) {
+                #name::reset(self);
             }
         }
 
@@ -34,7 +49,18 @@ pub(super) fn agent_impl(cx: &Context) -> TokenStream {
             }
             fn observe_generalised(&mut self, y: &[f64], order: usize) {
                 self.window.set_order(order, &Self::TABLES);
-                self.output.copy_from_slice(&y[..#qp_]);
+                if #private::observe_generalised(&mut self.output, y, self.monitor.bound()) {
+                    self.monitor.count_missing();
+                }
+            }
+            fn observe_missing(&mut self) {
+                #name::observe_missing(self);
+            }
+            fn divergence_bound(&self) -> f64 {
+                self.monitor.bound()
+            }
+            fn set_divergence_bound(&mut self, bound: f64) {
+                self.monitor.set_bound(bound);
             }
             fn update(&mut self) {
                 #name::update(self);

@@ -32,7 +32,9 @@ pub(super) fn warm_up(cx: &Context) -> TokenStream {
                 reference: &self.reference,
                 scratch: &mut scratch,
             };
-            Self::TABLES[self.window.order()].update(state, self.rates, Self::SAMPLE_TIME);
+            if let Some(tables) = Self::TABLES.get(self.window.order()) {
+                tables.update(state, self.rates, Self::SAMPLE_TIME);
+            }
         }
     }
 }

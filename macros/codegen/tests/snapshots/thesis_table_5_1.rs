@@ -13,6 +13,10 @@ pub struct Table51 {
     reference: [f64; 4],
     prior: [f64; 4],
     rates: ::activeinf::__private::LearningRates,
+    /// Missing samples, the divergence bound and the fault.
+    monitor: ::activeinf::__private::FaultMonitor,
+    /// The action of the last update that passed the check.
+    held: [f64; 1],
     /// `T = I + hD̃ − hα_μ K` for the current perception rate.
     transition: [[f64; 4]; 4],
     /// `b = (D̃−Ã)ᵀ Π_w ξ̃` for the current reference.
@@ -513,6 +517,8 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
             reference,
             prior: [0.0; 4],
             rates: Self::DEFAULT_LEARNING_RATES,
+            monitor: ::activeinf::__private::FaultMonitor::NEW,
+            held: [0.0; 1],
             transition: Self::transition_matrix(Self::DEFAULT_LEARNING_RATES),
             prior_force: [0.0; 4],
         };
@@ -556,8 +562,41 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
         ::activeinf::__private::leading(&self.action)
     }
     /// Pushes the output sample `y` into the window and forms ỹ at the
-    /// highest embedding order the samples so far support.
+    /// highest embedding order the samples so far support. A component
+    /// that is not finite or beyond the divergence bound is missing: the
+    /// window gets the agent's prediction of it ([`predicted_output`](Self::predicted_output))
+    /// and [`missing_samples`](Self::missing_samples) counts the sample.
     pub fn observe(&mut self, y: [f64; 1]) {
+        let y = if ::activeinf::__private::all_within(&y, self.monitor.bound()) {
+            y
+        } else {
+            self.substitute(y)
+        };
+        self.push(y);
+    }
+    /// [`observe`](Self::observe) of a sample that did not arrive: the window
+    /// gets the agent's prediction of it.
+    pub fn observe_missing(&mut self) {
+        let predicted = self.substitute([f64::NAN; 1]);
+        self.push(predicted);
+    }
+    /// The output the agent predicts for the sample it is about to observe, `C μ̃⁽⁰⁾`: what replaces a missing or bad sample.
+    pub fn predicted_output(&self) -> [f64; 1] {
+        ::activeinf::__private::matrix_vector(&Self::C, &self.belief)
+    }
+    /// A bad sample's good components, its bad ones predicted; counted.
+    #[cold]
+    #[inline(never)]
+    fn substitute(&mut self, y: [f64; 1]) -> [f64; 1] {
+        self.monitor.count_missing();
+        ::activeinf::__private::substitute(
+            y,
+            self.predicted_output(),
+            self.monitor.bound(),
+        )
+    }
+    #[inline(always)]
+    fn push(&mut self, y: [f64; 1]) {
         self.window.push(&y);
         if self.window.order() == 3 {
             self.output = self.differentiate_full();
@@ -573,13 +612,93 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
             self.output = self.differentiate_full();
         }
     }
-    /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5).
+    /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5),
+    /// then the check of the new belief and action: if an entry is not
+    /// finite or beyond the divergence bound, the agent records the
+    /// [`fault`](Self::fault), starts afresh and holds the last action that
+    /// passed the check; while it holds, `update` does nothing.
     pub fn update(&mut self) {
+        if self.monitor.fault().is_some() {
+            return;
+        }
+        self.held = ::activeinf::__private::leading(&self.action);
         if self.window.order() == 3 {
             self.update_full();
         } else {
             self.update_warm_up();
         }
+        let bound = self.monitor.bound();
+        if !(::activeinf::__private::all_within(&self.belief, bound)
+            & ::activeinf::__private::all_within(&self.action, bound))
+        {
+            self.hold();
+        }
+        self.monitor.count_sample();
+    }
+    /// The fault path: records it, clears the state (so nothing
+    /// non-finite stays in it) and restores the held action.
+    #[cold]
+    #[inline(never)]
+    fn hold(&mut self) {
+        self.monitor.trip(&[&self.belief, &self.action]);
+        self.window = ::activeinf::__private::SampleWindow::EMPTY;
+        self.belief = [0.0; 4];
+        self.output = [0.0; 4];
+        self.action = [0.0; 4];
+        for (u, held) in self.action.iter_mut().zip(self.held) {
+            *u = held;
+        }
+    }
+    /// [`step`](Self::step) with a sample that did not arrive: the agent runs
+    /// on its own prediction of it ([`observe_missing`](Self::observe_missing)).
+    pub fn step_missing(&mut self) -> [f64; 1] {
+        self.observe_missing();
+        self.update();
+        ::activeinf::__private::leading(&self.action)
+    }
+    /// [`step`](Self::step) if every component of `y` is finite and within the
+    /// divergence bound; otherwise the agent is left as it was and the error
+    /// names the first bad output.
+    pub fn try_step(
+        &mut self,
+        y: [f64; 1],
+    ) -> Result<[f64; 1], ::activeinf::__private::Rejected> {
+        match ::activeinf::__private::first_outside(&y, self.monitor.bound()) {
+            Some(rejected) => Err(rejected),
+            None => Ok(self.step(y)),
+        }
+    }
+    /// The fault, if the agent holds its last finite action: what the check
+    /// found and at which sample. `None` until then and after [`reset`](Self::reset).
+    pub fn fault(&self) -> Option<::activeinf::__private::Fault> {
+        self.monitor.fault()
+    }
+    /// Samples that were missing or had a bad component, since construction or
+    /// the last [`reset`](Self::reset).
+    pub fn missing_samples(&self) -> u64 {
+        self.monitor.missing_samples()
+    }
+    /// Back to a freshly made agent with the same reference, learning rates and
+    /// divergence bound: empty window, zero belief and action, no fault.
+    pub fn reset(&mut self) {
+        let bound = self.monitor.bound();
+        *self = Self::with_reference(self.reference)
+            .with_learning_rates(self.rates)
+            .with_divergence_bound(bound);
+    }
+    /// The bound that output samples, belief and action must stay within
+    /// (`activeinf::runtime::agent::DEFAULT_DIVERGENCE_BOUND`, 1e12, unless changed).
+    pub fn divergence_bound(&self) -> f64 {
+        self.monitor.bound()
+    }
+    /// Changes the divergence bound (NaN or a bound that is not positive means the default).
+    pub fn set_divergence_bound(&mut self, bound: f64) {
+        self.monitor.set_bound(bound);
+    }
+    /// Uses divergence bound `bound` (see [`set_divergence_bound`](Self::set_divergence_bound)).
+    pub fn with_divergence_bound(mut self, bound: f64) -> Self {
+        self.set_divergence_bound(bound);
+        self
     }
     /// The belief μ̃ (derivative-major: entry `d·n + i` is `μ_i^(d)`).
     pub fn belief(&self) -> &[f64; 4] {
@@ -651,7 +770,9 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
             reference: &self.reference,
             scratch: &mut scratch,
         };
-        Self::TABLES[self.window.order()].update(state, self.rates, Self::SAMPLE_TIME);
+        if let Some(tables) = Self::TABLES.get(self.window.order()) {
+            tables.update(state, self.rates, Self::SAMPLE_TIME);
+        }
     }
     /// The transition matrix `T = I + hD̃ − hα_μ K` of the perception update
     /// for the perception rate in `rates`, formed in f64 from
@@ -733,6 +854,25 @@ impl ::activeinf::__private::Controller for Table51 {
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
         ::activeinf::__private::step(self, y, action);
     }
+    fn step_missing(&mut self, action: &mut [f64]) {
+        ::activeinf::__private::step_missing(self, action);
+    }
+    fn try_step(
+        &mut self,
+        y: &[f64],
+        action: &mut [f64],
+    ) -> Result<(), ::activeinf::__private::Rejected> {
+        ::activeinf::__private::try_step(self, y, action)
+    }
+    fn missing_samples(&self) -> u64 {
+        self.monitor.missing_samples()
+    }
+    fn fault(&self) -> Option<::activeinf::__private::Fault> {
+        self.monitor.fault()
+    }
+    fn reset(&mut self) {
+        Table51::reset(self);
+    }
 }
 impl ::activeinf::__private::Agent for Table51 {
     fn dimensions(&self) -> ::activeinf::__private::Dimensions {
@@ -749,7 +889,22 @@ impl ::activeinf::__private::Agent for Table51 {
     }
     fn observe_generalised(&mut self, y: &[f64], order: usize) {
         self.window.set_order(order, &Self::TABLES);
-        self.output.copy_from_slice(&y[..4]);
+        if ::activeinf::__private::observe_generalised(
+            &mut self.output,
+            y,
+            self.monitor.bound(),
+        ) {
+            self.monitor.count_missing();
+        }
+    }
+    fn observe_missing(&mut self) {
+        Table51::observe_missing(self);
+    }
+    fn divergence_bound(&self) -> f64 {
+        self.monitor.bound()
+    }
+    fn set_divergence_bound(&mut self, bound: f64) {
+        self.monitor.set_bound(bound);
     }
     fn update(&mut self) {
         Table51::update(self);
