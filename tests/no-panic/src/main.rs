@@ -1,0 +1,100 @@
+//! Links only if the optimiser proves that no panic is reachable from the
+//! step, missing-sample, refusal and reset paths of generated agents: every
+//! call is wrapped in [`no_panic`], whose guard's drop (run only while
+//! unwinding) calls a function that exists nowhere. If any path can panic,
+//! the unwinding edge keeps the call and the link fails, naming
+//! `activeinf_panic_is_reachable_from_a_step`. Built in release with fat
+//! LTO by `tests/no_panic.rs`; the same idea as the `no-panic` crate.
+
+use std::hint::black_box;
+
+#[macro_use]
+#[path = "../../support/models.rs"]
+mod models;
+
+table_5_1! {
+    /// Thesis table 5.1 (transition form).
+    Thesis
+}
+
+table_5_1! {
+    /// Table 5.1 with perception in the factored form.
+    ThesisFactored update_form: factored,
+}
+
+four_state! {
+    /// The MIMO model, factored form.
+    Mimo
+}
+
+activeinf::activeinf! {
+    /// A feedthrough D (the missing-sample prediction adds D ũ⁽⁰⁾) and a
+    /// central stencil.
+    Feedthrough {
+        plant: { A: [[-1, 0.5], [0, -2]], B: [[1], [0.25]], C: [[1, 0], [0, 1]], D: [[0.1], [0]] },
+        embedding_order: 2,
+        accuracy: 2,
+        stencil: central,
+        sample_time: 0.01,
+        process_noise: { sigma: [0.05, 0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05, 0.1], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+
+struct Guard;
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        extern "C" {
+            // Defined nowhere: a reference to it that survives optimisation fails the link.
+            fn activeinf_panic_is_reachable_from_a_step() -> !;
+        }
+        // SAFETY: never runs; if the call could run, the program does not link.
+        unsafe { activeinf_panic_is_reachable_from_a_step() }
+    }
+}
+
+/// Runs `f` under the guard.
+#[inline(always)]
+fn no_panic<T>(f: impl FnOnce() -> T) -> T {
+    let guard = Guard;
+    let value = f();
+    core::mem::forget(guard);
+    value
+}
+
+macro_rules! check {
+    ($t:ident, $q:expr) => {{
+        #[inline(never)]
+        fn step(agent: &mut $t, y: [f64; $q]) -> f64 {
+            no_panic(|| agent.step(y)[0])
+        }
+        #[inline(never)]
+        fn step_missing(agent: &mut $t) -> f64 {
+            no_panic(|| agent.step_missing()[0])
+        }
+        #[inline(never)]
+        fn try_step(agent: &mut $t, y: [f64; $q]) -> f64 {
+            no_panic(|| agent.try_step(y).map_or(f64::NAN, |u| u[0]))
+        }
+        #[inline(never)]
+        fn reset(agent: &mut $t) {
+            no_panic(|| agent.reset())
+        }
+        let mut agent = $t::new(black_box([1.0; $t::STATES]));
+        let agent = black_box(&mut agent);
+        let mut sum = 0.0;
+        for k in 0..black_box(64) {
+            let y = [black_box(k as f64 * 0.01); $q];
+            sum += step(agent, y) + try_step(agent, y) + step_missing(agent);
+        }
+        reset(agent);
+        sum
+    }};
+}
+
+fn main() {
+    let sum = check!(Thesis, 1) + check!(ThesisFactored, 1) + check!(Mimo, 2) + check!(Feedthrough, 2);
+    println!("{sum}");
+}
