@@ -19,6 +19,9 @@
 //! | `sample_time`, `duration` | `dt`, `T` | `0.001`, `5` |
 //! | `settling_time` | — (RMSE from this time on) | `1` |
 //! | `divergence_bound` | — | `1e6` |
+//! | `[faults] drop_rate`, `seed` | — (dropped samples of the measured y) | `0`, `0` |
+//! | `[faults] bursts = [{ start = t, length = n }]` | — (n NaN samples from time t) | none |
+//! | `[faults] outliers = [{ time = t, value = v }]` | — (the sample at time t reads v) | none |
 //!
 //! Every key is optional and falls back to table 5.1, so a file states only
 //! what an experiment changes; `initial_state` and `initial_input` default to
@@ -54,6 +57,7 @@ use activeinf_exact::{format_rational, parse_rational, to_f64, Matrix, Rational}
 use activeinf_sim::noise::{gaussian_kernel, KERNEL_CUTOFF};
 use activeinf_sim::plant::LtiPlant;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
+use activeinf_sim::faults::{Burst, Outlier, SampleFaults};
 use activeinf_sim::simulation::{ActionDelivery, RunSettings, Scenario};
 use num_traits::{Signed, ToPrimitive, Zero};
 use toml::de::{DeTable, DeValue};
@@ -170,6 +174,9 @@ pub struct Config {
     pub divergence_bound: Setting<Rational>,
     /// How the plant receives ũ between samples (on-line scenario).
     pub action_delivery: Setting<ActionDelivery>,
+    /// Dropped, NaN and outlier samples of the measured output (`[faults]`,
+    /// `--drop-rate`; on-line scenario).
+    pub faults: Setting<SampleFaults>,
 }
 
 /// Numbers are written by the defaults below as literals; they always parse.
@@ -223,6 +230,7 @@ impl Config {
             settling_time: Setting::fallback(q("1"), "1"),
             divergence_bound: Setting::fallback(q("1e6"), "1e6"),
             action_delivery: Setting::fallback(ActionDelivery::ZeroOrder, "\"zero_order\""),
+            faults: Setting::fallback(SampleFaults::default(), "none"),
         }
     }
 
@@ -284,6 +292,17 @@ impl Config {
                     "\"{}\" is for the on-line scenario 0; the generalised plant of scenario {gp} takes every \
                      order of ũ anyway",
                     self.action_delivery.value.name()
+                ),
+            )?;
+        }
+
+        if !self.faults.value.is_empty() && gp != 0 {
+            self.error(
+                "faults",
+                &self.faults.origin,
+                format_args!(
+                    "sample faults apply to the measured output of the on-line scenario 0; scenario {gp}'s \
+                     generalised plant delivers ỹ directly"
                 ),
             )?;
         }
@@ -365,6 +384,7 @@ impl Config {
                 accuracy: o,
                 divergence_bound: bound,
                 action_delivery: self.action_delivery.value,
+                faults: self.faults.value.clone(),
             },
             noise_samples: needed,
             process,
@@ -727,7 +747,11 @@ const TOP_KEYS: &[&str] = &[
     "settling_time",
     "divergence_bound",
     "action_delivery",
+    "faults",
 ];
+const FAULT_KEYS: &[&str] = &["drop_rate", "seed", "bursts", "outliers"];
+const BURST_KEYS: &[&str] = &["start", "length"];
+const OUTLIER_KEYS: &[&str] = &["time", "value"];
 const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
 const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "agent_smoothness", "agent_precision", "seed", "file"];
 const RATE_KEYS: &[&str] = &["perception", "action"];
@@ -761,6 +785,7 @@ fn all_paths() -> Vec<String> {
             "plant" => PLANT_KEYS,
             "process_noise" | "observation_noise" => NOISE_KEYS,
             "learning_rate" => RATE_KEYS,
+            "faults" => FAULT_KEYS,
             _ => &[],
         };
         if nested.is_empty() {
@@ -930,10 +955,108 @@ impl<'t> Reader<'t> {
                     };
                     config.action_delivery = Setting { value: delivery, origin: at };
                 }
+                "faults" => {
+                    config.faults = Setting { value: self.faults(key, value)?, origin: at };
+                }
                 _ => return Err(self.unknown("", key, TOP_KEYS)),
             }
         }
         Ok(())
+    }
+
+    /// The `[faults]` table: `drop_rate` in [0, 1], `seed`, `bursts = [{ start
+    /// = t, length = n }, …]` and `outliers = [{ time = t, value = v }, …]`.
+    fn faults(
+        &self,
+        key: &Spanned<std::borrow::Cow<'_, str>>,
+        value: &Spanned<DeValue<'_>>,
+    ) -> Result<SampleFaults, Failure> {
+        let mut faults = SampleFaults::default();
+        for (key, value) in self.table("faults", key, value, FAULT_KEYS)? {
+            let sub = key.get_ref().as_ref();
+            let path = format!("faults.{sub}");
+            let line = self.line(value.span().start);
+            match sub {
+                "drop_rate" => {
+                    let rate = self.number(&path, value)?;
+                    if rate.is_negative() || rate > Rational::from_integer(1.into()) {
+                        return self.fail(
+                            line,
+                            &path,
+                            format_args!("a rate is a probability in [0, 1], got {}", format_rational(&rate)),
+                        );
+                    }
+                    faults.drop_rate = to_f64(&rate);
+                }
+                "seed" => faults.seed = self.integer(&path, value)?,
+                "bursts" => {
+                    for (i, item) in self.list_of_tables(&path, value, BURST_KEYS)?.into_iter().enumerate() {
+                        let at = format!("{path}[{i}]");
+                        let start = self.time_in(line, &at, &item, "start")?;
+                        let length = match item.iter().find(|(k, _)| k.get_ref().as_ref() == "length") {
+                            Some((_, v)) => self.count(&format!("{at}.length"), v)?,
+                            None => return self.fail(line, &at, "a burst needs `start` (seconds) and `length` (samples)"),
+                        };
+                        faults.bursts.push(Burst { start, length });
+                    }
+                }
+                _ => {
+                    for (i, item) in self.list_of_tables(&path, value, OUTLIER_KEYS)?.into_iter().enumerate() {
+                        let at = format!("{path}[{i}]");
+                        let time = self.time_in(line, &at, &item, "time")?;
+                        let value = match item.iter().find(|(k, _)| k.get_ref().as_ref() == "value") {
+                            Some((_, v)) => to_f64(&self.number(&format!("{at}.value"), v)?),
+                            None => return self.fail(line, &at, "an outlier needs `time` (seconds) and `value`"),
+                        };
+                        faults.outliers.push(Outlier { time, value });
+                    }
+                }
+            }
+        }
+        Ok(faults)
+    }
+
+    /// The entries of each inline table of the list `value`, each a known key.
+    fn list_of_tables<'d, 'i>(
+        &self,
+        key: &str,
+        value: &'d Spanned<DeValue<'i>>,
+        known: &[&str],
+    ) -> Result<Vec<Vec<Entry<'d, 'i>>>, Failure> {
+        let line = self.line(value.span().start);
+        let expected = || format!("expected a list of tables such as [{{ {} }}]", known.join(" = …, "));
+        let Some(items) = value.get_ref().as_array() else {
+            return self.fail(line, key, format_args!("{}, found {}", expected(), kind(value)));
+        };
+        let mut tables = Vec::new();
+        for (i, item) in items.iter().enumerate() {
+            let Some(table) = item.get_ref().as_table() else {
+                return self.fail(self.line(item.span().start), key, format_args!("{}, found {}", expected(), kind(item)));
+            };
+            let entries = self.entries(table);
+            if let Some((k, _)) = entries.iter().find(|(k, _)| !known.contains(&k.get_ref().as_ref())) {
+                return self.fail(
+                    self.line(k.span().start),
+                    &format!("{key}[{i}].{}", k.get_ref()),
+                    format_args!("unknown key; the keys are {}", known.join(", ")),
+                );
+            }
+            tables.push(entries);
+        }
+        Ok(tables)
+    }
+
+    /// The non-negative time under `name` in an inline table at `at`.
+    fn time_in(&self, line: usize, at: &str, entries: &[Entry<'_, '_>], name: &str) -> Result<f64, Failure> {
+        let Some((_, value)) = entries.iter().find(|(k, _)| k.get_ref().as_ref() == name) else {
+            return self.fail(line, at, format_args!("`{name}` (seconds) is missing"));
+        };
+        let path = format!("{at}.{name}");
+        let t = self.number(&path, value)?;
+        if t.is_negative() {
+            return self.fail(self.line(value.span().start), &path, format_args!("a time must not be negative, got {}", format_rational(&t)));
+        }
+        Ok(to_f64(&t))
     }
 
     /// A table's entries in the order they appear in the file, so that the

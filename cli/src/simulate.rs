@@ -78,6 +78,10 @@ pub struct SimulateArgs {
     /// RMSE of x over t ≥ S seconds (overrides `settling_time`; default 1).
     #[arg(long, value_name = "S", allow_hyphen_values = true)]
     pub settling_time: Option<String>,
+    /// Drop each measured sample with probability R in [0, 1], reproducibly (seed `[faults] seed`, default 0;
+    /// overrides `[faults] drop_rate`). The summary then reports the missing samples and the RMSE without faults.
+    #[arg(long, value_name = "R", allow_hyphen_values = true)]
+    pub drop_rate: Option<String>,
 }
 
 /// Runs the command; returns the process exit status (module docs).
@@ -124,7 +128,8 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Re
     };
     let elapsed = started.elapsed();
     let summary = summarise(&trajectory, &plan.set_point, plan.settling_time);
-    let report = summary_json(&plan, &trajectory, &summary);
+    let faults = fault_report(&plan, &agent, &process, &observation)?;
+    let report = summary_json(&plan, &trajectory, &summary, faults.as_ref());
 
     if let Some(dir) = &args.out {
         fs::create_dir_all(dir).map_err(|e| usage(format!("--out: cannot create {}: {e}", dir.display())))?;
@@ -141,6 +146,9 @@ fn simulate(args: &SimulateArgs, out: &mut dyn Write, err: &mut dyn Write) -> Re
         writeln!(out, "{}", report.render(true))?;
     } else {
         write_human(out, &config, &plan, &trajectory, &summary, elapsed)?;
+        if let Some(faults) = &faults {
+            write_faults(out, faults)?;
+        }
     }
     match &trajectory.divergence {
         Some(d) => {
@@ -167,6 +175,14 @@ fn load(args: &SimulateArgs) -> Result<Config, Failure> {
     };
     if let Some(text) = &args.settling_time {
         config.settling_time = exact("--settling-time", text)?;
+    }
+    if let Some(text) = &args.drop_rate {
+        let rate = parse::number("--drop-rate", text)?;
+        if rate < Rational::from_integer(0.into()) || rate > Rational::from_integer(1.into()) {
+            return Err(usage(format!("--drop-rate: a rate is a probability in [0, 1], got {text}")));
+        }
+        config.faults.value.drop_rate = rate.to_f64().unwrap_or(0.0);
+        config.faults.origin = Origin::Flag("--drop-rate");
     }
     if let Some(path) = &args.process_noise {
         config.process_noise.source =
@@ -506,7 +522,50 @@ impl Json {
     }
 }
 
-fn summary_json(plan: &Plan, t: &Trajectory, summary: &Summary) -> Json {
+/// What the sample faults of a run did: the samples the agent missed, its
+/// fault (if it held its action), and the RMSE of the same run without faults.
+struct FaultReport {
+    missing_samples: u64,
+    fault: Option<agent::Fault>,
+    rmse_x_without_faults: Vec<f64>,
+}
+
+/// The report of a run with sample faults (`None` without): the agent after
+/// the run, and the same run repeated without the faults.
+fn fault_report(
+    plan: &Plan,
+    agent: &dyn Agent,
+    process: &NoiseSignal,
+    observation: &NoiseSignal,
+) -> Result<Option<FaultReport>, Failure> {
+    if plan.settings.faults.is_empty() {
+        return Ok(None);
+    }
+    let (n, _, l, _) = plan.dims;
+    let mut clean = plan.agent.clone();
+    clean.set_initial_belief(&plan.initial_state[..n]);
+    clean.set_initial_action(&plan.initial_input[..l]);
+    let settings = activeinf_sim::simulation::RunSettings { faults: Default::default(), ..plan.settings.clone() };
+    let trajectory = run(&mut clean, &plan.plant, process, observation, &settings)
+        .map_err(|e| Failure::Failed(format!("the run without faults could not start: {e}")))?;
+    let summary = summarise(&trajectory, &plan.set_point, plan.settling_time);
+    Ok(Some(FaultReport {
+        missing_samples: agent.missing_samples(),
+        fault: agent.fault(),
+        rmse_x_without_faults: summary.rmse_x,
+    }))
+}
+
+fn write_faults(out: &mut dyn Write, faults: &FaultReport) -> io::Result<()> {
+    writeln!(out, "missing:       {} sample(s) replaced by the agent's prediction", faults.missing_samples)?;
+    writeln!(out, "RMSE x clean:  {} (the same run without faults)", list(&faults.rmse_x_without_faults))?;
+    if let Some(fault) = faults.fault {
+        writeln!(out, "agent fault:   {fault}")?;
+    }
+    Ok(())
+}
+
+fn summary_json(plan: &Plan, t: &Trajectory, summary: &Summary, faults: Option<&FaultReport>) -> Json {
     let (x, mu, u) = final_values(plan, t);
     let (n, q, l, p) = plan.dims;
     let divergence = match &t.divergence {
@@ -532,6 +591,18 @@ fn summary_json(plan: &Plan, t: &Trajectory, summary: &Summary) -> Json {
         ("sample_time", Json::of(plan.sample_time)),
         ("duration", Json::of(plan.duration)),
         ("settling_time", Json::of(plan.settling_time)),
+        ("missing_samples", Json::of(faults.map(|f| f.missing_samples))),
+        ("rmse_x_without_faults", Json::of(faults.map(|f| f.rmse_x_without_faults.clone()))),
+        (
+            "agent_fault",
+            match faults.and_then(|f| f.fault) {
+                Some(fault) => Json::Object(vec![
+                    ("kind", Json::of(format!("{:?}", fault.kind).to_lowercase())),
+                    ("sample", Json::of(fault.sample)),
+                ]),
+                None => Json::Value(Value::Null),
+            },
+        ),
     ])
 }
 

@@ -33,6 +33,18 @@ impl<const LEN: usize> SampleWindow<LEN> {
         self.order
     }
 
+    /// The next sample as the window predicts it, or `None` before the
+    /// first sample: see [`extrapolate`].
+    #[inline]
+    pub fn extrapolate<const Q: usize>(&self) -> Option<[f64; Q]> {
+        if self.filled == 0 {
+            return None;
+        }
+        let mut next = [0.0; Q];
+        extrapolate(&self.samples, self.order, &mut next);
+        Some(next)
+    }
+
     /// Pushes the output sample `y` (oldest sample out).
     #[inline(always)]
     pub fn push(&mut self, y: &[f64]) {
@@ -69,6 +81,31 @@ impl<const LEN: usize> SampleWindow<LEN> {
     pub fn set_order(&mut self, order: usize, tables: &[OrderTables<'_>]) {
         self.order = order.min(tables.len().saturating_sub(1));
         self.filled = tables.get(self.order).map_or(0, |t| t.window_len);
+    }
+}
+
+/// The next sample of a window of `out.len()`-channel samples (oldest
+/// first) as the polynomial of degree `order` through its newest `order + 1`
+/// samples predicts it: `Σ_{j=1}^{order+1} (−1)^{j+1} C(order+1, j) y_{k−j}`,
+/// the sample whose `(order+1)`-th backward difference is zero. It is what
+/// a missing sample becomes: the embedding already assumes the output is
+/// smooth enough for its differences of order `order`, and this sample
+/// leaves a backward difference of that order as it was (order 0 holds the
+/// last sample). The binomial coefficients are integers, exact in f64.
+pub fn extrapolate(window: &[f64], order: usize, out: &mut [f64]) {
+    let q = out.len();
+    let samples = window.len() / q.max(1);
+    let taken = (order + 1).min(samples);
+    out.fill(0.0);
+    let mut binomial = 1.0;
+    for j in 1..=taken {
+        // C(taken, j) from C(taken, j − 1).
+        binomial = binomial * (taken + 1 - j) as f64 / j as f64;
+        let sign = if j % 2 == 1 { 1.0 } else { -1.0 };
+        let start = (samples - j) * q;
+        for (slot, y) in out.iter_mut().zip(window.iter().skip(start)) {
+            *slot += sign * binomial * y;
+        }
     }
 }
 

@@ -792,6 +792,7 @@ mod tests {
             accuracy: 1,
             divergence_bound: 1e6,
             action_delivery: Default::default(),
+            faults: Default::default(),
         };
         run_controller(controller, &plant, &zeros, &zeros, &settings)
     }

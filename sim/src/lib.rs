@@ -8,6 +8,7 @@ extern crate alloc;
 
 pub mod baselines;
 pub mod disturbance;
+pub mod faults;
 pub mod finite_difference_study;
 pub mod noise;
 pub mod plant;

@@ -392,14 +392,14 @@ impl SplitMix64 {
 
 /// xoshiro256** 1.0, with the published jump polynomial.
 #[derive(Clone)]
-struct Xoshiro256StarStar {
+pub(crate) struct Xoshiro256StarStar {
     s: [u64; 4],
 }
 
 impl Xoshiro256StarStar {
     /// Consecutive SplitMix64 outputs are distinct, so the state is never
     /// all zero.
-    fn from_seed(seed: u64) -> Self {
+    pub(crate) fn from_seed(seed: u64) -> Self {
         let mut mix = SplitMix64 { state: seed };
         Xoshiro256StarStar { s: [mix.next(), mix.next(), mix.next(), mix.next()] }
     }
@@ -436,7 +436,7 @@ impl Xoshiro256StarStar {
     }
 
     /// Uniform on `[0, 1)` with 53 random bits.
-    fn next_unit(&mut self) -> f64 {
+    pub(crate) fn next_unit(&mut self) -> f64 {
         (self.next() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
     }
 }

@@ -19,7 +19,7 @@ use activeinf_exact::spec::{check_agent, AgentSpec, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
 use activeinf_runtime::agent::{self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Rejected};
-use activeinf_runtime::generated::observe_generalised;
+use activeinf_runtime::generated::{extrapolate, observe_generalised};
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
@@ -180,8 +180,9 @@ pub struct RuntimeAgent {
     monitor: FaultMonitor,
     /// The action of the last update that passed the check (length l).
     held: Vec<f64>,
-    /// A sample with its bad components replaced (length q).
+    /// A sample with its bad components replaced, and the prediction (length q each).
     sample: Vec<f64>,
+    prediction: Vec<f64>,
     scratch: Vec<f64>,
     /// Free-energy scratch: `free_energy(&self)` must not allocate per call.
     energy_scratch: core::cell::RefCell<Vec<f64>>,
@@ -228,6 +229,7 @@ impl RuntimeAgent {
             monitor: FaultMonitor::NEW,
             held: vec![0.0; l],
             sample: vec![0.0; q],
+            prediction: vec![0.0; q],
             scratch: vec![0.0; OrderTables::scratch_len(n, q, l, p)],
             energy_scratch: core::cell::RefCell::new(vec![0.0; (n + q) * (p + 1)]),
         })
@@ -267,15 +269,26 @@ impl RuntimeAgent {
     }
 
     /// `y` in [`Self::sample`], each bad component (all, for `None`) replaced
-    /// by its prediction; counted as missing.
+    /// by its prediction: the window's extrapolation at the active order
+    /// ([`extrapolate`]) or, before the first sample, the model's; counted as
+    /// missing.
     #[cold]
     fn substitute(&mut self, y: Option<&[f64]>) {
         self.monitor.count_missing();
         let bound = self.monitor.bound();
-        for i in 0..self.dimensions.outputs {
-            let value = y.and_then(|y| y.get(i).copied()).filter(|v| agent::within(*v, bound));
-            self.sample[i] = value.unwrap_or_else(|| self.predicted_output(i));
+        let mut predicted = core::mem::take(&mut self.prediction);
+        if self.filled > 0 {
+            extrapolate(&self.window, self.order, &mut predicted);
+        } else {
+            for (i, p) in predicted.iter_mut().enumerate() {
+                *p = self.predicted_output(i);
+            }
         }
+        for (i, p) in predicted.iter().enumerate() {
+            let value = y.and_then(|y| y.get(i).copied()).filter(|v| agent::within(*v, bound));
+            self.sample[i] = value.unwrap_or(*p);
+        }
+        self.prediction = predicted;
     }
 
     /// Pushes [`Self::sample`] and forms ỹ.

@@ -10,6 +10,7 @@
 
 use std::vec::Vec;
 
+use crate::faults::{SampleFault, SampleFaults};
 use crate::noise::NoiseSignal;
 use crate::plant::{LtiPlant, PlantError};
 use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
@@ -133,6 +134,10 @@ pub struct RunSettings {
     /// How the plant receives ũ between samples (on-line scenario only; the
     /// generalised plants of `gp = 1..3` take every order of ũ anyway).
     pub action_delivery: ActionDelivery,
+    /// Dropped, NaN and outlier samples of the measured output on its way
+    /// to the agent (on-line scenario only); the trajectory records the
+    /// true output.
+    pub faults: SampleFaults,
 }
 
 /// Default [`RunSettings::divergence_bound`]: far beyond any physically
@@ -270,6 +275,12 @@ pub fn run(
             settings.scenario.gp()
         )));
     }
+    if !settings.faults.is_empty() && settings.scenario != Scenario::Online {
+        return Err(SimulationError::Settings(std::format!(
+            "sample faults apply to the measured output of the on-line scenario (gp = 0), not gp = {}",
+            settings.scenario.gp()
+        )));
+    }
     let needed = settings.scenario.noise_samples(settings.steps, p, settings.accuracy);
     check_noise(process, observation, (n, q), needed)?;
     let dt = to_f64(&settings.sample_time);
@@ -317,10 +328,15 @@ pub fn run_controller(
     let mut plant = plant.clone();
     let mut t = empty_trajectory(settings.scenario, dt, (n, q, l, 0), n, (n, q));
     let (mut y, mut u, mut next) = (std::vec![0.0; q], std::vec![0.0; l], std::vec![0.0; l]);
+    let faults = settings.faults.schedule(settings.steps, dt);
+    let mut measured = std::vec![0.0; q];
     for k in 0..settings.steps {
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
-        controller.step(&y, &mut next);
+        match measure(faults[k], &y, &mut measured) {
+            Some(y) => controller.step(y, &mut next),
+            None => controller.step_missing(&mut next),
+        }
         t.state.push(plant.state());
         t.action.push(&u);
         t.output.push(&y);
@@ -407,10 +423,15 @@ fn run_online(
         }
     };
     mean(agent.generalised_action(), &mut u_mean);
+    let faults = settings.faults.schedule(settings.steps, dt);
+    let mut measured = std::vec![0.0; q];
     for k in 0..settings.steps {
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
-        agent.observe(&y);
+        match measure(faults[k], &y, &mut measured) {
+            Some(y) => agent.observe(y),
+            None => agent.observe_missing(),
+        }
         t.state.push(plant.state());
         t.belief.push(agent.belief());
         t.action.push(agent.generalised_action());
@@ -491,6 +512,19 @@ fn run_generalised(
         }
     }
     t
+}
+
+/// What the controller receives of the true output `y`: `y` itself, the
+/// replaced sample (written to `measured`), or nothing.
+fn measure<'a>(fault: SampleFault, y: &'a [f64], measured: &'a mut [f64]) -> Option<&'a [f64]> {
+    match fault {
+        SampleFault::None => Some(y),
+        SampleFault::Dropped => None,
+        SampleFault::Replaced(value) => {
+            measured.fill(value);
+            Some(measured)
+        }
+    }
 }
 
 fn diverged(step: usize, dt: f64, bound: f64, state: &[f64], agent: &dyn Agent) -> Option<Divergence> {

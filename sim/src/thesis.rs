@@ -62,6 +62,7 @@ pub fn table_5_1() -> Setup {
         accuracy: 1,
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
         action_delivery: Default::default(),
+        faults: Default::default(),
     };
     Setup { agent, plant, noise, settings }
 }

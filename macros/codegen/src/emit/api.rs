@@ -74,8 +74,10 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         (quote!(#private::matrix_vector(&Self::C, &self.belief)), "")
     };
     let prediction_doc = format!(
-        " The output the agent predicts for the sample it is about to observe, `C μ̃⁽⁰⁾{feedthrough_doc}`: \
-         what replaces a missing or bad sample."
+        " The output sample the agent predicts next, which replaces a missing or bad one: the polynomial \
+         extrapolation of the window at the active embedding order (`activeinf::runtime::generated::extrapolate`: \
+         the sample that leaves the highest backward difference as it was), or, before the first sample, the \
+         model's `C μ̃⁽⁰⁾{feedthrough_doc}`."
     );
     quote! {
         /// An agent steering its belief to `set_point` (higher derivatives zero):
@@ -138,7 +140,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         /// Pushes the output sample `y` into the window and forms ỹ at the
         /// highest embedding order the samples so far support. A component
         /// that is not finite or beyond the divergence bound is missing: the
-        /// window gets the agent's prediction of it ([`predicted_output`](Self::predicted_output))
+        /// window gets the agent's prediction of it ([`predicted_output`](Self::predicted_output)),
         /// and [`missing_samples`](Self::missing_samples) counts the sample.
         pub fn observe(&mut self, y: [f64; #q_]) {
             let y = if #private::all_within(&y, self.monitor.bound()) { y } else { self.substitute(y) };
@@ -154,7 +156,10 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
 
         #[doc = #prediction_doc]
         pub fn predicted_output(&self) -> [f64; #q_] {
-            #prediction
+            match self.window.extrapolate() {
+                Some(next) => next,
+                None => { #prediction }
+            }
         }
 
         /// A bad sample's good components, its bad ones predicted; counted.

@@ -564,7 +564,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     /// Pushes the output sample `y` into the window and forms ỹ at the
     /// highest embedding order the samples so far support. A component
     /// that is not finite or beyond the divergence bound is missing: the
-    /// window gets the agent's prediction of it ([`predicted_output`](Self::predicted_output))
+    /// window gets the agent's prediction of it ([`predicted_output`](Self::predicted_output)),
     /// and [`missing_samples`](Self::missing_samples) counts the sample.
     pub fn observe(&mut self, y: [f64; 1]) {
         let y = if ::activeinf::__private::all_within(&y, self.monitor.bound()) {
@@ -580,9 +580,12 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
         let predicted = self.substitute([f64::NAN; 1]);
         self.push(predicted);
     }
-    /// The output the agent predicts for the sample it is about to observe, `C μ̃⁽⁰⁾`: what replaces a missing or bad sample.
+    /// The output sample the agent predicts next, which replaces a missing or bad one: the polynomial extrapolation of the window at the active embedding order (`activeinf::runtime::generated::extrapolate`: the sample that leaves the highest backward difference as it was), or, before the first sample, the model's `C μ̃⁽⁰⁾`.
     pub fn predicted_output(&self) -> [f64; 1] {
-        ::activeinf::__private::matrix_vector(&Self::C, &self.belief)
+        match self.window.extrapolate() {
+            Some(next) => next,
+            None => ::activeinf::__private::matrix_vector(&Self::C, &self.belief),
+        }
     }
     /// A bad sample's good components, its bad ones predicted; counted.
     #[cold]
