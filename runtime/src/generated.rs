@@ -41,7 +41,7 @@ impl<const LEN: usize> SampleWindow<LEN> {
             return None;
         }
         let mut next = [0.0; Q];
-        extrapolate(&self.samples, self.order, &mut next);
+        extrapolate(&self.samples, self.order.min(EXTRAPOLATION_DEGREE), &mut next);
         Some(next)
     }
 
@@ -84,14 +84,26 @@ impl<const LEN: usize> SampleWindow<LEN> {
     }
 }
 
+/// The degree of the extrapolation that replaces a missing sample (capped
+/// by the active embedding order): 1, the line through the last two
+/// samples, `2y_{k−1} − y_{k−2}`.
+///
+/// Measured on table 5.1 (docs/findings.md, "Bad and missing samples"):
+/// degree 1 kept the loop tracking with up to 30 % of samples dropped.
+/// Degree p (3) is exact for cubics but re-uses its own earlier guesses with
+/// weights up to 6, so its errors compound: the loop diverged at 30 %.
+/// Holding the last sample (degree 0) put a kink of `y′h/h³` into the third
+/// difference and ran away at 20 % for one seed. The model's prediction
+/// `C μ̃⁽⁰⁾` is biased toward the reference and diverged at 10 %.
+pub const EXTRAPOLATION_DEGREE: usize = 1;
+
 /// The next sample of a window of `out.len()`-channel samples (oldest
 /// first) as the polynomial of degree `order` through its newest `order + 1`
 /// samples predicts it: `Σ_{j=1}^{order+1} (−1)^{j+1} C(order+1, j) y_{k−j}`,
-/// the sample whose `(order+1)`-th backward difference is zero. It is what
-/// a missing sample becomes: the embedding already assumes the output is
-/// smooth enough for its differences of order `order`, and this sample
-/// leaves a backward difference of that order as it was (order 0 holds the
-/// last sample). The binomial coefficients are integers, exact in f64.
+/// the sample whose `(order+1)`-th backward difference is zero (order 0
+/// holds the last sample). Agents call it with
+/// [`EXTRAPOLATION_DEGREE`] for a missing sample. The binomial coefficients
+/// are integers, exact in f64.
 pub fn extrapolate(window: &[f64], order: usize, out: &mut [f64]) {
     let q = out.len();
     let samples = window.len() / q.max(1);

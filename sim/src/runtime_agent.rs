@@ -19,7 +19,7 @@ use activeinf_exact::spec::{check_agent, AgentSpec, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
 use activeinf_runtime::agent::{self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Rejected};
-use activeinf_runtime::generated::{extrapolate, observe_generalised};
+use activeinf_runtime::generated::{extrapolate, observe_generalised, EXTRAPOLATION_DEGREE};
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
@@ -269,16 +269,16 @@ impl RuntimeAgent {
     }
 
     /// `y` in [`Self::sample`], each bad component (all, for `None`) replaced
-    /// by its prediction: the window's extrapolation at the active order
-    /// ([`extrapolate`]) or, before the first sample, the model's; counted as
-    /// missing.
+    /// by its prediction: the window's extrapolation ([`extrapolate`] of
+    /// degree [`EXTRAPOLATION_DEGREE`]) or, before the first sample, the
+    /// model's; counted as missing.
     #[cold]
     fn substitute(&mut self, y: Option<&[f64]>) {
         self.monitor.count_missing();
         let bound = self.monitor.bound();
         let mut predicted = core::mem::take(&mut self.prediction);
         if self.filled > 0 {
-            extrapolate(&self.window, self.order, &mut predicted);
+            extrapolate(&self.window, self.order.min(EXTRAPOLATION_DEGREE), &mut predicted);
         } else {
             for (i, p) in predicted.iter_mut().enumerate() {
                 *p = self.predicted_output(i);

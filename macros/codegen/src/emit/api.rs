@@ -74,9 +74,9 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         (quote!(#private::matrix_vector(&Self::C, &self.belief)), "")
     };
     let prediction_doc = format!(
-        " The output sample the agent predicts next, which replaces a missing or bad one: the polynomial \
-         extrapolation of the window at the active embedding order (`activeinf::runtime::generated::extrapolate`: \
-         the sample that leaves the highest backward difference as it was), or, before the first sample, the \
+        " The output sample the agent predicts next, which replaces a missing or bad one: the line through \
+         the window's last two samples, `2y_(k−1) − y_(k−2)` (the last sample itself while only one is known; \
+         `activeinf::runtime::generated::EXTRAPOLATION_DEGREE` says why), or, before the first sample, the \
          model's `C μ̃⁽⁰⁾{feedthrough_doc}`."
     );
     quote! {

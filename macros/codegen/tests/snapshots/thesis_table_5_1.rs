@@ -580,7 +580,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
         let predicted = self.substitute([f64::NAN; 1]);
         self.push(predicted);
     }
-    /// The output sample the agent predicts next, which replaces a missing or bad one: the polynomial extrapolation of the window at the active embedding order (`activeinf::runtime::generated::extrapolate`: the sample that leaves the highest backward difference as it was), or, before the first sample, the model's `C μ̃⁽⁰⁾`.
+    /// The output sample the agent predicts next, which replaces a missing or bad one: the line through the window's last two samples, `2y_(k−1) − y_(k−2)` (the last sample itself while only one is known; `activeinf::runtime::generated::EXTRAPOLATION_DEGREE` says why), or, before the first sample, the model's `C μ̃⁽⁰⁾`.
     pub fn predicted_output(&self) -> [f64; 1] {
         match self.window.extrapolate() {
             Some(next) => next,
