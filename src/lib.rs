@@ -80,7 +80,79 @@
 //!   `set_learning_rates()`, and `action_at(τ)`, the Taylor expansion
 //!   Σ ũ⁽ᵏ⁾ τ^k/k! of the action τ seconds after the update (for actuators
 //!   that take commands between samples);
+//! - bad and missing samples and faults (below): `step_missing()`,
+//!   `try_step(y)`, `missing_samples()`, `predicted_output()`, `fault()`,
+//!   `reset()`, `divergence_bound()`, `set_divergence_bound()` and
+//!   `with_divergence_bound()`;
 //! - implementations of [`runtime::Controller`] and [`runtime::Agent`].
+//!
+//! ## Bad and missing samples, faults
+//!
+//! No non-finite value gets into a generated agent's state and no
+//! non-finite action comes out of it:
+//!
+//! - `step(y)` treats each component of `y` that is NaN, ±∞ or beyond the
+//!   agent's divergence bound (default
+//!   [`runtime::agent::DEFAULT_DIVERGENCE_BOUND`], 10¹²) as missing: the
+//!   window gets `predicted_output()` instead, the line through its last two
+//!   samples (the last sample while only one is known, the model's
+//!   `C μ̃⁽⁰⁾ + D ũ⁽⁰⁾` before any), perception and action run as usual, and
+//!   `missing_samples()` counts the sample;
+//! - `step_missing()` is the step of a sample that did not arrive (a dropped
+//!   packet), with the same meaning;
+//! - `try_step(y)` returns `Err(`[`runtime::agent::Rejected`]`)`, naming the
+//!   first bad output, and leaves the agent as it was;
+//! - after every update the belief and the action are checked against the
+//!   bound: if an entry is not finite or beyond it (a diverging loop), the
+//!   agent records a [`runtime::agent::Fault`] (kind and sample), clears its
+//!   state and holds its last finite action, which every step returns until
+//!   `reset()` makes it a fresh agent with the same reference, rates and
+//!   bound.
+//!
+//! The clean path costs one comparison per output sample on entry and one
+//! per entry of μ̃ and ũ on exit; the fault paths are out of line and cold.
+//! No panic is reachable from `step`, `step_missing`, `try_step` or `reset`
+//! (`tests/no_panic.rs` builds a crate that links only if so).
+//!
+//! ```
+//! activeinf::activeinf! {
+//!     Loop {
+//!         plant: { A: [[-1]], B: [[1]], C: [[1]] },
+//!         embedding_order: 2,
+//!         sample_time: 0.001,
+//!         process_noise: { sigma: [0.05], smoothness: 0.1 },
+//!         observation_noise: { sigma: [0.05], smoothness: 0.1 },
+//!         learning_rate: { perception: 0.2, action: 0.1 },
+//!     }
+//! }
+//! use activeinf::runtime::agent::FaultKind;
+//!
+//! let mut agent = Loop::new([2.0]);
+//! for k in 0..10 {
+//!     agent.step([0.01 * k as f64]);
+//! }
+//! // A glitch and a dropped packet run on the agent's own prediction.
+//! assert!(agent.step([f64::NAN])[0].is_finite());
+//! agent.step_missing();
+//! assert_eq!(agent.missing_samples(), 2);
+//! // A refused sample leaves the agent untouched.
+//! let rejected = agent.try_step([f64::INFINITY]).unwrap_err();
+//! assert_eq!(rejected.output, 0);
+//!
+//! // A loop that leaves its bound holds its last finite action until reset.
+//! let mut agent = Loop::new([2.0]).with_divergence_bound(1.0);
+//! let mut last = [0.0];
+//! while agent.fault().is_none() {
+//!     let u = agent.step([5.0]);
+//!     if agent.fault().is_none() {
+//!         last = u;
+//!     }
+//! }
+//! assert_eq!(agent.fault().unwrap().kind, FaultKind::Diverged);
+//! assert_eq!(agent.step([0.0]), last);
+//! agent.reset();
+//! assert!(agent.fault().is_none());
+//! ```
 //!
 //! Vectors are derivative-major: entry `d·n + i` of the belief is `μ_i^(d)`.
 #![no_std]
