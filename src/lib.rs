@@ -169,8 +169,8 @@ pub mod __private {
         LearningRates, Rejected,
     };
     pub use activeinf_runtime::generated::{
-        action_at, leading, matrix_vector, observe_generalised, set_point_reference, substitute, transition_matrix,
-        SampleWindow,
+        action_at, leading, matrix_vector, observe_generalised, sample, set_point_reference, substitute,
+        transition_matrix, SampleWindow,
     };
     pub use activeinf_runtime::sparse::{AgentState, OrderTables, SparseMatrix};
 }

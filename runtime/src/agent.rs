@@ -237,7 +237,10 @@ pub trait Controller {
 pub trait Agent: Controller {
     /// Sizes of the model.
     fn dimensions(&self) -> Dimensions;
-    /// Pushes the output sample `y` (length q) and forms ỹ.
+    /// Pushes the output sample `y` (length q) and forms ỹ. A component
+    /// that is not finite, beyond the divergence bound or absent (`y`
+    /// shorter than q) is replaced by the agent's prediction, and the sample
+    /// counts as missing.
     fn observe(&mut self, y: &[f64]);
     /// Takes ỹ directly (length `q(p+1)`, entries above `order` zero) and
     /// runs the next [`update`](Agent::update) at embedding order `order`

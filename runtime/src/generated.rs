@@ -144,6 +144,17 @@ pub fn leading<const L: usize>(values: &[f64]) -> [f64; L] {
     first
 }
 
+/// The output sample in the first `Q` entries of `y`; a component `y` does
+/// not have is NaN, and so counts as missing.
+#[inline]
+pub fn sample<const Q: usize>(y: &[f64]) -> [f64; Q] {
+    let mut sample = [f64::NAN; Q];
+    for (slot, v) in sample.iter_mut().zip(y) {
+        *slot = *v;
+    }
+    sample
+}
+
 /// `m x` for the first `C` entries of `x` (entries `x` does not have count
 /// as zero): the output a model predicts, `C μ⁽⁰⁾`, or its feedthrough `D u⁽⁰⁾`.
 #[inline]
@@ -192,9 +203,9 @@ pub fn action_at<const L: usize>(action: &[f64], inverse_factorials: &[f64], tau
     for (i, slot) in u.iter_mut().enumerate() {
         *slot = inverse_factorials
             .iter()
-            .zip(action.iter().skip(i).step_by(L.max(1)))
+            .enumerate()
             .rev()
-            .fold(0.0, |acc, (f, u)| acc * tau + f * u);
+            .fold(0.0, |acc, (k, f)| acc * tau + f * action.get(k * L + i).copied().unwrap_or(0.0));
     }
     u
 }
@@ -289,6 +300,40 @@ mod tests {
         let hessian = [[2.0, 0.0], [0.0, 4.0]];
         let t = transition_matrix(&hessian, 1, 0.5, 0.25);
         assert_eq!(t, [[1.0 - 0.125 * 2.0, 0.5], [0.0, 1.0 - 0.125 * 4.0]]);
+    }
+
+    #[test]
+    fn extrapolation_is_exact_for_polynomials_of_its_degree() {
+        // Two channels, oldest first: channel 0 samples k², channel 1 samples k³, k = 0..5.
+        let window: [f64; 10] = core::array::from_fn(|i| {
+            let k = (i / 2) as f64;
+            if i % 2 == 0 { k * k } else { k * k * k }
+        });
+        let mut next = [0.0; 2];
+        extrapolate(&window, 3, &mut next);
+        assert_eq!(next, [25.0, 125.0], "a cubic through the last four samples continues both");
+        extrapolate(&window, 2, &mut next);
+        assert_eq!(next[0], 25.0, "a parabola continues k²");
+        extrapolate(&window, 1, &mut next);
+        assert_eq!(next, [2.0 * 16.0 - 9.0, 2.0 * 64.0 - 27.0], "the line through the last two");
+        extrapolate(&window, 0, &mut next);
+        assert_eq!(next, [16.0, 64.0], "order 0 holds the last sample");
+        extrapolate(&window, 9, &mut next);
+        assert_eq!(next[0], 25.0, "the degree is capped by the samples the window holds (degree 4 here)");
+    }
+
+    #[test]
+    fn a_bad_component_is_replaced_and_found() {
+        use crate::agent::{all_within, first_outside};
+        let sample = [1.0, f64::NAN, -3e12, f64::NEG_INFINITY, 5e-324];
+        assert_eq!(substitute(sample, [9.0; 5], 1e12), [1.0, 9.0, 9.0, 9.0, 5e-324]);
+        assert!(!all_within(&sample, 1e12) && all_within(&[1.0, -1e12, 5e-324], 1e12));
+        let first = first_outside(&sample, 1e12).unwrap();
+        assert_eq!(first.output, 1);
+        assert!(first.value.is_nan());
+        assert_eq!(first_outside(&sample[2..], 1e12).unwrap().output, 0);
+        assert_eq!(self::sample::<3>(&[1.0])[0], 1.0);
+        assert!(self::sample::<3>(&[1.0])[1..].iter().all(|v| v.is_nan()), "absent components are missing");
     }
 
     #[test]

@@ -366,11 +366,11 @@ impl Agent for RuntimeAgent {
     }
 
     fn observe(&mut self, y: &[f64]) {
+        // A component `y` does not have counts as missing.
         let q = self.dimensions.outputs;
-        if all_within(&y[..q], self.monitor.bound()) {
-            self.sample.copy_from_slice(&y[..q]);
-        } else {
-            self.substitute(Some(y));
+        match y.get(..q) {
+            Some(y) if all_within(y, self.monitor.bound()) => self.sample.copy_from_slice(y),
+            _ => self.substitute(Some(y)),
         }
         self.push();
     }

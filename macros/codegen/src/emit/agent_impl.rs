@@ -45,7 +45,7 @@ pub(super) fn agent_impl(cx: &Context) -> TokenStream {
                 #private::Dimensions { states: #n_, outputs: #q_, inputs: #l_, order: #p_, window_len: #w_ }
             }
             fn observe(&mut self, y: &[f64]) {
-                #name::observe(self, #private::leading(y));
+                #name::observe(self, #private::sample(y));
             }
             fn observe_generalised(&mut self, y: &[f64], order: usize) {
                 self.window.set_order(order, &Self::TABLES);

@@ -317,7 +317,8 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         /// Free energy (eq. 5.3) of the current belief and the last ỹ at the active order.
         pub fn free_energy(&self) -> f64 {
             let mut scratch = [0.0; #scratch_len];
-            Self::TABLES[self.window.order()]
+            // The order never exceeds p; the full order's table stands in for one that did.
+            Self::TABLES.get(self.window.order()).unwrap_or(&Self::TABLES[#p_])
                 .free_energy(&self.belief, &self.output, &self.reference, #n_, #q_, &mut scratch)
         }
 

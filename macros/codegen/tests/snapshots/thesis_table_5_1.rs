@@ -739,7 +739,9 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
             1,
             3,
         )];
-        Self::TABLES[self.window.order()]
+        Self::TABLES
+            .get(self.window.order())
+            .unwrap_or(&Self::TABLES[3])
             .free_energy(&self.belief, &self.output, &self.reference, 1, 1, &mut scratch)
     }
     /// The learning rates in use.
@@ -888,7 +890,7 @@ impl ::activeinf::__private::Agent for Table51 {
         }
     }
     fn observe(&mut self, y: &[f64]) {
-        Table51::observe(self, ::activeinf::__private::leading(y));
+        Table51::observe(self, ::activeinf::__private::sample(y));
     }
     fn observe_generalised(&mut self, y: &[f64], order: usize) {
         self.window.set_order(order, &Self::TABLES);
