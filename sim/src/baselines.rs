@@ -957,4 +957,38 @@ mod tests {
         assert_eq!(m.peak.full, peak);
         assert!(m.peak.settled <= peak);
     }
+
+    #[test]
+    fn a_missing_sample_holds_the_pid_action_and_predicts_for_the_lqg() {
+        let mut u = [0.0];
+        let mut c = pid();
+        for y in [0.1, 0.2, 0.3] {
+            c.step(&[y], &mut u);
+        }
+        let last = u;
+        let before = std::format!("{c:?}");
+        c.step(&[f64::NAN], &mut u);
+        c.step_missing(&mut u);
+        assert_eq!(u, last, "PID holds its action");
+        assert_eq!(c.missing_samples(), 2);
+        c.reset();
+        assert_eq!(std::format!("{c:?}"), std::format!("{:?}", pid()), "reset gives a fresh controller");
+        assert_ne!(std::format!("{c:?}"), before);
+
+        // LQG without a measurement: x̂ = x̂⁻, and the integral runs on c x̂⁻.
+        let mut c = lqg();
+        for y in [0.1, 0.2, 0.3] {
+            c.step(&[y], &mut u);
+        }
+        let prediction = c.prediction();
+        let mut twin = c.clone();
+        c.step(&[f64::INFINITY], &mut u);
+        let mut v = [0.0];
+        twin.step(&[MODEL.c * prediction], &mut v);
+        assert_eq!((c.estimate(), u), (prediction, v), "a missing sample is the measurement the filter predicts");
+        assert_eq!((c.missing_samples(), twin.missing_samples()), (1, 0));
+        c.reset();
+        assert_eq!(std::format!("{c:?}"), std::format!("{:?}", lqg()));
+        assert!(c.fault().is_none() && c.try_step(&[f64::NAN], &mut u).is_err());
+    }
 }
