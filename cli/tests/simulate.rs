@@ -349,3 +349,52 @@ fn the_markov_forward_model_is_simulated_from_the_configuration() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(json(&o)["dimensions"]["states"], 2);
 }
+
+#[test]
+fn sample_faults_are_counted_and_compared_with_the_clean_run() {
+    let clean = json(&activeinf(&["simulate", "--json"]));
+    assert_eq!((&clean["missing_samples"], &clean["rmse_x_without_faults"]), (&Value::Null, &Value::Null));
+    let o = activeinf(&["simulate", "--json", "--drop-rate", "0.1"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let dropped = json(&o);
+    let missing = dropped["missing_samples"].as_u64().expect("a count");
+    // Binomial(5001, 0.1): 500 ± 21.
+    assert!((400..600).contains(&missing), "{missing} samples missing");
+    assert_eq!(dropped["rmse_x_without_faults"], clean["rmse_x"], "the clean run is the default run");
+    assert_eq!(dropped["agent_fault"], Value::Null);
+    assert_eq!(json(&activeinf(&["simulate", "--json", "--drop-rate", "0.1"])), dropped, "the drops are seeded");
+
+    let scratch = Scratch::new("faults");
+    let config = scratch.write(
+        "c.toml",
+        "[faults]\nseed = 5\nbursts = [{ start = 2, length = 50 }, { start = 4, length = 3 }]\n\
+         outliers = [{ time = 3, value = 1e300 }]\n",
+    );
+    let s = json(&activeinf(&["simulate", "--json", &config]));
+    assert_eq!(s["missing_samples"], 54, "53 NaN samples and an outlier beyond the agent's bound");
+    let text = success_stdout(&activeinf(&["simulate", &config]));
+    for needle in ["missing:       54 sample(s)", "RMSE x clean:"] {
+        assert!(text.contains(needle), "{needle} missing from:\n{text}");
+    }
+}
+
+#[test]
+fn bad_fault_settings_are_refused() {
+    let scratch = Scratch::new("bad_faults");
+    refuses(&scratch, &["--drop-rate", "1.5"], &["--drop-rate: a rate is a probability in [0, 1], got 1.5"]);
+    refuses(&scratch, &["--drop-rate", "x"], &["--drop-rate"]);
+    let cases = [
+        ("[faults]\ndrop_rate = -0.1\n", "2: key 'faults.drop_rate': a rate is a probability in [0, 1], got -1/10"),
+        ("[faults]\ndrop = 0.1\n", "2: key 'faults.drop': unknown key"),
+        ("[faults]\nbursts = [{ start = 2 }]\n", "2: key 'faults.bursts[0]': a burst needs `start`"),
+        ("[faults]\nbursts = [{ start = -1, length = 2 }]\n", "key 'faults.bursts[0].start': a time must not be negative"),
+        ("[faults]\nbursts = [{ start = 1, lenght = 2 }]\n", "key 'faults.bursts[0].lenght': unknown key"),
+        ("[faults]\nbursts = 3\n", "key 'faults.bursts': expected a list of tables"),
+        ("[faults]\noutliers = [{ time = 1 }]\n", "key 'faults.outliers[0]': an outlier needs `time` (seconds) and `value`"),
+        ("scenario = 2\n[faults]\ndrop_rate = 0.5\n", "key 'faults': sample faults apply to the measured output of the on-line scenario 0"),
+    ];
+    for (i, (text, needle)) in cases.into_iter().enumerate() {
+        let config = scratch.write(&format!("c{i}.toml"), text);
+        refuses(&scratch, &[&config], &[&format!("{config}:"), needle]);
+    }
+}
