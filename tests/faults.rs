@@ -73,7 +73,7 @@ const BAD: [f64; 10] = [
     f64::MAX,
     f64::MIN_POSITIVE / 2.0, // subnormal: finite, and a valid sample
     -5e-324,
-    1e13, // beyond the default bound
+    1e13,  // beyond the default bound
     -1e11, // within it, but a jolt of 10¹¹ to the window
 ];
 
@@ -165,7 +165,8 @@ fn a_missing_sample_of_a_ramp_is_exact() {
             let predicted = generated.predicted_output()[0];
             assert!((predicted - y[0]).abs() <= 1e-15, "sample {k}: predicted {predicted}, the ramp is {}", y[0]);
         }
-        let (u, u_twin) = if missing { (generated.step_missing(), twin.step(y)) } else { (generated.step(y), twin.step(y)) };
+        let (u, u_twin) =
+            if missing { (generated.step_missing(), twin.step(y)) } else { (generated.step(y), twin.step(y)) };
         let (mut v, mut v_twin) = ([0.0], [0.0]);
         if missing {
             runtime.step_missing(&mut v);

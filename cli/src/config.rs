@@ -54,10 +54,10 @@ use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision}
 use activeinf_exact::spec::{self, AgentSpec, ForwardModelKind, SpecError, StencilName};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Matrix, Rational};
+use activeinf_sim::faults::{Burst, Outlier, SampleFaults};
 use activeinf_sim::noise::{gaussian_kernel, KERNEL_CUTOFF};
 use activeinf_sim::plant::LtiPlant;
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
-use activeinf_sim::faults::{Burst, Outlier, SampleFaults};
 use activeinf_sim::simulation::{ActionDelivery, RunSettings, Scenario};
 use num_traits::{Signed, ToPrimitive, Zero};
 use toml::de::{DeTable, DeValue};
@@ -995,7 +995,9 @@ impl<'t> Reader<'t> {
                         let start = self.time_in(line, &at, &item, "start")?;
                         let length = match item.iter().find(|(k, _)| k.get_ref().as_ref() == "length") {
                             Some((_, v)) => self.count(&format!("{at}.length"), v)?,
-                            None => return self.fail(line, &at, "a burst needs `start` (seconds) and `length` (samples)"),
+                            None => {
+                                return self.fail(line, &at, "a burst needs `start` (seconds) and `length` (samples)")
+                            }
                         };
                         faults.bursts.push(Burst { start, length });
                     }
@@ -1031,7 +1033,11 @@ impl<'t> Reader<'t> {
         let mut tables = Vec::new();
         for (i, item) in items.iter().enumerate() {
             let Some(table) = item.get_ref().as_table() else {
-                return self.fail(self.line(item.span().start), key, format_args!("{}, found {}", expected(), kind(item)));
+                return self.fail(
+                    self.line(item.span().start),
+                    key,
+                    format_args!("{}, found {}", expected(), kind(item)),
+                );
             };
             let entries = self.entries(table);
             if let Some((k, _)) = entries.iter().find(|(k, _)| !known.contains(&k.get_ref().as_ref())) {
@@ -1054,7 +1060,11 @@ impl<'t> Reader<'t> {
         let path = format!("{at}.{name}");
         let t = self.number(&path, value)?;
         if t.is_negative() {
-            return self.fail(self.line(value.span().start), &path, format_args!("a time must not be negative, got {}", format_rational(&t)));
+            return self.fail(
+                self.line(value.span().start),
+                &path,
+                format_args!("a time must not be negative, got {}", format_rational(&t)),
+            );
         }
         Ok(to_f64(&t))
     }

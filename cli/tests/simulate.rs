@@ -387,11 +387,20 @@ fn bad_fault_settings_are_refused() {
         ("[faults]\ndrop_rate = -0.1\n", "2: key 'faults.drop_rate': a rate is a probability in [0, 1], got -1/10"),
         ("[faults]\ndrop = 0.1\n", "2: key 'faults.drop': unknown key"),
         ("[faults]\nbursts = [{ start = 2 }]\n", "2: key 'faults.bursts[0]': a burst needs `start`"),
-        ("[faults]\nbursts = [{ start = -1, length = 2 }]\n", "key 'faults.bursts[0].start': a time must not be negative"),
+        (
+            "[faults]\nbursts = [{ start = -1, length = 2 }]\n",
+            "key 'faults.bursts[0].start': a time must not be negative",
+        ),
         ("[faults]\nbursts = [{ start = 1, lenght = 2 }]\n", "key 'faults.bursts[0].lenght': unknown key"),
         ("[faults]\nbursts = 3\n", "key 'faults.bursts': expected a list of tables"),
-        ("[faults]\noutliers = [{ time = 1 }]\n", "key 'faults.outliers[0]': an outlier needs `time` (seconds) and `value`"),
-        ("scenario = 2\n[faults]\ndrop_rate = 0.5\n", "key 'faults': sample faults apply to the measured output of the on-line scenario 0"),
+        (
+            "[faults]\noutliers = [{ time = 1 }]\n",
+            "key 'faults.outliers[0]': an outlier needs `time` (seconds) and `value`",
+        ),
+        (
+            "scenario = 2\n[faults]\ndrop_rate = 0.5\n",
+            "key 'faults': sample faults apply to the measured output of the on-line scenario 0",
+        ),
     ];
     for (i, (text, needle)) in cases.into_iter().enumerate() {
         let config = scratch.write(&format!("c{i}.toml"), text);

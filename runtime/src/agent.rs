@@ -57,7 +57,11 @@ pub struct Rejected {
 
 impl core::fmt::Display for Rejected {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "output {} of the sample is {}, not a finite value within the divergence bound", self.output, self.value)
+        write!(
+            f,
+            "output {} of the sample is {}, not a finite value within the divergence bound",
+            self.output, self.value
+        )
     }
 }
 

@@ -307,7 +307,11 @@ mod tests {
         // Two channels, oldest first: channel 0 samples k², channel 1 samples k³, k = 0..5.
         let window: [f64; 10] = core::array::from_fn(|i| {
             let k = (i / 2) as f64;
-            if i % 2 == 0 { k * k } else { k * k * k }
+            if i % 2 == 0 {
+                k * k
+            } else {
+                k * k * k
+            }
         });
         let mut next = [0.0; 2];
         extrapolate(&window, 3, &mut next);

@@ -115,7 +115,10 @@ mod tests {
         };
         let plan = faults.schedule(10, 0.001);
         let nan = |f: &SampleFault| matches!(f, SampleFault::Replaced(v) if v.is_nan());
-        assert_eq!(plan.iter().map(nan).collect::<Vec<_>>(), [false, false, true, true, true, false, false, false, false, false]);
+        assert_eq!(
+            plan.iter().map(nan).collect::<Vec<_>>(),
+            [false, false, true, true, true, false, false, false, false, false]
+        );
         assert_eq!(plan[9], SampleFault::Replaced(5.0));
         assert!(SampleFaults::default().is_empty() && !faults.is_empty());
     }

@@ -18,7 +18,9 @@ use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::spec::{check_agent, AgentSpec, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
-use activeinf_runtime::agent::{self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Rejected};
+use activeinf_runtime::agent::{
+    self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Rejected,
+};
 use activeinf_runtime::generated::{extrapolate, observe_generalised, EXTRAPOLATION_DEGREE};
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
