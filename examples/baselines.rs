@@ -254,7 +254,9 @@ struct Scored {
 }
 
 /// A prepared controller: built (and, for the Active Inference agent,
-/// derived exactly) once, cloned per run.
+/// derived exactly) once, cloned per run. A handful exist at a time, so the
+/// size of the largest variant does not matter.
+#[allow(clippy::large_enum_variant)]
 enum Prepared {
     Pid(Pid),
     Lqg(Lqg),

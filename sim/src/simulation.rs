@@ -330,10 +330,10 @@ pub fn run_controller(
     let (mut y, mut u, mut next) = (std::vec![0.0; q], std::vec![0.0; l], std::vec![0.0; l]);
     let faults = settings.faults.schedule(settings.steps, dt);
     let mut measured = std::vec![0.0; q];
-    for k in 0..settings.steps {
+    for (k, &fault) in faults.iter().enumerate() {
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
-        match measure(faults[k], &y, &mut measured) {
+        match measure(fault, &y, &mut measured) {
             Some(y) => controller.step(y, &mut next),
             None => controller.step_missing(&mut next),
         }
@@ -425,10 +425,10 @@ fn run_online(
     mean(agent.generalised_action(), &mut u_mean);
     let faults = settings.faults.schedule(settings.steps, dt);
     let mut measured = std::vec![0.0; q];
-    for k in 0..settings.steps {
+    for (k, &fault) in faults.iter().enumerate() {
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
-        match measure(faults[k], &y, &mut measured) {
+        match measure(fault, &y, &mut measured) {
             Some(y) => agent.observe(y),
             None => agent.observe_missing(),
         }
