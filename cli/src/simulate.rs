@@ -599,6 +599,8 @@ fn summary_json(plan: &Plan, t: &Trajectory, summary: &Summary, faults: Option<&
                 Some(fault) => Json::Object(vec![
                     ("kind", Json::of(format!("{:?}", fault.kind).to_lowercase())),
                     ("sample", Json::of(fault.sample)),
+                    ("quantity", Json::of(fault.quantity)),
+                    ("value", Json::of(fault.value)),
                 ]),
                 None => Json::Value(Value::Null),
             },

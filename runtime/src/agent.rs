@@ -78,12 +78,16 @@ pub enum FaultKind {
 /// A fault of an agent: its state failed the check after the update of
 /// sample `sample` (counted from 0 since construction or the last
 /// [`Controller::reset`]). The agent holds its last finite action from then on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Fault {
     /// What the check found.
     pub kind: FaultKind,
     /// The sample whose update failed.
     pub sample: u64,
+    /// Where the first failing entry was: `"belief"` or `"action"`.
+    pub quantity: &'static str,
+    /// Its value.
+    pub value: f64,
 }
 
 impl core::fmt::Display for Fault {
@@ -92,7 +96,11 @@ impl core::fmt::Display for Fault {
             FaultKind::NonFinite => "the state stopped being finite",
             FaultKind::Diverged => "the state left the divergence bound",
         };
-        write!(f, "{what} at sample {}; the last finite action is held until reset", self.sample)
+        write!(
+            f,
+            "{what} at sample {} ({} = {}); the last finite action is held until reset",
+            self.sample, self.quantity, self.value
+        )
     }
 }
 
@@ -165,13 +173,18 @@ impl FaultMonitor {
         self.samples = self.samples.wrapping_add(1);
     }
 
-    /// Records the fault of a state (`values`) that failed the check at the
-    /// current sample.
+    /// Records the fault of a state (named parts `values`, e.g. the belief
+    /// and the action) that failed the check at the current sample.
     #[cold]
-    pub fn trip(&mut self, values: &[&[f64]]) {
-        let finite = values.iter().all(|part| part.iter().all(|v| v.is_finite()));
+    pub fn trip(&mut self, values: &[(&'static str, &[f64])]) {
+        let bound = self.bound;
+        let first = values.iter().find_map(|&(quantity, part)| {
+            part.iter().find(|v| !within(**v, bound)).map(|&value| (quantity, value))
+        });
+        let finite = values.iter().all(|(_, part)| part.iter().all(|v| v.is_finite()));
         let kind = if finite { FaultKind::Diverged } else { FaultKind::NonFinite };
-        self.fault = Some(Fault { kind, sample: self.samples });
+        let (quantity, value) = first.unwrap_or(("belief", f64::NAN));
+        self.fault = Some(Fault { kind, sample: self.samples, quantity, value });
     }
 
     /// A fresh agent's monitor with the same bound.

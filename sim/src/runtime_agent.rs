@@ -308,7 +308,7 @@ impl RuntimeAgent {
     /// state and restores the held action.
     #[cold]
     fn hold(&mut self) {
-        self.monitor.trip(&[&self.belief, &self.action]);
+        self.monitor.trip(&[("belief", &self.belief), ("action", &self.action)]);
         self.clear_state();
         let l = self.dimensions.inputs;
         self.action[..l].copy_from_slice(&self.held);

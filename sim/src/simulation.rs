@@ -527,7 +527,12 @@ fn measure<'a>(fault: SampleFault, y: &'a [f64], measured: &'a mut [f64]) -> Opt
     }
 }
 
+/// A state, belief or action beyond `bound`, or a fault of the agent (which
+/// cleared its belief and holds its action, so the values no longer show it).
 fn diverged(step: usize, dt: f64, bound: f64, state: &[f64], agent: &dyn Agent) -> Option<Divergence> {
+    if let Some(fault) = agent.fault() {
+        return Some(Divergence { step, time: step as f64 * dt, quantity: fault.quantity, value: fault.value });
+    }
     outside(step, dt, bound, &[("state", state), ("belief", agent.belief()), ("action", agent.generalised_action())])
 }
 

@@ -216,7 +216,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         #[cold]
         #[inline(never)]
         fn hold(&mut self) {
-            self.monitor.trip(&[&self.belief, &self.action]);
+            self.monitor.trip(&[("belief", &self.belief), ("action", &self.action)]);
             self.window = #private::SampleWindow::EMPTY;
             self.belief = [0.0; #np_];
             self.output = [0.0; #qp_];
