@@ -104,7 +104,7 @@
 //!   first bad output, and leaves the agent as it was;
 //! - after every update the belief and the action are checked against the
 //!   bound: if an entry is not finite or beyond it (a diverging loop), the
-//!   agent records a [`runtime::agent::Fault`] (kind and sample), clears its
+//!   agent records a [`runtime::agent::Fault`] (kind, sample, failing entry), clears its
 //!   state and holds its last finite action, which every step returns until
 //!   `reset()` makes it a fresh agent with the same reference, rates and
 //!   bound.
