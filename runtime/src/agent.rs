@@ -178,9 +178,9 @@ impl FaultMonitor {
     #[cold]
     pub fn trip(&mut self, values: &[(&'static str, &[f64])]) {
         let bound = self.bound;
-        let first = values.iter().find_map(|&(quantity, part)| {
-            part.iter().find(|v| !within(**v, bound)).map(|&value| (quantity, value))
-        });
+        let first = values
+            .iter()
+            .find_map(|&(quantity, part)| part.iter().find(|v| !within(**v, bound)).map(|&value| (quantity, value)));
         let finite = values.iter().all(|(_, part)| part.iter().all(|v| v.is_finite()));
         let kind = if finite { FaultKind::Diverged } else { FaultKind::NonFinite };
         let (quantity, value) = first.unwrap_or(("belief", f64::NAN));
