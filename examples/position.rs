@@ -54,6 +54,7 @@ fn main() {
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
         action_delivery: ActionDelivery::ZeroOrder,
         input_limits: None,
+        faults: Default::default(),
     };
     let mut agent = UnitMass::new([1.0, 0.0]);
     let trajectory = run(&mut agent, &plant, &process, &observation, &settings).expect("matching dimensions");

@@ -5,6 +5,7 @@
 //! fields, which its unrolled full-order update reads directly, and calls
 //! these for the rest.
 
+use crate::agent::within;
 use crate::sparse::{push_sample, OrderTables};
 
 /// The last output samples of an on-line agent (`LEN = q · WINDOW_LEN`
@@ -32,6 +33,18 @@ impl<const LEN: usize> SampleWindow<LEN> {
         self.order
     }
 
+    /// The next sample as the window predicts it, or `None` before the
+    /// first sample: see [`extrapolate`].
+    #[inline]
+    pub fn extrapolate<const Q: usize>(&self) -> Option<[f64; Q]> {
+        if self.filled == 0 {
+            return None;
+        }
+        let mut next = [0.0; Q];
+        extrapolate(&self.samples, self.order.min(EXTRAPOLATION_DEGREE), &mut next);
+        Some(next)
+    }
+
     /// Pushes the output sample `y` (oldest sample out).
     #[inline(always)]
     pub fn push(&mut self, y: &[f64]) {
@@ -48,23 +61,63 @@ impl<const LEN: usize> SampleWindow<LEN> {
     #[cold]
     #[inline(never)]
     pub fn warm_up(&mut self, q: usize, tables: &[OrderTables<'_>], output: &mut [f64]) -> bool {
-        let full = tables.len() - 1;
-        if self.filled < tables[full].window_len {
+        let full = tables.len().saturating_sub(1);
+        let full_window = tables.last().map_or(0, |t| t.window_len);
+        if self.filled < full_window {
             self.filled += 1;
             self.order = tables.iter().rposition(|t| t.window_len <= self.filled).unwrap_or(0);
         }
         if self.order == full {
             return true;
         }
-        tables[self.order].differentiate(&self.samples, q, output);
+        if let Some(table) = tables.get(self.order) {
+            table.differentiate(&self.samples, q, output);
+        }
         false
     }
 
     /// Runs at embedding order `order` (clamped to the full order) as if
     /// its window were just full: for an agent handed ỹ directly.
     pub fn set_order(&mut self, order: usize, tables: &[OrderTables<'_>]) {
-        self.order = order.min(tables.len() - 1);
-        self.filled = tables[self.order].window_len;
+        self.order = order.min(tables.len().saturating_sub(1));
+        self.filled = tables.get(self.order).map_or(0, |t| t.window_len);
+    }
+}
+
+/// The degree of the extrapolation that replaces a missing sample (capped
+/// by the active embedding order): 1, the line through the last two
+/// samples, `2y_{k−1} − y_{k−2}`.
+///
+/// Measured on table 5.1 (docs/findings.md, "Bad and missing samples"):
+/// degree 1 kept the loop tracking with up to 30 % of samples dropped.
+/// Degree p (3) is exact for cubics but re-uses its own earlier guesses with
+/// weights up to 6, so its errors compound: the loop diverged at 30 %.
+/// Holding the last sample (degree 0) put a kink of `y′h/h³` into the third
+/// difference and ran away at 20 % for one seed. The model's prediction
+/// `C μ̃⁽⁰⁾` is biased toward the reference and diverged at 10 %.
+pub const EXTRAPOLATION_DEGREE: usize = 1;
+
+/// The next sample of a window of `out.len()`-channel samples (oldest
+/// first) as the polynomial of degree `order` through its newest `order + 1`
+/// samples predicts it: `Σ_{j=1}^{order+1} (−1)^{j+1} C(order+1, j) y_{k−j}`,
+/// the sample whose `(order+1)`-th backward difference is zero (order 0
+/// holds the last sample). Agents call it with
+/// [`EXTRAPOLATION_DEGREE`] for a missing sample. The binomial coefficients
+/// are integers, exact in f64.
+pub fn extrapolate(window: &[f64], order: usize, out: &mut [f64]) {
+    let q = out.len();
+    let samples = window.len() / q.max(1);
+    let taken = (order + 1).min(samples);
+    out.fill(0.0);
+    let mut binomial = 1.0;
+    for j in 1..=taken {
+        // C(taken, j) from C(taken, j − 1).
+        binomial = binomial * (taken + 1 - j) as f64 / j as f64;
+        let sign = if j % 2 == 1 { 1.0 } else { -1.0 };
+        let start = (samples - j) * q;
+        for (slot, y) in out.iter_mut().zip(window.iter().skip(start)) {
+            *slot += sign * binomial * y;
+        }
     }
 }
 
@@ -73,17 +126,72 @@ impl<const LEN: usize> SampleWindow<LEN> {
 #[inline]
 pub fn set_point_reference<const N: usize, const NP: usize>(set_point: [f64; N]) -> [f64; NP] {
     let mut reference = [0.0; NP];
-    reference[..N].copy_from_slice(&set_point);
+    for (r, s) in reference.iter_mut().zip(set_point) {
+        *r = s;
+    }
     reference
 }
 
 /// The first `L` entries of `values` as an array: a sample from a slice,
 /// or the zeroth order of a generalised vector.
+/// Entries `values` does not have stay zero.
 #[inline]
 pub fn leading<const L: usize>(values: &[f64]) -> [f64; L] {
     let mut first = [0.0; L];
-    first.copy_from_slice(&values[..L]);
+    for (slot, v) in first.iter_mut().zip(values) {
+        *slot = *v;
+    }
     first
+}
+
+/// The output sample in the first `Q` entries of `y`; a component `y` does
+/// not have is NaN, and so counts as missing.
+#[inline]
+pub fn sample<const Q: usize>(y: &[f64]) -> [f64; Q] {
+    let mut sample = [f64::NAN; Q];
+    for (slot, v) in sample.iter_mut().zip(y) {
+        *slot = *v;
+    }
+    sample
+}
+
+/// `m x` for the first `C` entries of `x` (entries `x` does not have count
+/// as zero): the output a model predicts, `C μ⁽⁰⁾`, or its feedthrough `D u⁽⁰⁾`.
+#[inline]
+pub fn matrix_vector<const R: usize, const C: usize>(m: &[[f64; C]; R], x: &[f64]) -> [f64; R] {
+    let mut out = [0.0; R];
+    for (slot, row) in out.iter_mut().zip(m) {
+        *slot = row.iter().zip(x).map(|(a, b)| a * b).sum();
+    }
+    out
+}
+
+/// `sample` with every component beyond `bound` (or not finite) replaced
+/// by the same component of `predicted`: a bad or missing sample becomes
+/// the agent's own prediction of it.
+#[inline]
+pub fn substitute<const Q: usize>(mut sample: [f64; Q], predicted: [f64; Q], bound: f64) -> [f64; Q] {
+    for (v, p) in sample.iter_mut().zip(predicted) {
+        if !within(*v, bound) {
+            *v = p;
+        }
+    }
+    sample
+}
+
+/// Copies the generalised output `y` into `output`, keeping the previous
+/// value of each entry of `y` that is not finite or beyond `bound`; tells
+/// whether there was one (the sample then counts as missing).
+pub fn observe_generalised(output: &mut [f64], y: &[f64], bound: f64) -> bool {
+    let mut bad = false;
+    for (slot, &v) in output.iter_mut().zip(y) {
+        if within(v, bound) {
+            *slot = v;
+        } else {
+            bad = true;
+        }
+    }
+    bad
 }
 
 /// The action `τ` seconds after the last update as the Taylor expansion of
@@ -93,9 +201,11 @@ pub fn leading<const L: usize>(values: &[f64]) -> [f64; L] {
 pub fn action_at<const L: usize>(action: &[f64], inverse_factorials: &[f64], tau: f64) -> [f64; L] {
     let mut u = [0.0; L];
     for (i, slot) in u.iter_mut().enumerate() {
-        *slot = (0..inverse_factorials.len())
+        *slot = inverse_factorials
+            .iter()
+            .enumerate()
             .rev()
-            .fold(0.0, |acc, k| acc * tau + inverse_factorials[k] * action[k * L + i]);
+            .fold(0.0, |acc, (k, f)| acc * tau + f * action.get(k * L + i).copied().unwrap_or(0.0));
     }
     u
 }
@@ -234,6 +344,44 @@ mod tests {
         let mut on = [2.0, -1.0, 7.0, 7.0];
         assert!(!clamp_action(&mut on, 2, &[-1.0, -1.0], &[2.0, 1.0]));
         assert_eq!(on, [2.0, -1.0, 7.0, 7.0]);
+    }
+
+    #[test]
+    fn extrapolation_is_exact_for_polynomials_of_its_degree() {
+        // Two channels, oldest first: channel 0 samples k², channel 1 samples k³, k = 0..5.
+        let window: [f64; 10] = core::array::from_fn(|i| {
+            let k = (i / 2) as f64;
+            if i % 2 == 0 {
+                k * k
+            } else {
+                k * k * k
+            }
+        });
+        let mut next = [0.0; 2];
+        extrapolate(&window, 3, &mut next);
+        assert_eq!(next, [25.0, 125.0], "a cubic through the last four samples continues both");
+        extrapolate(&window, 2, &mut next);
+        assert_eq!(next[0], 25.0, "a parabola continues k²");
+        extrapolate(&window, 1, &mut next);
+        assert_eq!(next, [2.0 * 16.0 - 9.0, 2.0 * 64.0 - 27.0], "the line through the last two");
+        extrapolate(&window, 0, &mut next);
+        assert_eq!(next, [16.0, 64.0], "order 0 holds the last sample");
+        extrapolate(&window, 9, &mut next);
+        assert_eq!(next[0], 25.0, "the degree is capped by the samples the window holds (degree 4 here)");
+    }
+
+    #[test]
+    fn a_bad_component_is_replaced_and_found() {
+        use crate::agent::{all_within, first_outside};
+        let sample = [1.0, f64::NAN, -3e12, f64::NEG_INFINITY, 5e-324];
+        assert_eq!(substitute(sample, [9.0; 5], 1e12), [1.0, 9.0, 9.0, 9.0, 5e-324]);
+        assert!(!all_within(&sample, 1e12) && all_within(&[1.0, -1e12, 5e-324], 1e12));
+        let first = first_outside(&sample, 1e12).unwrap();
+        assert_eq!(first.output, 1);
+        assert!(first.value.is_nan());
+        assert_eq!(first_outside(&sample[2..], 1e12).unwrap().output, 0);
+        assert_eq!(self::sample::<3>(&[1.0])[0], 1.0);
+        assert!(self::sample::<3>(&[1.0])[1..].iter().all(|v| v.is_nan()), "absent components are missing");
     }
 
     #[test]

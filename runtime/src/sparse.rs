@@ -3,6 +3,12 @@
 //! p one sample at a time, and each order has its own precision matrices).
 //! At the full order generated code runs unrolled straight-line updates
 //! instead; this path keeps the warm-up small in code size.
+//!
+//! Nothing here can panic: every index is read with `get` or through
+//! iterators, so the optimiser sees no bounds check on the path of a
+//! generated agent's step. The tables are well formed by construction (the
+//! generator and the run-time agent write them); an entry out of range would
+//! read as zero and a scratch too short would leave the update undone.
 
 /// A constant matrix in compressed-row form holding only the entries that
 /// are not exactly zero.
@@ -28,26 +34,36 @@ impl SparseMatrix<'_> {
         }
     }
 
+    /// The columns and values of row `r` (empty for a row out of range).
+    #[inline]
+    fn row(&self, r: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let start = self.row_starts.get(r).map_or(0, |&s| s as usize);
+        let end = self.row_starts.get(r + 1).map_or(start, |&e| e as usize);
+        let columns = self.columns.get(start..end).unwrap_or(&[]);
+        let values = self.values.get(start..end).unwrap_or(&[]);
+        columns.iter().zip(values).map(|(&c, &v)| (c as usize, v))
+    }
+
     /// `Σ_c M[r][c] x[c]`.
     pub fn row_dot(&self, r: usize, x: &[f64]) -> f64 {
-        let (start, end) = (self.row_starts[r] as usize, self.row_starts[r + 1] as usize);
-        self.columns[start..end].iter().zip(&self.values[start..end]).map(|(&c, &v)| v * x[c as usize]).sum()
+        self.row(r).map(|(c, v)| v * x.get(c).copied().unwrap_or(0.0)).sum()
     }
 
     /// `out[c] += Σ_r M[r][c] x[r]` for `c < cols`: the product with `Mᵀ`,
     /// added to `out`.
     pub fn transpose_mul_add(&self, x: &[f64], out: &mut [f64]) {
         for (r, &xr) in x.iter().enumerate().take(self.rows) {
-            let (start, end) = (self.row_starts[r] as usize, self.row_starts[r + 1] as usize);
-            for (&c, &v) in self.columns[start..end].iter().zip(&self.values[start..end]) {
-                out[c as usize] += v * xr;
+            for (c, v) in self.row(r) {
+                if let Some(slot) = out.get_mut(c) {
+                    *slot += v * xr;
+                }
             }
         }
     }
 
     /// `xᵀ M x`.
     pub fn quadratic_form(&self, x: &[f64]) -> f64 {
-        (0..self.rows).map(|r| x[r] * self.row_dot(r, x)).sum()
+        x.iter().take(self.rows).enumerate().map(|(r, xr)| xr * self.row_dot(r, x)).sum()
     }
 
     /// Number of stored (non-zero) entries: the multiply-adds of one product.
@@ -107,8 +123,8 @@ impl OrderTables<'_> {
     /// ỹ of this order from the newest `window_len` samples of a window of
     /// `q`-channel samples stored oldest first.
     pub fn differentiate(&self, window: &[f64], q: usize, out: &mut [f64]) {
-        let start = window.len() - self.window_len * q;
-        self.difference.mul_into(&window[start..], out);
+        let start = window.len().saturating_sub(self.window_len * q);
+        self.difference.mul_into(window.get(start..).unwrap_or(&[]), out);
     }
 
     /// One forward-Euler step of eq. 5.4–5.5 at this order with time step
@@ -117,14 +133,20 @@ impl OrderTables<'_> {
     pub fn update(&self, state: AgentState<'_>, rates: crate::agent::LearningRates, dt: f64) {
         let n = state.states;
         let n_k = n * (self.order + 1);
-        let (belief_gradient, action_gradient) =
-            self.gradients(state.belief, state.output, state.reference, n, state.inputs, state.scratch);
+        let l_k = state.inputs * (self.order + 1);
+        let Some((belief_gradient, action_gradient)) =
+            self.gradients(state.belief, state.output, state.reference, n, state.inputs, state.scratch)
+        else {
+            return;
+        };
         // In place from the lowest order up: μ̃[r] reads μ̃[r + n] before it changes.
         for (r, gradient) in belief_gradient.iter().enumerate() {
-            let drift = if r + n < n_k { state.belief[r + n] } else { 0.0 };
-            state.belief[r] += dt * (drift - rates.perception * gradient);
+            let drift = if r + n < n_k { state.belief.get(r + n).copied().unwrap_or(0.0) } else { 0.0 };
+            if let Some(mu) = state.belief.get_mut(r) {
+                *mu += dt * (drift - rates.perception * gradient);
+            }
         }
-        for (u, g) in state.action.iter_mut().zip(action_gradient.iter()) {
+        for (u, g) in state.action.iter_mut().take(l_k).zip(action_gradient.iter()) {
             *u += dt * rates.action * g;
         }
     }
@@ -148,24 +170,40 @@ impl OrderTables<'_> {
         let n_k = n * (self.order + 1);
         let l_k = state.inputs * (self.order + 1);
         let (np, size) = (state.belief.len(), state.belief.len() + state.action.len());
-        let (rate, scratch) = state.scratch.split_at_mut(n_k + l_k);
-        let (belief_gradient, action_gradient) =
-            self.gradients(state.belief, state.output, state.reference, n, state.inputs, scratch);
-        for (r, gradient) in belief_gradient.iter().enumerate() {
-            let drift = if r + n < n_k { state.belief[r + n] } else { 0.0 };
-            rate[r] = drift - rates.perception * gradient;
+        let Some((rate, scratch)) = state.scratch.split_at_mut_checked(n_k + l_k) else { return };
+        let Some((belief_gradient, action_gradient)) =
+            self.gradients(state.belief, state.output, state.reference, n, state.inputs, scratch)
+        else {
+            return;
+        };
+        let (belief_rate, action_rate) = rate.split_at_mut(n_k.min(rate.len()));
+        for ((r, slot), gradient) in belief_rate.iter_mut().enumerate().zip(belief_gradient) {
+            let drift = if r + n < n_k { state.belief.get(r + n).copied().unwrap_or(0.0) } else { 0.0 };
+            *slot = drift - rates.perception * gradient;
         }
-        for (slot, g) in rate[n_k..].iter_mut().zip(action_gradient.iter()) {
+        for (slot, g) in action_rate.iter_mut().zip(action_gradient.iter()) {
             *slot = rates.action * g;
         }
         // The active entries of [μ̃; ũ]: μ̃'s first n_k and ũ's first l_k.
         let column = |i: usize| if i < n_k { i } else { np + i - n_k };
-        let step = |r: usize| (0..n_k + l_k).map(|i| flow[r * size + column(i)] * rate[i]).sum::<f64>();
+        let rate = &*rate;
+        let step = |r: usize| {
+            rate.iter()
+                .enumerate()
+                .map(|(i, x)| flow.get(r * size + column(i)).copied().unwrap_or(0.0) * x)
+                .sum::<f64>()
+        };
         for r in 0..n_k {
-            state.belief[r] += step(r);
+            let change = step(r);
+            if let Some(mu) = state.belief.get_mut(r) {
+                *mu += change;
+            }
         }
         for i in 0..l_k {
-            state.action[i] += step(np + i);
+            let change = step(np + i);
+            if let Some(u) = state.action.get_mut(i) {
+                *u += change;
+            }
         }
     }
 
@@ -179,17 +217,17 @@ impl OrderTables<'_> {
         n: usize,
         inputs: usize,
         scratch: &'s mut [f64],
-    ) -> (&'s [f64], &'s [f64]) {
+    ) -> Option<(&'s [f64], &'s [f64])> {
         let n_k = n * (self.order + 1);
         let q_k = self.output.rows;
         let l_k = inputs * (self.order + 1);
-        let (deviation, rest) = scratch.split_at_mut(n_k);
-        let (weighted_state_error, rest) = rest.split_at_mut(n_k);
-        let (output_error, rest) = rest.split_at_mut(q_k);
-        let (weighted_output_error, rest) = rest.split_at_mut(q_k);
-        let (belief_gradient, rest) = rest.split_at_mut(n_k);
-        let action_gradient = &mut rest[..l_k];
-        let belief = &belief[..n_k];
+        let (deviation, rest) = scratch.split_at_mut_checked(n_k)?;
+        let (weighted_state_error, rest) = rest.split_at_mut_checked(n_k)?;
+        let (output_error, rest) = rest.split_at_mut_checked(q_k)?;
+        let (weighted_output_error, rest) = rest.split_at_mut_checked(q_k)?;
+        let (belief_gradient, rest) = rest.split_at_mut_checked(n_k)?;
+        let action_gradient = rest.get_mut(..l_k)?;
+        let belief = belief.get(..n_k)?;
         // ε_μ = (D̃−Ã)_k (μ̃ − μ̃_ref): the order-k prior ξ̃_k = (D̃−Ã)_k μ̃_ref
         // is not a truncation of the full-order one, so it is not stored.
         // ε_μ lives in the gradient's storage until Π_w ε_μ is formed.
@@ -198,8 +236,8 @@ impl OrderTables<'_> {
         }
         self.state_error_operator.mul_into(deviation, belief_gradient);
         self.process_precision.mul_into(belief_gradient, weighted_state_error);
-        for (r, e) in output_error.iter_mut().enumerate() {
-            *e = output[r] - self.output.row_dot(r, belief);
+        for ((r, e), y) in output_error.iter_mut().enumerate().zip(output) {
+            *e = y - self.output.row_dot(r, belief);
         }
         // −Π_z ε_y, so that both gradients below are sums.
         self.observation_precision.mul_into(output_error, weighted_output_error);
@@ -212,7 +250,7 @@ impl OrderTables<'_> {
         self.output.transpose_mul_add(weighted_output_error, belief_gradient);
         action_gradient.fill(0.0);
         self.forward_model.transpose_mul_add(weighted_output_error, action_gradient);
-        (belief_gradient, action_gradient)
+        Some((belief_gradient, action_gradient))
     }
 
     /// Free energy of eq. 5.3 at this order; `scratch` needs `n(k+1) + q(k+1)`.
@@ -227,14 +265,15 @@ impl OrderTables<'_> {
     ) -> f64 {
         let n_k = states * (self.order + 1);
         let q_k = outputs * (self.order + 1);
-        let (eps_mu, rest) = scratch.split_at_mut(n_k);
-        let eps_y = &mut rest[..q_k];
+        let (eps_mu, rest) = scratch.split_at_mut(n_k.min(scratch.len()));
+        let rest_len = rest.len();
+        let eps_y = &mut rest[..q_k.min(rest_len)];
+        let (belief_k, reference_k) = (&belief[..n_k.min(belief.len())], &reference[..n_k.min(reference.len())]);
         for (r, e) in eps_mu.iter_mut().enumerate() {
-            *e = self.state_error_operator.row_dot(r, &belief[..n_k])
-                - self.state_error_operator.row_dot(r, &reference[..n_k]);
+            *e = self.state_error_operator.row_dot(r, belief_k) - self.state_error_operator.row_dot(r, reference_k);
         }
-        for (r, e) in eps_y.iter_mut().enumerate() {
-            *e = output[r] - self.output.row_dot(r, belief);
+        for ((r, e), y) in eps_y.iter_mut().enumerate().zip(output) {
+            *e = y - self.output.row_dot(r, belief);
         }
         0.5 * (self.process_precision.quadratic_form(eps_mu) + self.observation_precision.quadratic_form(eps_y))
     }
@@ -252,7 +291,11 @@ pub fn active_order(window_lens: &[usize], filled: usize) -> usize {
 #[inline(always)]
 pub fn push_sample(window: &mut [f64], sample: &[f64]) {
     let q = sample.len();
+    // The checked difference shows the optimiser that q ≤ len, so neither
+    // the shift nor the copy (of len − kept = q values) has a reachable panic.
+    let Some(kept) = window.len().checked_sub(q) else { return };
     window.copy_within(q.., 0);
-    let len = window.len();
-    window[len - q..].copy_from_slice(sample);
+    if let Some(newest) = window.get_mut(kept..) {
+        newest.copy_from_slice(sample);
+    }
 }

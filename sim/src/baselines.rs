@@ -343,7 +343,11 @@ pub struct PidGains {
 /// (anti-windup): a sample whose error would drive a saturated action
 /// further past its limit is not integrated, so that the integral holds
 /// what the loop needed when it reached the limit instead of growing while
-/// the actuator cannot follow. The controller keeps no state estimate.
+/// the actuator cannot follow. The controller keeps no state estimate, so a
+/// missing (or non-finite) sample cannot be predicted:
+/// [`step_missing`](Controller::step_missing) holds the last action and
+/// leaves the integral and the filter as they are. It has no divergence
+/// check ([`fault`](Controller::fault) is always `None`).
 #[derive(Debug, Clone)]
 pub struct Pid {
     gains: PidGains,
@@ -353,6 +357,8 @@ pub struct Pid {
     filtered: f64,
     derivative: f64,
     started: bool,
+    action: f64,
+    missing: u64,
     limits: Option<Saturation>,
 }
 
@@ -385,7 +391,18 @@ impl Pid {
     /// A controller for set point `set_point` at sample time `h`, with zero
     /// integral and initial action 0 (as the Active Inference agent starts).
     pub fn new(gains: PidGains, set_point: f64, h: f64) -> Self {
-        Pid { gains, set_point, h, integral: 0.0, filtered: 0.0, derivative: 0.0, started: false, limits: None }
+        Pid {
+            gains,
+            set_point,
+            h,
+            integral: 0.0,
+            filtered: 0.0,
+            derivative: 0.0,
+            started: false,
+            action: 0.0,
+            missing: 0,
+            limits: None,
+        }
     }
 
     /// The same controller driving an actuator with these limits.
@@ -413,6 +430,9 @@ impl Controller for Pid {
     /// the error, and writes `u_{k+1}`.
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
         let y = y[0];
+        if !y.is_finite() {
+            return self.step_missing(action);
+        }
         if self.started {
             let previous = self.filtered;
             self.filtered += self.h / (self.gains.filter_time + self.h) * (y - previous);
@@ -435,7 +455,24 @@ impl Controller for Pid {
         if !hold {
             self.integral = integral;
         }
+        self.action = u;
         action[0] = u;
+    }
+
+    /// Holds the last action.
+    fn step_missing(&mut self, action: &mut [f64]) {
+        self.missing += 1;
+        action[0] = self.action;
+    }
+
+    fn missing_samples(&self) -> u64 {
+        self.missing
+    }
+
+    fn reset(&mut self) {
+        let limits = self.limits;
+        *self = Pid::new(self.gains, self.set_point, self.h);
+        self.limits = limits;
     }
 }
 
@@ -503,9 +540,17 @@ impl WhiteNoiseModel {
 /// [`step`](Controller::step) with `y_k`. The one-step prediction x̂⁻_k, which like
 /// the Active Inference belief uses only `y_0 … y_{k−1}`, is
 /// [`prediction`](Lqg::prediction).
+///
+/// A missing (or non-finite) sample skips the measurement update: the
+/// filter runs on its prediction (x̂_k = x̂⁻_k) and the integral on the
+/// predicted output `c x̂⁻_k`. It has no divergence check
+/// ([`fault`](Controller::fault) is always `None`).
 #[derive(Debug, Clone)]
 pub struct Lqg {
     model: EulerModel,
+    weights: LqrWeights,
+    noise: WhiteNoiseModel,
+    missing: u64,
     set_point: f64,
     steady_input: f64,
     kalman: f64,
@@ -536,6 +581,9 @@ impl Lqg {
         let (gain, _) = lqr_gain(&f, &[g, 0.0], &[weights.state, 0.0, 0.0, weights.integral], &[weights.input], 2, 1)?;
         Ok(Lqg {
             model,
+            weights,
+            noise,
+            missing: 0,
             set_point,
             steady_input: model.steady_input(set_point),
             kalman: kalman[0],
@@ -591,10 +639,48 @@ impl Controller for Lqg {
     /// The measurement update with `y_k`, the integral, the prediction
     /// x̂⁻_{k+1} and `u_{k+1}`.
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
+        let y = y[0];
+        if !y.is_finite() {
+            return self.step_missing(action);
+        }
+        self.advance(Some(y), action);
+    }
+
+    /// The prediction in place of the measurement update.
+    fn step_missing(&mut self, action: &mut [f64]) {
+        self.missing += 1;
+        self.advance(None, action);
+    }
+
+    fn missing_samples(&self) -> u64 {
+        self.missing
+    }
+
+    fn reset(&mut self) {
+        // The design succeeded once with these very inputs.
+        if let Ok(fresh) = Lqg::new(self.model, self.weights, self.noise, self.set_point) {
+            let limits = self.limits;
+            *self = fresh;
+            self.limits = limits;
+        }
+    }
+}
+
+impl Lqg {
+    /// One sample with the measurement `y`, or without one.
+    fn advance(&mut self, y: Option<f64>, action: &mut [f64]) {
         let m = &self.model;
         let r = self.set_point;
-        let y = y[0];
-        self.estimate = self.prediction + self.kalman * (y - m.c * self.prediction);
+        let y = match y {
+            Some(y) => {
+                self.estimate = self.prediction + self.kalman * (y - m.c * self.prediction);
+                y
+            }
+            None => {
+                self.estimate = self.prediction;
+                m.c * self.prediction
+            }
+        };
         let step = m.h * (y - m.c * r);
         let integral = self.integral + step;
         self.prediction = m.state_gain() * self.estimate + m.input_gain() * self.action;
@@ -777,6 +863,7 @@ mod tests {
             divergence_bound: 1e6,
             action_delivery: Default::default(),
             input_limits: None,
+            faults: Default::default(),
         };
         run_controller(controller, &plant, &zeros, &zeros, &settings)
     }
@@ -940,5 +1027,39 @@ mod tests {
         let peak = u.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         assert_eq!(m.peak.full, peak);
         assert!(m.peak.settled <= peak);
+    }
+
+    #[test]
+    fn a_missing_sample_holds_the_pid_action_and_predicts_for_the_lqg() {
+        let mut u = [0.0];
+        let mut c = pid();
+        for y in [0.1, 0.2, 0.3] {
+            c.step(&[y], &mut u);
+        }
+        let last = u;
+        let before = std::format!("{c:?}");
+        c.step(&[f64::NAN], &mut u);
+        c.step_missing(&mut u);
+        assert_eq!(u, last, "PID holds its action");
+        assert_eq!(c.missing_samples(), 2);
+        c.reset();
+        assert_eq!(std::format!("{c:?}"), std::format!("{:?}", pid()), "reset gives a fresh controller");
+        assert_ne!(std::format!("{c:?}"), before);
+
+        // LQG without a measurement: x̂ = x̂⁻, and the integral runs on c x̂⁻.
+        let mut c = lqg();
+        for y in [0.1, 0.2, 0.3] {
+            c.step(&[y], &mut u);
+        }
+        let prediction = c.prediction();
+        let mut twin = c.clone();
+        c.step(&[f64::INFINITY], &mut u);
+        let mut v = [0.0];
+        twin.step(&[MODEL.c * prediction], &mut v);
+        assert_eq!((c.estimate(), u), (prediction, v), "a missing sample is the measurement the filter predicts");
+        assert_eq!((c.missing_samples(), twin.missing_samples()), (1, 0));
+        c.reset();
+        assert_eq!(std::format!("{c:?}"), std::format!("{:?}", lqg()));
+        assert!(c.fault().is_none() && c.try_step(&[f64::NAN], &mut u).is_err());
     }
 }

@@ -25,9 +25,11 @@ use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::spec::{check_agent, check_input_limits, AgentSpec, InputLimits, Integrator, SpecError};
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
-use activeinf_runtime::agent::{self, Agent, Controller, Dimensions, LearningRates};
+use activeinf_runtime::agent::{
+    self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Rejected,
+};
 use activeinf_runtime::exponential::{flow_of_parts_into, flow_scratch_len};
-use activeinf_runtime::generated::clamp_action;
+use activeinf_runtime::generated::{clamp_action, extrapolate, observe_generalised, EXTRAPOLATION_DEGREE};
 use activeinf_runtime::sparse::{active_order, push_sample, AgentState, OrderTables, SparseMatrix};
 
 /// Everything that defines a run-time agent, in exact numbers.
@@ -194,6 +196,15 @@ pub struct RuntimeAgent {
     reference: Vec<f64>,
     /// `[min, max]` of ũ⁽⁰⁾, rounded from [`AgentConfig::input_limits`].
     input_limits: Option<[Vec<f64>; 2]>,
+    /// C (`q × n`, row-major) and D (`q × l`, if any): the prediction of a missing sample.
+    output_matrix: Vec<f64>,
+    feedthrough: Option<Vec<f64>>,
+    monitor: FaultMonitor,
+    /// The action of the last update that passed the check (length l).
+    held: Vec<f64>,
+    /// A sample with its bad components replaced, and the prediction (length q each).
+    sample: Vec<f64>,
+    prediction: Vec<f64>,
     scratch: Vec<f64>,
     /// Free-energy scratch: `free_energy(&self)` must not allocate per call.
     energy_scratch: core::cell::RefCell<Vec<f64>>,
@@ -290,6 +301,12 @@ impl RuntimeAgent {
             reference,
             scratch: vec![0.0; OrderTables::exponential_scratch_len(n, q, l, p)],
             input_limits: config.input_limits.as_ref().map(InputLimits::to_f64),
+            output_matrix: model.c.row_iter().flatten().map(to_f64).collect(),
+            feedthrough: model.d.as_ref().map(|d| d.row_iter().flatten().map(to_f64).collect()),
+            monitor: FaultMonitor::NEW,
+            held: vec![0.0; l],
+            sample: vec![0.0; q],
+            prediction: vec![0.0; q],
             energy_scratch: core::cell::RefCell::new(vec![0.0; (n + q) * (p + 1)]),
             exponential,
         })
@@ -334,6 +351,70 @@ impl RuntimeAgent {
     pub fn sample_time(&self) -> f64 {
         self.sample_time
     }
+
+    /// Output `i` as the agent predicts it, `(C μ̃⁽⁰⁾ + D ũ⁽⁰⁾)_i`.
+    fn predicted_output(&self, i: usize) -> f64 {
+        let Dimensions { states: n, inputs: l, .. } = self.dimensions;
+        let dot = |row: &[f64], x: &[f64]| row.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+        let mut y = dot(&self.output_matrix[i * n..(i + 1) * n], &self.belief);
+        if let Some(d) = &self.feedthrough {
+            y += dot(&d[i * l..(i + 1) * l], &self.action);
+        }
+        y
+    }
+
+    /// `y` in [`Self::sample`], each bad component (all, for `None`) replaced
+    /// by its prediction: the window's extrapolation ([`extrapolate`] of
+    /// degree [`EXTRAPOLATION_DEGREE`]) or, before the first sample, the
+    /// model's; counted as missing.
+    #[cold]
+    fn substitute(&mut self, y: Option<&[f64]>) {
+        self.monitor.count_missing();
+        let bound = self.monitor.bound();
+        let mut predicted = core::mem::take(&mut self.prediction);
+        if self.filled > 0 {
+            extrapolate(&self.window, self.order.min(EXTRAPOLATION_DEGREE), &mut predicted);
+        } else {
+            for (i, p) in predicted.iter_mut().enumerate() {
+                *p = self.predicted_output(i);
+            }
+        }
+        for (i, p) in predicted.iter().enumerate() {
+            let value = y.and_then(|y| y.get(i).copied()).filter(|v| agent::within(*v, bound));
+            self.sample[i] = value.unwrap_or(*p);
+        }
+        self.prediction = predicted;
+    }
+
+    /// Pushes [`Self::sample`] and forms ỹ.
+    fn push(&mut self) {
+        let q = self.dimensions.outputs;
+        push_sample(&mut self.window, &self.sample[..q]);
+        if self.filled < self.dimensions.window_len {
+            self.filled += 1;
+            self.order = active_order(&self.window_lens, self.filled);
+        }
+        self.orders[self.order].view().differentiate(&self.window, q, &mut self.output);
+    }
+
+    /// The fault path of [`Agent::update`]: records the fault, clears the
+    /// state and restores the held action.
+    #[cold]
+    fn hold(&mut self) {
+        self.monitor.trip(&[("belief", &self.belief), ("action", &self.action)]);
+        self.clear_state();
+        let l = self.dimensions.inputs;
+        self.action[..l].copy_from_slice(&self.held);
+    }
+
+    /// A fresh agent's window, belief, output and action.
+    fn clear_state(&mut self) {
+        for v in [&mut self.window, &mut self.belief, &mut self.output, &mut self.action] {
+            v.fill(0.0);
+        }
+        self.filled = 0;
+        self.order = 0;
+    }
 }
 
 impl Controller for RuntimeAgent {
@@ -348,6 +429,30 @@ impl Controller for RuntimeAgent {
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
         agent::step(self, y, action);
     }
+
+    fn step_missing(&mut self, action: &mut [f64]) {
+        agent::step_missing(self, action);
+    }
+
+    fn try_step(&mut self, y: &[f64], action: &mut [f64]) -> Result<(), Rejected> {
+        agent::try_step(self, y, action)
+    }
+
+    fn missing_samples(&self) -> u64 {
+        self.monitor.missing_samples()
+    }
+
+    fn fault(&self) -> Option<Fault> {
+        self.monitor.fault()
+    }
+
+    /// A fresh agent with the same reference, learning rates and divergence
+    /// bound (the initial belief and action are zero).
+    fn reset(&mut self) {
+        self.clear_state();
+        self.held.fill(0.0);
+        self.monitor.reset();
+    }
 }
 
 impl Agent for RuntimeAgent {
@@ -356,23 +461,45 @@ impl Agent for RuntimeAgent {
     }
 
     fn observe(&mut self, y: &[f64]) {
+        // A component `y` does not have counts as missing.
         let q = self.dimensions.outputs;
-        push_sample(&mut self.window, &y[..q]);
-        if self.filled < self.dimensions.window_len {
-            self.filled += 1;
-            self.order = active_order(&self.window_lens, self.filled);
+        match y.get(..q) {
+            Some(y) if all_within(y, self.monitor.bound()) => self.sample.copy_from_slice(y),
+            _ => self.substitute(Some(y)),
         }
-        self.orders[self.order].view().differentiate(&self.window, q, &mut self.output);
+        self.push();
+    }
+
+    fn observe_missing(&mut self) {
+        self.substitute(None);
+        self.push();
     }
 
     fn observe_generalised(&mut self, y: &[f64], order: usize) {
         self.order = order.min(self.dimensions.order);
         self.filled = self.window_lens[self.order];
-        let len = self.output.len();
-        self.output.copy_from_slice(&y[..len]);
+        if observe_generalised(&mut self.output, y, self.monitor.bound()) {
+            self.monitor.count_missing();
+        }
     }
 
+    fn divergence_bound(&self) -> f64 {
+        self.monitor.bound()
+    }
+
+    fn set_divergence_bound(&mut self, bound: f64) {
+        self.monitor.set_bound(bound);
+    }
+
+    /// One step of perception and action, then the check of the new belief
+    /// and action (see [`Agent`]'s fault rules); while the agent holds its
+    /// action after a fault, nothing.
     fn update(&mut self) {
+        if self.monitor.fault().is_some() {
+            return;
+        }
+        let l = self.dimensions.inputs;
+        self.held.copy_from_slice(&self.action[..l]);
         let state = AgentState {
             states: self.dimensions.states,
             inputs: self.dimensions.inputs,
@@ -390,6 +517,11 @@ impl Agent for RuntimeAgent {
         if let Some([min, max]) = &self.input_limits {
             clamp_action(&mut self.action, self.dimensions.inputs, min, max);
         }
+        let bound = self.monitor.bound();
+        if !(all_within(&self.belief, bound) & all_within(&self.action, bound)) {
+            self.hold();
+        }
+        self.monitor.count_sample();
     }
 
     fn belief(&self) -> &[f64] {

@@ -11,6 +11,7 @@
 use activeinf_exact::spec::PlantIntegration;
 use std::vec::Vec;
 
+use crate::faults::{SampleFault, SampleFaults};
 use crate::noise::NoiseSignal;
 use crate::plant::{LtiPlant, PlantError};
 use activeinf_exact::stencil::{DifferenceMatrix, Stencil};
@@ -134,6 +135,10 @@ pub struct RunSettings {
     /// How the plant receives ũ between samples (on-line scenario only; the
     /// generalised plants of `gp = 1..3` take every order of ũ anyway).
     pub action_delivery: ActionDelivery,
+    /// Dropped, NaN and outlier samples of the measured output on its way
+    /// to the agent (on-line scenario only); the trajectory records the
+    /// true output.
+    pub faults: SampleFaults,
     /// The actuator's saturation `[min, max]` per input, if any (on-line
     /// scenario only): the plant receives the controller's input clamped
     /// into it, whether or not the controller knows the limits.
@@ -374,6 +379,12 @@ fn run_with<A: Agent + ?Sized>(
         )));
     }
     check_limits(settings, l)?;
+    if !settings.faults.is_empty() && settings.scenario != Scenario::Online {
+        return Err(SimulationError::Settings(std::format!(
+            "sample faults apply to the measured output of the on-line scenario (gp = 0), not gp = {}",
+            settings.scenario.gp()
+        )));
+    }
     let needed = settings.scenario.noise_samples(settings.steps, p, settings.accuracy);
     check_noise(process, observation, (n, q), needed)?;
     let dt = to_f64(&settings.sample_time);
@@ -424,10 +435,15 @@ pub fn run_controller(
     let mut t = empty_trajectory(settings.scenario, settings.steps, dt, (n, q, l, 0), n, (n, q));
     let (mut y, mut u, mut next) = (std::vec![0.0; q], std::vec![0.0; l], std::vec![0.0; l]);
     saturate(&mut u, settings.input_limits.as_ref());
-    for k in 0..settings.steps {
+    let faults = settings.faults.schedule(settings.steps, dt);
+    let mut measured = std::vec![0.0; q];
+    for (k, &fault) in faults.iter().enumerate() {
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
-        controller.step(&y, &mut next);
+        match measure(fault, &y, &mut measured) {
+            Some(y) => controller.step(y, &mut next),
+            None => controller.step_missing(&mut next),
+        }
         t.state.push(plant.state());
         t.action.push(&u);
         t.output.push(&y);
@@ -544,11 +560,16 @@ fn run_online<A: Agent + ?Sized>(
         saturate(out, limits);
     };
     mean(agent.generalised_action(), &mut u_mean);
-    for k in 0..settings.steps {
+    let faults = settings.faults.schedule(settings.steps, dt);
+    let mut measured = std::vec![0.0; q];
+    for (k, &fault) in faults.iter().enumerate() {
         before_sample(k, agent);
         let (w, z) = (process.sample(k), observation.sample(k));
         plant.output_into(&u, z, &mut y).expect("dimensions were checked");
-        agent.observe(&y);
+        match measure(fault, &y, &mut measured) {
+            Some(y) => agent.observe(y),
+            None => agent.observe_missing(),
+        }
         t.state.push(plant.state());
         t.belief.push(agent.belief());
         t.action.push(agent.generalised_action());
@@ -635,7 +656,25 @@ fn run_generalised<A: Agent + ?Sized>(
     t
 }
 
+/// What the controller receives of the true output `y`: `y` itself, the
+/// replaced sample (written to `measured`), or nothing.
+fn measure<'a>(fault: SampleFault, y: &'a [f64], measured: &'a mut [f64]) -> Option<&'a [f64]> {
+    match fault {
+        SampleFault::None => Some(y),
+        SampleFault::Dropped => None,
+        SampleFault::Replaced(value) => {
+            measured.fill(value);
+            Some(measured)
+        }
+    }
+}
+
+/// A state, belief or action beyond `bound`, or a fault of the agent (which
+/// cleared its belief and holds its action, so the values no longer show it).
 fn diverged<A: Agent + ?Sized>(step: usize, dt: f64, bound: f64, state: &[f64], agent: &A) -> Option<Divergence> {
+    if let Some(fault) = agent.fault() {
+        return Some(Divergence { step, time: step as f64 * dt, quantity: fault.quantity, value: fault.value });
+    }
     outside(step, dt, bound, &[("state", state), ("belief", agent.belief()), ("action", agent.generalised_action())])
 }
 

@@ -356,9 +356,12 @@ pub struct StateSpaceLqg {
     kalman: DMatrix<f64>,
     feedback: DMatrix<f64>,
     prediction: DVector<f64>,
+    /// Where [`Controller::reset`] restarts the prediction.
+    initial_prediction: DVector<f64>,
     estimate: DVector<f64>,
     integral: DVector<f64>,
     action: DVector<f64>,
+    missing: u64,
 }
 
 impl StateSpaceLqg {
@@ -428,9 +431,11 @@ impl StateSpaceLqg {
             set_point: DVector::from_column_slice(set_point),
             steady,
             prediction: DVector::zeros(n),
+            initial_prediction: DVector::zeros(n),
             estimate: DVector::zeros(n),
             integral: DVector::zeros(q),
             action: DVector::zeros(m),
+            missing: 0,
             model,
         })
     }
@@ -444,6 +449,7 @@ impl StateSpaceLqg {
     pub fn set_initial_estimate(&mut self, state: &[f64]) -> Result<(), DesignError> {
         check_length("initial estimate", state, self.model.states())?;
         self.prediction = DVector::from_column_slice(state);
+        self.initial_prediction = self.prediction.clone();
         Ok(())
     }
 
@@ -483,10 +489,49 @@ impl Controller for StateSpaceLqg {
     }
 
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
+        if y.iter().any(|v| !v.is_finite()) {
+            return self.step_missing(action);
+        }
+        self.advance(Some(DVector::from_column_slice(y)), action);
+    }
+
+    /// The prediction in place of the measurement update, and the
+    /// predicted output in the integral.
+    fn step_missing(&mut self, action: &mut [f64]) {
+        self.missing += 1;
+        self.advance(None, action);
+    }
+
+    fn missing_samples(&self) -> u64 {
+        self.missing
+    }
+
+    /// Back to the state after construction (and the initial estimate, if
+    /// one was set).
+    fn reset(&mut self) {
+        self.prediction = self.initial_prediction.clone();
+        self.estimate.fill(0.0);
+        self.integral.fill(0.0);
+        self.action.fill(0.0);
+        self.missing = 0;
+    }
+}
+
+impl StateSpaceLqg {
+    /// One sample with the measurement `y`, or without one.
+    fn advance(&mut self, y: Option<DVector<f64>>, action: &mut [f64]) {
         let n = self.model.states();
-        let y = DVector::from_column_slice(y);
-        let innovation = &y - &self.model.c * &self.prediction - &self.model.d * &self.action;
-        self.estimate = &self.prediction + &self.kalman * innovation;
+        let predicted = &self.model.c * &self.prediction + &self.model.d * &self.action;
+        let y = match y {
+            Some(y) => {
+                self.estimate = &self.prediction + &self.kalman * (&y - &predicted);
+                y
+            }
+            None => {
+                self.estimate = self.prediction.clone();
+                predicted
+            }
+        };
         self.integral += (&y - &self.set_point) * self.model.h;
         self.prediction = &self.discrete.state * &self.estimate + &self.discrete.input * &self.action;
         let deviation = &self.prediction - DVector::from_column_slice(&self.steady.state);
@@ -568,6 +613,7 @@ mod tests {
             divergence_bound: 1e6,
             action_delivery: Default::default(),
             input_limits: None,
+            faults: Default::default(),
         };
         run_controller(controller, &plant, &make(n, 0), &make(q, 1), &settings).unwrap()
     }

@@ -63,6 +63,7 @@ pub fn table_5_1() -> Setup {
         divergence_bound: DEFAULT_DIVERGENCE_BOUND,
         action_delivery: Default::default(),
         input_limits: None,
+        faults: Default::default(),
     };
     Setup { agent, plant, noise, settings }
 }
