@@ -75,6 +75,7 @@ fn every_example_config_runs() {
         ("estimator-precision.toml", 0, 3, 0, 5001, 2.0),
         ("double_integrator.toml", 0, 3, 0, 10001, 1.0),
         ("dc_motor_position.toml", 0, 3, 0, 10001, 1.0),
+        ("dc_motor_position_full.toml", 0, 3, 0, 10001, 1.0),
         ("dc_motor_speed.toml", 0, 2, 0, 5001, 100.0),
         // Runs 10 s and lowers its set point to 1 at 5 s.
         ("table5_1_limits.toml", 0, 3, 0, 10001, 1.0),
