@@ -69,41 +69,39 @@ activeinf! {
     }
 }
 
-activeinf! {
-    /// n = 3, q = 2, l = 2, p = 4, o = 3.
-    ThreeState {
-        plant: {
-            A: [[-1.5, 0.2, 0.5], [-0.6, -1.5, 0.0], [-0.5, 0.6, -3.0]],
-            B: [[-0.4, 0.4], [-0.8, -0.2], [-1.0, -0.5]],
-            C: [[-0.6, -0.7, -0.8], [-0.9, -1.0, 0.8]],
-        },
-        embedding_order: 4,
-        accuracy: 3,
-        stencil: backward,
-        sample_time: 0.005,
-        process_noise: { sigma: [0.2, 0.1, 0.3], smoothness: 0.25 },
-        observation_noise: { sigma: [0.1, 0.2], smoothness: 0.02 },
-        learning_rate: { perception: 0.05, action: 0.01 },
-    }
+/// `three_state! { /// docs  Name keys… }`: the n = 3, q = 2, l = 2, p = 4,
+/// o = 3 model as `Name`, with the extra keys after the name.
+macro_rules! three_state {
+    ($(#[$attr:meta])* $name:ident $($extra:tt)*) => {
+        activeinf! {
+            $(#[$attr])*
+            $name {
+                plant: {
+                    A: [[-1.5, 0.2, 0.5], [-0.6, -1.5, 0.0], [-0.5, 0.6, -3.0]],
+                    B: [[-0.4, 0.4], [-0.8, -0.2], [-1.0, -0.5]],
+                    C: [[-0.6, -0.7, -0.8], [-0.9, -1.0, 0.8]],
+                },
+                embedding_order: 4,
+                accuracy: 3,
+                stencil: backward,
+                sample_time: 0.005,
+                process_noise: { sigma: [0.2, 0.1, 0.3], smoothness: 0.25 },
+                observation_noise: { sigma: [0.1, 0.2], smoothness: 0.02 },
+                learning_rate: { perception: 0.05, action: 0.01 },
+                $($extra)*
+            }
+        }
+    };
 }
 
-activeinf! {
+three_state! {
+    /// n = 3, q = 2, l = 2, p = 4, o = 3.
+    ThreeState
+}
+
+three_state! {
     /// `ThreeState` with its inputs limited to |u₀| ≤ 0.3, |u₁| ≤ 0.2.
-    ThreeStateLimited {
-        plant: {
-            A: [[-1.5, 0.2, 0.5], [-0.6, -1.5, 0.0], [-0.5, 0.6, -3.0]],
-            B: [[-0.4, 0.4], [-0.8, -0.2], [-1.0, -0.5]],
-            C: [[-0.6, -0.7, -0.8], [-0.9, -1.0, 0.8]],
-        },
-        embedding_order: 4,
-        accuracy: 3,
-        stencil: backward,
-        sample_time: 0.005,
-        process_noise: { sigma: [0.2, 0.1, 0.3], smoothness: 0.25 },
-        observation_noise: { sigma: [0.1, 0.2], smoothness: 0.02 },
-        learning_rate: { perception: 0.05, action: 0.01 },
-        input_limits: { min: [-0.3, -0.2], max: [0.3, 0.2] },
-    }
+    ThreeStateLimited input_limits: { min: [-0.3, -0.2], max: [0.3, 0.2] },
 }
 
 activeinf! {
