@@ -1077,6 +1077,21 @@ impl<'t> Reader<'t> {
         Err(usage(format!("{}:{line}: key '{key}': {message}", self.name)))
     }
 
+    /// A string value read by `from_name` (a stencil, forward model or
+    /// integrator name); its error is the key's.
+    fn named<T>(
+        &self,
+        line: usize,
+        key: &str,
+        value: &Spanned<DeValue<'_>>,
+        from_name: impl FnOnce(&str) -> Result<T, SpecError>,
+    ) -> Result<T, Failure> {
+        let Some(text) = value.get_ref().as_str() else {
+            return self.fail(line, key, format_args!("expected a string, found {}", kind(value)));
+        };
+        from_name(text).or_else(|e| self.fail(line, key, e))
+    }
+
     fn read(&self, config: &mut Config) -> Result<(), Failure> {
         let document = DeTable::parse(self.text).map_err(|e| {
             let line = e.span().map_or(1, |s| self.line(s.start));
@@ -1131,16 +1146,12 @@ impl<'t> Reader<'t> {
                 "process_noise" => self.noise(name, key, value, &mut config.process_noise)?,
                 "observation_noise" => self.noise(name, key, value, &mut config.observation_noise)?,
                 "stencil" => {
-                    let Some(text) = value.get_ref().as_str() else {
-                        return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
-                    };
-                    let stencil = match spec::stencil_from_name(text) {
-                        Ok(StencilName::LeastSquares) => {
+                    let stencil = match self.named(line, name, value, spec::stencil_from_name)? {
+                        StencilName::LeastSquares => {
                             config.least_squares = true;
                             Stencil::Backward
                         }
-                        Ok(StencilName::Differences(stencil)) => stencil,
-                        Err(e) => return self.fail(line, name, e),
+                        StencilName::Differences(stencil) => stencil,
                     };
                     config.stencil = Setting { value: stencil, origin: at };
                 }
@@ -1150,27 +1161,18 @@ impl<'t> Reader<'t> {
                 "accuracy" => config.accuracy = Setting { value: self.count(name, value)?, origin: at },
                 "embedding_order" => config.embedding_order = Setting { value: self.count(name, value)?, origin: at },
                 "forward_model" => {
-                    let Some(text) = value.get_ref().as_str() else {
-                        return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
-                    };
-                    let kind = ForwardModelKind::from_name(text).or_else(|e| self.fail(line, name, e))?;
+                    let kind = self.named(line, name, value, ForwardModelKind::from_name)?;
                     config.forward_model = Setting { value: kind, origin: at };
                 }
                 "prior_dynamics" => {
                     config.prior_dynamics = Some(Setting { value: self.matrix(name, value)?, origin: at })
                 }
                 "integrator" => {
-                    let Some(text) = value.get_ref().as_str() else {
-                        return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
-                    };
-                    let integrator = Integrator::from_name(text).or_else(|e| self.fail(line, name, e))?;
+                    let integrator = self.named(line, name, value, Integrator::from_name)?;
                     config.integrator = Setting { value: integrator, origin: at };
                 }
                 "plant_integration" => {
-                    let Some(text) = value.get_ref().as_str() else {
-                        return self.fail(line, name, format_args!("expected a string, found {}", kind(value)));
-                    };
-                    let plant = PlantIntegration::from_name(text).or_else(|e| self.fail(line, name, e))?;
+                    let plant = self.named(line, name, value, PlantIntegration::from_name)?;
                     config.plant_integration = Setting { value: plant, origin: at };
                 }
                 "learning_rate" => {
