@@ -653,8 +653,12 @@ macro_rules! compare {
             { $l * ($t::EMBEDDING_ORDER + 1) },
             { $q * $t::WINDOW_LEN },
         >;
-        let mut agent = $t::new($set_point);
-        $(let mut other = $other::new($set_point);)?
+        // On the heap, where an agent held by a long-lived owner usually is. In this stack
+        // frame the MIMO step measured 1.45× slower in the same build (227 against 157 ns),
+        // an effect of where the frame put it: on the heap, at any 8-byte offset of a
+        // 4 KiB page, it ran 150–157 ns.
+        let mut agent = Box::new($t::new($set_point));
+        $(let mut other = Box::new($other::new($set_point));)?
         let mut dense = FORMS.map(|f| Dense::new(&constants, f));
         let mut allocating = FORMS.map(|f| Dense::new(&constants, f));
         let mut stack = FORMS.map(|f| Stack::new(&constants, f));
@@ -718,10 +722,10 @@ macro_rules! compare {
                 ));
             }};
         }
-        let local_agent = agent.clone();
-        let closed_agent = agent.clone();
-        $(let closed_other: $other = other.clone();)?
-        $(let local_other: $other = other.clone();)?
+        let local_agent = (*agent).clone();
+        let closed_agent = (*agent).clone();
+        $(let closed_other: $other = (*other).clone();)?
+        $(let local_other: $other = (*other).clone();)?
         run!(format!("generated ({})", $t::UPDATE_FORM), |y: &[f64; $q]| agent.step(*y));
         $(run!(format!("generated ({})", $other::UPDATE_FORM), |y: &[f64; $q]| $other::step(&mut other, *y));)?
         runs.push((

@@ -52,17 +52,19 @@ impl<const LEN: usize, S: Scalar> SampleWindow<LEN, S> {
         push_sample(&mut self.samples, y);
     }
 
-    /// After a [`push`](Self::push) below the full order (the last of
-    /// `tables`, which hold the orders the agent runs at, ascending):
-    /// counts the sample, raises the order, and tells whether the full
-    /// order is now active. If it is, the caller forms ỹ with its unrolled
-    /// difference; otherwise ỹ at the active order is written to `output`
-    /// from that order's sparse table. Out of line and cold: it runs for
-    /// the first few samples only, and keeping its code and stack frame out
-    /// of the caller's full-order path keeps that path lean.
+    /// Takes the output sample `y` below the full order (the last of
+    /// `tables`, which hold the orders the agent runs at, ascending): counts
+    /// it and raises the order. If the full order is active from `y` on, it
+    /// returns `true` and leaves `y` to the caller, which forms ỹ as on every
+    /// full-order sample (from the samples before the push and `y`) and then
+    /// pushes it; otherwise it pushes `y`, writes ỹ at the active order to
+    /// `output` from that order's sparse table, and returns `false`. Out of
+    /// line and cold: it runs for the first few samples only, and keeping
+    /// its code and stack frame out of the caller's full-order path keeps
+    /// that path lean.
     #[cold]
     #[inline(never)]
-    pub fn warm_up(&mut self, q: usize, tables: &[OrderTables<'_, S>], output: &mut [S]) -> bool {
+    pub fn warm_up(&mut self, y: &[S], tables: &[OrderTables<'_, S>], output: &mut [S]) -> bool {
         let full = tables.last().map_or(0, |t| t.order);
         let full_window = tables.last().map_or(0, |t| t.window_len);
         if self.filled < full_window {
@@ -72,8 +74,9 @@ impl<const LEN: usize, S: Scalar> SampleWindow<LEN, S> {
         if self.order == full {
             return true;
         }
+        self.push(y);
         if let Some(table) = tables.get(Self::table(tables, self.order)) {
-            table.differentiate(&self.samples, q, output);
+            table.differentiate(&self.samples, y.len(), output);
         }
         false
     }
@@ -209,22 +212,30 @@ pub fn observe_generalised<S: Scalar>(output: &mut [S], y: &[S], bound: S) -> bo
 }
 
 /// ỹ = `difference · window` for a difference matrix `E ⊗ I_q` whose `E` is
-/// dense (a least-squares fit): row `d·q + i` reads channel `i` of each
-/// sample, `Σ_j difference[d·q+i][j·q+i] · window[j·q+i]`, summed from the
-/// oldest sample on, the terms and order of the unrolled sum generated code
-/// writes for a short window (which skips exact zeros; here a zero entry adds
-/// a zero). For a long window a loop over the emitted `DIFFERENCE` is the same
-/// arithmetic in a fraction of the code.
+/// dense (a least-squares fit), with `window` the samples `before` a push
+/// of `newest` followed by `newest` (`q = newest.len()` channels): row
+/// `d·q + i` reads channel `i` of each sample, `Σ_j difference[d·q+i][j·q+i]
+/// · window[j·q+i]`, summed from the oldest sample on, the terms and order
+/// of the unrolled sum generated code writes for a short window (which
+/// skips exact zeros; here a zero entry adds a zero). For a long window a
+/// loop over the emitted `DIFFERENCE` is the same arithmetic in a fraction
+/// of the code. Reading `newest` from the caller rather than from the
+/// window it was just stored to keeps the load of a just-stored sample off
+/// the path from the sample to the action.
 #[inline]
 pub fn differentiate_dense<S: Scalar, const QP: usize, const QW: usize>(
     difference: &[[S; QW]; QP],
-    q: usize,
-    window: &[S; QW],
+    before: &[S; QW],
+    newest: &[S],
 ) -> [S; QP] {
-    let q = q.max(1);
+    let q = newest.len().max(1);
+    let kept = QW.saturating_sub(q);
     let mut out = [S::ZERO; QP];
     for (r, (slot, row)) in out.iter_mut().zip(difference).enumerate() {
-        let mut terms = row.iter().zip(window).skip(r % q).step_by(q).map(|(&e, &y)| e * y);
+        let (older_columns, newest_columns) = row.split_at(kept);
+        let older = older_columns.iter().zip(before.iter().skip(q)).skip(r % q).step_by(q);
+        let newest_term = newest_columns.iter().zip(newest).skip(r % q).take(1);
+        let mut terms = older.chain(newest_term).map(|(&e, &y)| e * y);
         let first = terms.next().unwrap_or(S::ZERO);
         *slot = terms.fold(first, |sum, term| sum + term);
     }
@@ -338,12 +349,11 @@ mod tests {
         let tables = tables();
         let mut window = SampleWindow::<2>::EMPTY;
         let mut output = [0.0; 2];
-        window.push(&[3.0]);
-        assert!(!window.warm_up(1, &tables, &mut output), "one sample supports order 0 only");
-        assert_eq!((window.order(), output), (0, [3.0, 0.0]));
+        assert!(!window.warm_up(&[3.0], &tables, &mut output), "one sample supports order 0 only");
+        assert_eq!((window.order(), output, window.samples()), (0, [3.0, 0.0], &[0.0, 3.0]));
+        assert!(window.warm_up(&[4.0], &tables, &mut output), "two samples support the full order");
+        assert_eq!((window.order(), window.samples()), (1, &[0.0, 3.0]), "the caller pushes the sample");
         window.push(&[4.0]);
-        assert!(window.warm_up(1, &tables, &mut output), "two samples support the full order");
-        assert_eq!((window.order(), window.samples()), (1, &[3.0, 4.0]));
         window.push(&[5.0]);
         assert_eq!(window.samples(), &[4.0, 5.0]);
         window.set_order(7, &tables);
@@ -361,12 +371,10 @@ mod tests {
         let mut window = SampleWindow::<3>::EMPTY;
         let mut output = [0.0; 3];
         for (sample, expected_order) in [(1.0, 0), (2.0, 0)] {
-            window.push(&[sample]);
-            assert!(!window.warm_up(1, &tables, &mut output));
+            assert!(!window.warm_up(&[sample], &tables, &mut output));
             assert_eq!((window.order(), window.table_index(&tables), output[0]), (expected_order, 0, sample));
         }
-        window.push(&[3.0]);
-        assert!(window.warm_up(1, &tables, &mut output), "three samples support the full order");
+        assert!(window.warm_up(&[3.0], &tables, &mut output), "three samples support the full order");
         assert_eq!((window.order(), window.table_index(&tables)), (2, 1));
         window.set_order(1, &tables);
         assert_eq!((window.order(), window.table_index(&tables)), (0, 0), "order 1 has no table: order 0 runs");
@@ -388,7 +396,9 @@ mod tests {
         }
         let window = [1.0, -1.0, 0.5, 2.0, -3.0, 0.25];
         let expected: [f64; 4] = core::array::from_fn(|r| difference[r].iter().zip(&window).map(|(a, b)| a * b).sum());
-        assert_eq!(differentiate_dense(&difference, 2, &window), expected);
+        // The window before the newest sample [−3, 0.25] was pushed.
+        let before = [7.0, 8.0, 1.0, -1.0, 0.5, 2.0];
+        assert_eq!(differentiate_dense(&difference, &before, &[-3.0, 0.25]), expected);
         assert_eq!(expected, [1.0 + 1.0 - 9.0, -1.0 + 4.0 + 0.75, 4.0 + 2.5 - 18.0, -4.0 + 10.0 + 1.5]);
     }
 

@@ -83,14 +83,17 @@ fn an_f32_agent_forms_its_output_by_recursive_differences() {
         try_expand(input("stride: 10, scalar: f32, output_range: { min: [-0.5], max: [3] }")).unwrap().to_string();
     let body = &text[text.find("fn differentiate_full").unwrap()..];
     let body = &body[..body.find("fn update_full").unwrap()];
-    // The grid is every 10th sample of the 31 in the window; each is read once, by a level-0 difference.
-    assert_eq!(body.matches("window [").count(), 4);
-    for sample in [0, 10, 20, 30] {
-        assert!(body.contains(&format!("= window [{sample}]")), "grid sample {sample}");
+    // The grid is every 10th sample of the 31 in the window after the push; each is read once, by
+    // a level-0 difference: the older ones from the window before the push (one sample later in
+    // it), the newest from the sample itself.
+    assert_eq!(body.matches("before [").count(), 3);
+    for sample in [0, 10, 20] {
+        assert!(body.contains(&format!("= before [{}]", sample + 1)), "grid sample {sample}");
     }
+    assert_eq!(body.matches("= y [0]").count(), 1, "grid sample 30 is the newest");
     // Neighbouring grid samples are differenced, and ỹ reads differences only.
     assert!(body.contains("let diff_1_0_0 = diff_0_0_1 - diff_0_0_0"));
     let rows = &body[body.rfind("; [").unwrap()..];
-    assert!(!rows.contains("window"), "{rows}");
+    assert!(!rows.contains("before") && !rows.contains("y ["), "{rows}");
     assert!(rows.contains("100.0 * diff_1_0_2"), "y' is the newest difference over 10 h: {rows}");
 }

@@ -21,7 +21,11 @@ pub(super) fn agent_impl(cx: &Context) -> TokenStream {
                 #l_
             }
             fn step(&mut self, y: &[#ty], action: &mut [#ty]) {
-                #private::step(self, y, action);
+                // The inherent step, whose full-order path keeps ỹ in registers.
+                let u = #name::step(self, #private::sample(y));
+                for (slot, u) in action.iter_mut().zip(u) {
+                    *slot = u;
+                }
             }
             fn step_missing(&mut self, action: &mut [#ty]) {
                 #private::step_missing(self, action);

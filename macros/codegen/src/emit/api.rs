@@ -144,9 +144,24 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         /// One sample period: [`observe`](Self::observe) `y`, [`update`](Self::update),
         /// and return the action `u = ũ[0..l]` to apply until the next sample.
         pub fn step(&mut self, y: [#ty; #q_]) -> [#ty; #l_] {
-            self.observe(y);
-            self.update();
+            let y = self.checked(y);
+            // The full-order path in one piece, so that ỹ reaches the update in registers
+            // instead of through `self.output`.
+            if self.window.order() == #p_ && self.monitor.fault().is_none() {
+                self.push(y);
+                self.advance();
+            } else {
+                self.step_warm_up(y);
+            }
             #private::leading(&self.action)
+        }
+
+        /// [`step`](Self::step) while the window fills or the agent holds its action.
+        #[cold]
+        #[inline(never)]
+        fn step_warm_up(&mut self, y: [#ty; #q_]) {
+            self.push(y);
+            self.update();
         }
 
         /// Pushes the output sample `y` into the window and forms ỹ at the
@@ -155,8 +170,15 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         /// window gets the agent's prediction of it ([`predicted_output`](Self::predicted_output)),
         /// and [`missing_samples`](Self::missing_samples) counts the sample.
         pub fn observe(&mut self, y: [#ty; #q_]) {
-            let y = if #private::all_within(&y, self.monitor.bound()) { y } else { self.substitute(y) };
+            let y = self.checked(y);
             self.push(y);
+        }
+
+        /// `y`, or, if a component is not finite or beyond the divergence bound, `y` with
+        /// that component predicted.
+        #[inline(always)]
+        fn checked(&mut self, y: [#ty; #q_]) -> [#ty; #q_] {
+            if #private::all_within(&y, self.monitor.bound()) { y } else { self.substitute(y) }
         }
 
         /// [`observe`](Self::observe) of a sample that did not arrive: the window
@@ -182,22 +204,25 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
             #private::substitute(y, self.predicted_output(), self.monitor.bound())
         }
 
+        /// Pushes `y` and forms ỹ: at the full order from the samples before the push and
+        /// `y` (see `differentiate_full`), below it in the runtime's warm-up.
         #[inline(always)]
         fn push(&mut self, y: [#ty; #q_]) {
-            self.window.push(&y);
             if self.window.order() == #p_ {
-                self.output = self.differentiate_full();
+                self.output = Self::differentiate_full(self.window.samples(), &y);
+                self.window.push(&y);
             } else {
-                self.observe_warm_up();
+                self.observe_warm_up(y);
             }
         }
 
         /// ỹ while the window fills; out of line, as the runtime's part is.
         #[cold]
         #[inline(never)]
-        fn observe_warm_up(&mut self) {
-            if self.window.warm_up(#q_, &Self::TABLES, &mut self.output) {
-                self.output = self.differentiate_full();
+        fn observe_warm_up(&mut self, y: [#ty; #q_]) {
+            if self.window.warm_up(&y, &Self::TABLES, &mut self.output) {
+                self.output = Self::differentiate_full(self.window.samples(), &y);
+                self.window.push(&y);
             }
         }
 
@@ -376,9 +401,14 @@ fn update(cx: &Context) -> TokenStream {
     quote! {
         #[doc = #doc]
         pub fn update(&mut self) {
-            if self.monitor.fault().is_some() {
-                return;
+            if self.monitor.fault().is_none() {
+                self.advance();
             }
+        }
+
+        /// [`update`](Self::update) of an agent that does not hold its action.
+        #[inline(always)]
+        fn advance(&mut self) {
             self.held = #private::leading(&self.action);
             #step
             #clamp

@@ -12,7 +12,9 @@ use num_traits::{One, Signed, Zero};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-use super::tokens::{balanced_sum, column_terms, elements, index, let_sum, linear, row_terms, scalars};
+use super::tokens::{
+    balanced_sum, column_terms, elements, index, let_sum, linear, row_terms, scalars, window_after_push,
+};
 use super::Context;
 use crate::cost::{transition_entry, BeliefUpdate};
 
@@ -97,30 +99,32 @@ pub(super) fn full_order(cx: &Context) -> TokenStream {
 /// sparse window; for a long dense one (a least-squares fit) the same sum as
 /// a loop over [`DIFFERENCE`](super::constants), which would otherwise be
 /// emitted twice, once as the constant and once as literals in the code.
+/// Either reads the window as it is after the push of the newest sample `y`
+/// from the samples `before` it and `y` itself (`tokens::window_after_push`):
+/// the full-order path forms ỹ before it stores `y`.
 fn differentiate(cx: &Context) -> TokenStream {
     let (private, ty) = (&cx.private, &cx.ty);
-    let [q_, qp_] = [cx.q, cx.qp].map(index);
+    let [q_, qw_, qp_] = [cx.q, cx.qw, cx.qp].map(index);
     let difference = &cx.d.full().difference;
     let nonzeros = difference.row_iter().flatten().filter(|v| !v.is_zero()).count();
     // E ⊗ I_q has at most qp·w non-zero entries of its qp·qw.
     let dense = 4 * nonzeros >= 3 * cx.qp * cx.w;
     if dense && nonzeros > DENSE_DIFFERENCE_TERMS {
         return quote! {
-            /// ỹ = DIFFERENCE · window, a loop over the constant's rows.
+            /// ỹ = DIFFERENCE · window after the push of `y`, a loop over the constant's rows.
             #[inline]
-            fn differentiate_full(&self) -> [#ty; #qp_] {
-                #private::differentiate_dense(&Self::DIFFERENCE, #q_, self.window.samples())
+            fn differentiate_full(before: &[#ty; #qw_], y: &[#ty; #q_]) -> [#ty; #qp_] {
+                #private::differentiate_dense(&Self::DIFFERENCE, before, y)
             }
         };
     }
     let one = Rational::one();
-    let window = elements("window", cx.qw);
+    let window = window_after_push("before", "y", cx.qw, cx.q);
     let rows = (0..cx.qp).map(|r| linear(row_terms(difference, r, &window, &one), cx.scalar));
     quote! {
-        /// ỹ = DIFFERENCE · window, unrolled.
+        /// ỹ = DIFFERENCE · window after the push of `y`, unrolled.
         #[inline]
-        fn differentiate_full(&self) -> [#ty; #qp_] {
-            let window = self.window.samples();
+        fn differentiate_full(before: &[#ty; #qw_], y: &[#ty; #q_]) -> [#ty; #qp_] {
             [#(#rows),*]
         }
     }
@@ -133,7 +137,9 @@ fn differentiate(cx: &Context) -> TokenStream {
 /// (the level whose rounding is least), summed pairwise: the evaluation
 /// order whose rounding the compile-time bound is for.
 fn recursive_differences(cx: &Context, form: &RecursiveDifferences) -> TokenStream {
-    let (ty, qp_, q) = (&cx.ty, index(cx.qp), cx.q);
+    let (ty, q) = (&cx.ty, cx.q);
+    let [q_, qw_, qp_] = [cx.q, cx.qw, cx.qp].map(index);
+    let window = window_after_push("before", "y", cx.qw, cx.q);
     let name = |level: usize, output: usize, j: usize| format_ident!("diff_{}_{}_{}", level, output, j);
     let top = form.rows.iter().map(|row| row.level).max().unwrap_or(0);
     // needed[level] holds the (output, index) pairs some row or a level above reads.
@@ -157,8 +163,8 @@ fn recursive_differences(cx: &Context, form: &RecursiveDifferences) -> TokenStre
         for &(output, j) in entries {
             let var = name(level, output, j);
             lets.push(if level == 0 {
-                let at = index(form.grid_sample(j) * q + output);
-                quote!(let #var = window[#at];)
+                let at = &window[form.grid_sample(j) * q + output];
+                quote!(let #var = #at;)
             } else {
                 let (newer, older) = (name(level - 1, output, j + 1), name(level - 1, output, j));
                 quote!(let #var = #newer - #older;)
@@ -184,8 +190,7 @@ fn recursive_differences(cx: &Context, form: &RecursiveDifferences) -> TokenStre
         #[inline]
         // The pairwise sums hold negated terms `(-(w * d))`, which this lint mistakes for a lost comma.
         #[allow(clippy::possible_missing_comma)]
-        fn differentiate_full(&self) -> [#ty; #qp_] {
-            let window = self.window.samples();
+        fn differentiate_full(before: &[#ty; #qw_], y: &[#ty; #q_]) -> [#ty; #qp_] {
             #(#lets)*
             [#(#rows),*]
         }
@@ -241,7 +246,8 @@ fn update_full(cx: &Context) -> TokenStream {
     };
     quote! {
         #[doc = #update_doc]
-        #[inline]
+        // Inlined into `step`, whose ỹ it then reads from registers, and into `update`.
+        #[inline(always)]
         #[allow(clippy::neg_multiply, clippy::double_neg, unused_variables)]
         fn update_full(&mut self) {
             let mu = self.belief;

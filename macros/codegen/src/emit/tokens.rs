@@ -99,6 +99,31 @@ pub(super) fn elements(var: &str, len: usize) -> Vec<TokenStream> {
     (0..len).map(index).map(|i| quote!(#array[#i])).collect()
 }
 
+/// The `len` entries of a window of `q`-channel samples (oldest first) as
+/// they are after the push of the newest sample, read from the window
+/// `before` the push and the sample `newest` itself: `before[i + q]` for the
+/// older samples, `newest[i − (len − q)]` for the newest. Generated code
+/// forms its derivatives from these before it stores the sample, so no load
+/// waits for a store it has just made: a load that spans two recent stores
+/// is not forwarded from them and stalls until they complete (measured: the
+/// largest single cost of the thesis step, 22 → 15 ns).
+pub(super) fn window_after_push(before: &str, newest: &str, len: usize, q: usize) -> Vec<TokenStream> {
+    let (before, newest) = (format_ident!("{}", before), format_ident!("{}", newest));
+    let kept = len.saturating_sub(q);
+    (0..len)
+        .map(|i| match i.checked_sub(kept) {
+            None => {
+                let at = index(i + q);
+                quote!(#before[#at])
+            }
+            Some(j) => {
+                let at = index(j);
+                quote!(#newest[#at])
+            }
+        })
+        .collect()
+}
+
 /// `let var = Σ terms;`
 pub(super) fn let_sum(
     var: &TokenStream,

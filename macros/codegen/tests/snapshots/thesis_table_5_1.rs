@@ -533,9 +533,21 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     /// One sample period: [`observe`](Self::observe) `y`, [`update`](Self::update),
     /// and return the action `u = ũ[0..l]` to apply until the next sample.
     pub fn step(&mut self, y: [f64; 1]) -> [f64; 1] {
-        self.observe(y);
-        self.update();
+        let y = self.checked(y);
+        if self.window.order() == 3 && self.monitor.fault().is_none() {
+            self.push(y);
+            self.advance();
+        } else {
+            self.step_warm_up(y);
+        }
         ::activeinf::__private::leading(&self.action)
+    }
+    /// [`step`](Self::step) while the window fills or the agent holds its action.
+    #[cold]
+    #[inline(never)]
+    fn step_warm_up(&mut self, y: [f64; 1]) {
+        self.push(y);
+        self.update();
     }
     /// Pushes the output sample `y` into the window and forms ỹ at the
     /// highest embedding order the samples so far support. A component
@@ -543,12 +555,18 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     /// window gets the agent's prediction of it ([`predicted_output`](Self::predicted_output)),
     /// and [`missing_samples`](Self::missing_samples) counts the sample.
     pub fn observe(&mut self, y: [f64; 1]) {
-        let y = if ::activeinf::__private::all_within(&y, self.monitor.bound()) {
+        let y = self.checked(y);
+        self.push(y);
+    }
+    /// `y`, or, if a component is not finite or beyond the divergence bound, `y` with
+    /// that component predicted.
+    #[inline(always)]
+    fn checked(&mut self, y: [f64; 1]) -> [f64; 1] {
+        if ::activeinf::__private::all_within(&y, self.monitor.bound()) {
             y
         } else {
             self.substitute(y)
-        };
-        self.push(y);
+        }
     }
     /// [`observe`](Self::observe) of a sample that did not arrive: the window
     /// gets the agent's prediction of it.
@@ -574,28 +592,35 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
             self.monitor.bound(),
         )
     }
+    /// Pushes `y` and forms ỹ: at the full order from the samples before the push and
+    /// `y` (see `differentiate_full`), below it in the runtime's warm-up.
     #[inline(always)]
     fn push(&mut self, y: [f64; 1]) {
-        self.window.push(&y);
         if self.window.order() == 3 {
-            self.output = self.differentiate_full();
+            self.output = Self::differentiate_full(self.window.samples(), &y);
+            self.window.push(&y);
         } else {
-            self.observe_warm_up();
+            self.observe_warm_up(y);
         }
     }
     /// ỹ while the window fills; out of line, as the runtime's part is.
     #[cold]
     #[inline(never)]
-    fn observe_warm_up(&mut self) {
-        if self.window.warm_up(1, &Self::TABLES, &mut self.output) {
-            self.output = self.differentiate_full();
+    fn observe_warm_up(&mut self, y: [f64; 1]) {
+        if self.window.warm_up(&y, &Self::TABLES, &mut self.output) {
+            self.output = Self::differentiate_full(self.window.samples(), &y);
+            self.window.push(&y);
         }
     }
     /// One forward-Euler step of perception (eq. 5.4) and action (eq. 5.5), then the check of the new belief and action: if an entry is not finite or beyond the divergence bound, the agent records the [`fault`](Self::fault), starts afresh and holds the last action that passed the check; while it holds, `update` does nothing.
     pub fn update(&mut self) {
-        if self.monitor.fault().is_some() {
-            return;
+        if self.monitor.fault().is_none() {
+            self.advance();
         }
+    }
+    /// [`update`](Self::update) of an agent that does not hold its action.
+    #[inline(always)]
+    fn advance(&mut self) {
         self.held = ::activeinf::__private::leading(&self.action);
         if self.window.order() == 3 {
             self.update_full();
@@ -766,20 +791,19 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
             rates.perception,
         )
     }
-    /// ỹ = DIFFERENCE · window, unrolled.
+    /// ỹ = DIFFERENCE · window after the push of `y`, unrolled.
     #[inline]
-    fn differentiate_full(&self) -> [f64; 4] {
-        let window = self.window.samples();
+    fn differentiate_full(before: &[f64; 4], y: &[f64; 1]) -> [f64; 4] {
         [
-            window[3],
-            -1000.0 * window[2] + 1000.0 * window[3],
-            1000000.0 * window[1] - 2000000.0 * window[2] + 1000000.0 * window[3],
-            -1000000000.0 * window[0] + 3000000000.0 * window[1]
-                - 3000000000.0 * window[2] + 1000000000.0 * window[3],
+            y[0],
+            -1000.0 * before[3] + 1000.0 * y[0],
+            1000000.0 * before[2] - 2000000.0 * before[3] + 1000000.0 * y[0],
+            -1000000000.0 * before[1] + 3000000000.0 * before[2]
+                - 3000000000.0 * before[3] + 1000000000.0 * y[0],
         ]
     }
     ///Full-order perception and action, unrolled. Perception (eq. 5.4 with forward Euler) is `μ̃ ← T μ̃ + hα_μ drive` with the transition matrix `t = I + hD̃ − hα_μ BELIEF_HESSIAN` and `drive = b + C̃ᵀ pi_y`, `pi_y = Π_z ỹ`, `b = (D̃−Ã)ᵀ Π_w ξ̃`: the chain from μ̃ to the next μ̃ is one product. Action (eq. 5.5): `eps_y = ỹ − C̃μ̃`, `pi_eps_y = Π_z eps_y`, `grad_u = G̃ᵀ pi_eps_y`, then forward Euler.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::neg_multiply, clippy::double_neg, unused_variables)]
     fn update_full(&mut self) {
         let mu = self.belief;
@@ -831,7 +855,10 @@ impl ::activeinf::__private::Controller for Table51 {
         1
     }
     fn step(&mut self, y: &[f64], action: &mut [f64]) {
-        ::activeinf::__private::step(self, y, action);
+        let u = Table51::step(self, ::activeinf::__private::sample(y));
+        for (slot, u) in action.iter_mut().zip(u) {
+            *slot = u;
+        }
     }
     fn step_missing(&mut self, action: &mut [f64]) {
         ::activeinf::__private::step_missing(self, action);
