@@ -49,6 +49,22 @@ four_state! {
     Mimo
 }
 
+activeinf::activeinf! {
+    /// Table 5.1's plant and noise with a least-squares embedding: order 5, degree 6, over
+    /// 200 samples (a dense `DIFFERENCE`, formed by a loop rather than unrolled).
+    LeastSquares {
+        plant: { A: [[-1]], B: [[1]], C: [[1]] },
+        embedding_order: 5,
+        stencil: least_squares,
+        window: 200,
+        degree: 6,
+        sample_time: 0.001,
+        process_noise: { sigma: [0.05], smoothness: 0.1 },
+        observation_noise: { sigma: [0.05], smoothness: 0.1 },
+        learning_rate: { perception: 0.2, action: 0.1 },
+    }
+}
+
 table_5_1! {
     /// Table 5.1 over samples 10 periods apart (the stride `ThesisF32` needs).
     ThesisStride10 stride: 10,
@@ -863,9 +879,56 @@ fn single_precision(c: &mut Criterion) {
     group.finish();
 }
 
+/// One full-order step of a least-squares agent (window 200), whose ỹ is a
+/// loop over its dense `DIFFERENCE` (`runtime::generated::differentiate_dense`),
+/// and the run-time agent's form of the same product, a 6 × 200 sparse table
+/// (`SparseMatrix::mul_into`).
+fn least_squares(c: &mut Criterion) {
+    const LEN: usize = 1024;
+    let ys: Vec<f64> = (0..LEN).map(|k| 1.0 + 0.3 * (k as f64 * 0.006).sin()).collect();
+    let mut agent = LeastSquares::new([1.0]);
+    for &y in ys.iter().take(LeastSquares::WINDOW_LEN) {
+        agent.step([y]);
+    }
+    assert_eq!(agent.active_order(), LeastSquares::EMBEDDING_ORDER);
+    let mut group = c.benchmark_group("step/least squares p=5 degree 6 window 200");
+    let mut i = 0;
+    group.bench_function("generated step", |b| {
+        b.iter(|| {
+            i = (i + 1) % LEN;
+            black_box(agent.step([black_box(ys[i])]))
+        })
+    });
+    let difference = &LeastSquares::DIFFERENCE;
+    let (mut row_starts, mut columns, mut values) = (vec![0u32], Vec::new(), Vec::new());
+    for row in difference {
+        for (c, &v) in row.iter().enumerate().filter(|(_, v)| **v != 0.0) {
+            columns.push(c as u32);
+            values.push(v);
+        }
+        row_starts.push(columns.len() as u32);
+    }
+    let table = activeinf::runtime::sparse::SparseMatrix {
+        rows: difference.len(),
+        cols: LeastSquares::WINDOW_LEN,
+        row_starts: &row_starts,
+        columns: &columns,
+        values: &values,
+    };
+    let window: Vec<f64> = ys[..LeastSquares::WINDOW_LEN].to_vec();
+    let mut out = [0.0; 6];
+    group.bench_function("run-time table product", |b| {
+        b.iter(|| {
+            table.mul_into(black_box(&window), &mut out);
+            black_box(out)
+        })
+    });
+    group.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
-    targets = step, single_precision
+    targets = step, single_precision, least_squares
 }
 criterion_main!(benches);

@@ -222,6 +222,10 @@ pub fn observe_generalised<S: Scalar>(output: &mut [S], y: &[S], bound: S) -> bo
 /// of the code. Reading `newest` from the caller rather than from the
 /// window it was just stored to keeps the load of a just-stored sample off
 /// the path from the sample to the action.
+///
+/// The loop runs sample by sample with every row at once: each row's sum
+/// keeps its order, and the rows' chains of additions run side by side
+/// rather than one after another (a row's chain is as long as the window).
 #[inline]
 pub fn differentiate_dense<S: Scalar, const QP: usize, const QW: usize>(
     difference: &[[S; QW]; QP],
@@ -229,15 +233,20 @@ pub fn differentiate_dense<S: Scalar, const QP: usize, const QW: usize>(
     newest: &[S],
 ) -> [S; QP] {
     let q = newest.len().max(1);
-    let kept = QW.saturating_sub(q);
     let mut out = [S::ZERO; QP];
-    for (r, (slot, row)) in out.iter_mut().zip(difference).enumerate() {
-        let (older_columns, newest_columns) = row.split_at(kept);
-        let older = older_columns.iter().zip(before.iter().skip(q)).skip(r % q).step_by(q);
-        let newest_term = newest_columns.iter().zip(newest).skip(r % q).take(1);
-        let mut terms = older.chain(newest_term).map(|(&e, &y)| e * y);
-        let first = terms.next().unwrap_or(S::ZERO);
-        *slot = terms.fold(first, |sum, term| sum + term);
+    let window = before.iter().skip(q).chain(newest);
+    for (c, &sample) in window.enumerate() {
+        // Column c holds channel c mod q, which rows c mod q, c mod q + q, … read.
+        let rows = out.iter_mut().zip(difference).skip(c % q).step_by(q);
+        if c < q {
+            for (slot, row) in rows {
+                *slot = row.get(c).map_or(S::ZERO, |&e| e * sample);
+            }
+        } else {
+            for (slot, row) in rows {
+                *slot += row.get(c).map_or(S::ZERO, |&e| e * sample);
+            }
+        }
     }
     out
 }
