@@ -272,8 +272,9 @@
 //!
 //! The clean path costs one comparison per output sample on entry and one
 //! per entry of μ̃ and ũ on exit; the fault paths are out of line and cold.
-//! No panic is reachable from `step`, `step_missing`, `try_step` or `reset`
-//! (`tests/no_panic.rs` builds a crate that links only if so).
+//! No panic is reachable from `step`, `step_missing`, `try_step`, `reset` or
+//! `set_learning_rates` (`tests/no_panic.rs` builds a crate that links only
+//! if so).
 //!
 //! ```
 //! activeinf::activeinf! {

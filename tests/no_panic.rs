@@ -1,9 +1,12 @@
 //! No panic is reachable from a generated agent's `step`, `step_missing`,
-//! `try_step` or `reset`: the crate `tests/no-panic` wraps each call in a
-//! guard whose drop (run only while unwinding) calls a function that is
-//! defined nowhere, and it links only if the optimiser removed every
-//! unwinding edge. It is built here in release, with fat LTO, into its own
-//! target directory under this workspace's `target/`.
+//! `try_step`, `reset` or `set_learning_rates` (which forms the transition
+//! matrix or, with `integrator: exponential`, every order's flow), nor from
+//! an observer's `observe`, `observe_missing`, `try_observe` or `reset`: the
+//! crate `tests/no-panic` wraps each call in a guard whose drop (run only
+//! while unwinding) calls a function that is defined nowhere, and it links
+//! only if the optimiser removed every unwinding edge. It is built here in
+//! release, with fat LTO, into its own target directory under this
+//! workspace's `target/`.
 
 use std::path::Path;
 use std::process::Command;

@@ -50,15 +50,16 @@ pub const fn flow_scratch_len(n: usize) -> usize {
     4 * n * n + exp_scratch_len(2 * n)
 }
 
-/// `out = x · y` for `m × m` row-major matrices.
+/// `out = x · y` for `m × m` row-major matrices, each entry summed from
+/// `k = 0` up.
 fn mul(x: &[f64], y: &[f64], m: usize, out: &mut [f64]) {
-    for r in 0..m {
-        for c in 0..m {
-            let mut sum = 0.0;
-            for k in 0..m {
-                sum += x[r * m + k] * y[k * m + c];
-            }
-            out[r * m + c] = sum;
+    if m == 0 {
+        return;
+    }
+    for (out_row, x_row) in out.chunks_exact_mut(m).zip(x.chunks_exact(m)) {
+        for (c, slot) in out_row.iter_mut().enumerate() {
+            let column = y.iter().skip(c).step_by(m);
+            *slot = x_row.iter().zip(column).fold(0.0, |sum, (a, b)| sum + a * b);
         }
     }
 }
@@ -74,58 +75,97 @@ fn magnitude(x: f64) -> f64 {
 
 /// The largest column sum of absolute values.
 fn one_norm(a: &[f64], m: usize) -> f64 {
-    (0..m).map(|c| (0..m).map(|r| magnitude(a[r * m + c])).sum::<f64>()).fold(0.0, f64::max)
+    if m == 0 {
+        return 0.0;
+    }
+    (0..m).map(|c| a.iter().skip(c).step_by(m).take(m).map(|&v| magnitude(v)).sum::<f64>()).fold(0.0, f64::max)
+}
+
+/// Entry `i` of `x`, NaN if there is none. The solver's indices are always
+/// in range for the sizes its callers check; reading through this keeps
+/// every access free of a panic path all the same.
+fn entry(x: &[f64], i: usize) -> f64 {
+    x.get(i).copied().unwrap_or(f64::NAN)
+}
+
+/// `x[i] ← f(x[i])`, if `x` has an entry `i`.
+fn update(x: &mut [f64], i: usize, f: impl FnOnce(f64) -> f64) {
+    if let Some(v) = x.get_mut(i) {
+        *v = f(*v);
+    }
 }
 
 /// Solves `P X = Q` for `X` by Gaussian elimination with partial pivoting,
-/// overwriting `p` and leaving `X` in `q`; false if a pivot is zero.
+/// overwriting `p` and leaving `X` in `q`; false if a pivot is zero (or
+/// either matrix is smaller than `m × m`).
 fn solve_in_place(p: &mut [f64], q: &mut [f64], m: usize) -> bool {
+    let mm = m * m;
+    if p.len() < mm || q.len() < mm {
+        return false;
+    }
     for col in 0..m {
-        let pivot =
-            (col..m).max_by(|&i, &j| magnitude(p[i * m + col]).total_cmp(&magnitude(p[j * m + col]))).unwrap_or(col);
-        if p[pivot * m + col] == 0.0 || !p[pivot * m + col].is_finite() {
+        let pivot = (col..m)
+            .max_by(|&i, &j| magnitude(entry(p, i * m + col)).total_cmp(&magnitude(entry(p, j * m + col))))
+            .unwrap_or(col);
+        let pivot_value = entry(p, pivot * m + col);
+        if pivot_value == 0.0 || !pivot_value.is_finite() {
             return false;
         }
         if pivot != col {
             for c in 0..m {
-                p.swap(pivot * m + c, col * m + c);
-                q.swap(pivot * m + c, col * m + c);
+                let (a, b) = (pivot * m + c, col * m + c);
+                if a < mm && b < mm {
+                    p.swap(a, b);
+                    q.swap(a, b);
+                }
             }
         }
-        let diagonal = p[col * m + col];
+        let diagonal = entry(p, col * m + col);
         for r in col + 1..m {
-            let factor = p[r * m + col] / diagonal;
+            let factor = entry(p, r * m + col) / diagonal;
             if factor == 0.0 {
                 continue;
             }
             for c in col..m {
-                p[r * m + c] -= factor * p[col * m + c];
+                let pivot_row = entry(p, col * m + c);
+                update(p, r * m + c, |v| v - factor * pivot_row);
             }
             for c in 0..m {
-                q[r * m + c] -= factor * q[col * m + c];
+                let pivot_row = entry(q, col * m + c);
+                update(q, r * m + c, |v| v - factor * pivot_row);
             }
         }
     }
     for col in (0..m).rev() {
-        let diagonal = p[col * m + col];
+        let diagonal = entry(p, col * m + col);
         for c in 0..m {
-            let mut value = q[col * m + c];
+            let mut value = entry(q, col * m + c);
             for k in col + 1..m {
-                value -= p[col * m + k] * q[k * m + c];
+                value -= entry(p, col * m + k) * entry(q, k * m + c);
             }
-            q[col * m + c] = value / diagonal;
+            update(q, col * m + c, |_| value / diagonal);
         }
     }
     true
 }
 
+/// `x ← y`, entry by entry.
+fn copy(x: &mut [f64], y: &[f64]) {
+    for (x, &y) in x.iter_mut().zip(y) {
+        *x = y;
+    }
+}
+
 /// `a ← e^a` for an `m × m` row-major matrix; `scratch` has at least
 /// [`exp_scratch_len`]`(m)` entries. A non-finite entry (or a failed
-/// solve, which the scaling rules out for finite input) leaves NaN in
-/// every entry.
+/// solve, which the scaling rules out for finite input), or a matrix or
+/// scratch smaller than that, leaves NaN in every entry.
 pub fn exp_into(a: &mut [f64], m: usize, scratch: &mut [f64]) {
     let mm = m * m;
-    let a = &mut a[..mm];
+    let (Some(a), Some(scratch)) = (a.get_mut(..mm), scratch.get_mut(..exp_scratch_len(m))) else {
+        a.fill(f64::NAN);
+        return;
+    };
     let norm = one_norm(a, m);
     if !norm.is_finite() {
         a.fill(f64::NAN);
@@ -140,47 +180,48 @@ pub fn exp_into(a: &mut [f64], m: usize, scratch: &mut [f64]) {
     for v in a.iter_mut() {
         *v *= scale;
     }
-    let (a2, rest) = scratch.split_at_mut(mm);
-    let (a4, rest) = rest.split_at_mut(mm);
-    let (a6, rest) = rest.split_at_mut(mm);
-    let (u, rest) = rest.split_at_mut(mm);
-    let (v, rest) = rest.split_at_mut(mm);
-    let t = &mut rest[..mm];
+    let mut parts = scratch.chunks_exact_mut(mm.max(1));
+    let (Some(a2), Some(a4), Some(a6), Some(u), Some(v), Some(t)) =
+        (parts.next(), parts.next(), parts.next(), parts.next(), parts.next(), parts.next())
+    else {
+        // m = 0: the empty matrix, whose exponential is empty.
+        return;
+    };
     mul(a, a, m, a2);
     mul(a2, a2, m, a4);
     mul(a4, a2, m, a6);
     let b = &PADE_13;
     let identity = |i: usize| if i / m == i % m { 1.0 } else { 0.0 };
+    let powers = |(i, ((x2, x4), x6)): (usize, ((&f64, &f64), &f64))| (i, *x2, *x4, *x6);
     // U = A [A6 (b13 A6 + b11 A4 + b9 A2) + b7 A6 + b5 A4 + b3 A2 + b1 I]
-    for i in 0..mm {
-        t[i] = b[13] * a6[i] + b[11] * a4[i] + b[9] * a2[i];
+    for (t, (_, x2, x4, x6)) in t.iter_mut().zip(a2.iter().zip(a4.iter()).zip(a6.iter()).enumerate().map(powers)) {
+        *t = b[13] * x6 + b[11] * x4 + b[9] * x2;
     }
     mul(a6, t, m, u);
-    for i in 0..mm {
-        u[i] += b[7] * a6[i] + b[5] * a4[i] + b[3] * a2[i] + b[1] * identity(i);
+    for (u, (i, x2, x4, x6)) in u.iter_mut().zip(a2.iter().zip(a4.iter()).zip(a6.iter()).enumerate().map(powers)) {
+        *u += b[7] * x6 + b[5] * x4 + b[3] * x2 + b[1] * identity(i);
     }
-    t.copy_from_slice(u);
+    copy(t, u);
     mul(a, t, m, u);
     // V = A6 (b12 A6 + b10 A4 + b8 A2) + b6 A6 + b4 A4 + b2 A2 + b0 I
-    for i in 0..mm {
-        t[i] = b[12] * a6[i] + b[10] * a4[i] + b[8] * a2[i];
+    for (t, (_, x2, x4, x6)) in t.iter_mut().zip(a2.iter().zip(a4.iter()).zip(a6.iter()).enumerate().map(powers)) {
+        *t = b[12] * x6 + b[10] * x4 + b[8] * x2;
     }
     mul(a6, t, m, v);
-    for i in 0..mm {
-        v[i] += b[6] * a6[i] + b[4] * a4[i] + b[2] * a2[i] + b[0] * identity(i);
+    for (v, (i, x2, x4, x6)) in v.iter_mut().zip(a2.iter().zip(a4.iter()).zip(a6.iter()).enumerate().map(powers)) {
+        *v += b[6] * x6 + b[4] * x4 + b[2] * x2 + b[0] * identity(i);
     }
     // (V − U) R = V + U
-    for i in 0..mm {
-        let (ui, vi) = (u[i], v[i]);
-        a2[i] = vi - ui;
-        a[i] = vi + ui;
+    for ((difference, sum), (&ui, &vi)) in a2.iter_mut().zip(a.iter_mut()).zip(u.iter().zip(v.iter())) {
+        *difference = vi - ui;
+        *sum = vi + ui;
     }
     if !solve_in_place(a2, a, m) {
         a.fill(f64::NAN);
         return;
     }
     for _ in 0..squarings {
-        a2.copy_from_slice(a);
+        copy(a2, a);
         mul(a2, a2, m, a);
     }
 }
@@ -188,20 +229,27 @@ pub fn exp_into(a: &mut [f64], m: usize, scratch: &mut [f64]) {
 /// `out = ∫₀ʰ e^{Jτ} dτ` for the `n × n` row-major generator `j`: the
 /// top-right block of `exp([[Jh, hI], [0, 0]])`. Then one sample of
 /// `z' = J z + c` with `c` held is `z ← z + out · (J z + c)`, exactly.
-/// `scratch` has at least [`flow_scratch_len`]`(n)` entries.
+/// `scratch` has at least [`flow_scratch_len`]`(n)` entries (with less,
+/// `out` is NaN).
 pub fn flow_integral_into(j: &[f64], n: usize, h: f64, out: &mut [f64], scratch: &mut [f64]) {
     let m = 2 * n;
-    let (augmented, rest) = scratch.split_at_mut(m * m);
+    let Some((augmented, rest)) = scratch.split_at_mut_checked(m * m) else {
+        out.fill(f64::NAN);
+        return;
+    };
+    if n == 0 {
+        return;
+    }
     augmented.fill(0.0);
-    for r in 0..n {
-        for c in 0..n {
-            augmented[r * m + c] = j[r * n + c] * h;
+    for (r, (row, j_row)) in augmented.chunks_exact_mut(m).zip(j.chunks_exact(n)).enumerate() {
+        for (slot, &jv) in row.iter_mut().zip(j_row) {
+            *slot = jv * h;
         }
-        augmented[r * m + n + r] = h;
+        update(row, n + r, |_| h);
     }
     exp_into(augmented, m, rest);
-    for r in 0..n {
-        out[r * n..(r + 1) * n].copy_from_slice(&augmented[r * m + n..r * m + m]);
+    for (out_row, row) in out.chunks_exact_mut(n).zip(augmented.chunks_exact(m)) {
+        copy(out_row, row.get(n..).unwrap_or(&[]));
     }
 }
 
@@ -228,8 +276,8 @@ pub fn flow_integral<const N: usize, const M2: usize>(j: &[[f64; N]; N], h: f64)
 /// row-major).
 pub fn generator_into(parts: [&[f64]; 3], rates: LearningRates, out: &mut [f64]) {
     let [base, perception, action] = parts;
-    for (i, slot) in out.iter_mut().enumerate().take(base.len()) {
-        *slot = base[i] + rates.perception * perception[i] + rates.action * action[i];
+    for (slot, ((&b, &p), &a)) in out.iter_mut().zip(base.iter().zip(perception).zip(action)) {
+        *slot = b + rates.perception * p + rates.action * a;
     }
 }
 

@@ -147,6 +147,11 @@ macro_rules! check {
         fn reset(agent: &mut $t) {
             no_panic(|| agent.reset())
         }
+        // Forms the transition matrix or, with `integrator: exponential`, every order's flow.
+        #[inline(never)]
+        fn set_learning_rates(agent: &mut $t, rates: activeinf::runtime::agent::LearningRates<$s>) {
+            no_panic(|| agent.set_learning_rates(rates))
+        }
         let mut agent = $t::new(black_box([1.0; $t::STATES]));
         let agent = black_box(&mut agent);
         let mut sum = 0.0;
@@ -154,6 +159,7 @@ macro_rules! check {
             let y = [black_box(k as $s * 0.01); $q];
             sum += step(agent, y) + try_step(agent, y) + step_missing(agent);
         }
+        set_learning_rates(agent, black_box($t::DEFAULT_LEARNING_RATES));
         reset(agent);
         sum
     }};
