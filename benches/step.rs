@@ -879,6 +879,46 @@ fn single_precision(c: &mut Criterion) {
     group.finish();
 }
 
+acc2020! {
+    /// The ACC 2020 benchmark's observer with the input known (exact flow).
+    ObserverKnown { input: known, }
+}
+
+acc2020! {
+    /// The same with the input unknown, under the prior N(0.5, 54.6²).
+    ObserverUnknown { input: unknown, input_prior: { mean: [0.5], sigma: [54.6] }, }
+}
+
+/// One sample of the generated observers (`role: observer`) of the ACC 2020
+/// benchmark, once their windows are full.
+fn observers(c: &mut Criterion) {
+    const LEN: usize = 1024;
+    let ys: Vec<[f64; 4]> =
+        (0..LEN).map(|k| std::array::from_fn(|i| 0.1 * (k as f64 * 0.05 + i as f64).sin())).collect();
+    let us: Vec<[f64; 1]> = (0..LEN).map(|k| [0.5 * (k as f64 * 0.02).cos()]).collect();
+    let (mut known, mut unknown) = (ObserverKnown::new(), ObserverUnknown::new());
+    for k in 0..64 {
+        known.observe(ys[k], us[k]);
+        unknown.observe(ys[k]);
+    }
+    let mut group = c.benchmark_group("observe/ACC 2020 p=6, 4 outputs");
+    let mut i = 0;
+    group.bench_function("known input", |b| {
+        b.iter(|| {
+            i = (i + 1) % LEN;
+            black_box(known.observe(black_box(ys[i]), black_box(us[i])))
+        })
+    });
+    let mut i = 0;
+    group.bench_function("unknown input", |b| {
+        b.iter(|| {
+            i = (i + 1) % LEN;
+            black_box(unknown.observe(black_box(ys[i])))
+        })
+    });
+    group.finish();
+}
+
 /// One full-order step of a least-squares agent (window 200), whose ỹ is a
 /// loop over its dense `DIFFERENCE` (`runtime::generated::differentiate_dense`),
 /// and the run-time agent's form of the same product, a 6 × 200 sparse table
@@ -929,6 +969,6 @@ fn least_squares(c: &mut Criterion) {
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3));
-    targets = step, single_precision, least_squares
+    targets = step, single_precision, least_squares, observers
 }
 criterion_main!(benches);

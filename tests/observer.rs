@@ -20,6 +20,10 @@
 //! 3. Convergence: on noise-free data of the plant (exact zero-order hold)
 //!    the known-input observer's state estimate converges to the true state.
 
+#[macro_use]
+#[path = "support/models.rs"]
+mod models;
+
 use activeinf::runtime::Observer;
 use activeinf_exact::agent_model::NoiseModel;
 use activeinf_exact::observer::{InputPrior, ObserverInput, ObserverModel};
@@ -30,29 +34,6 @@ use activeinf_sim::noise::ColouredNoise;
 use activeinf_sim::observer::RuntimeObserver;
 use activeinf_sim::plant::LtiPlant;
 use nalgebra::{DMatrix, DVector};
-
-/// `name { extra keys }`: the ACC 2020 observer with the given keys added.
-macro_rules! acc2020 {
-    ($(#[$attr:meta])* $name:ident { $($extra:tt)* }) => {
-        activeinf::activeinf! {
-            $(#[$attr])*
-            pub $name {
-                role: observer,
-                $($extra)*
-                plant: {
-                    A: [[-0.25, 1], [-0.5, -0.25]],
-                    B: [[1], [0]],
-                    C: [[0.125, 0.1633], [0.125, 0.0676], [0.125, -0.0676], [0.125, -0.1633]],
-                },
-                embedding_order: 6,
-                input_order: 2,
-                sample_time: 0.1,
-                process_noise: { sigma: [0.0183, 0.0183], smoothness: 0.5 },
-                observation_noise: { sigma: [0.0183, 0.0183, 0.0183, 0.0183], smoothness: 0.5 },
-            }
-        }
-    };
-}
 
 acc2020! {
     /// Known input, the exact flow (the observer's default integrator), α = 1.

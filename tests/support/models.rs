@@ -58,3 +58,29 @@ macro_rules! four_state {
         }
     };
 }
+
+/// `acc2020! { /// docs  Name { extra keys } }` generates the observer of Meera and
+/// Wisse's ACC 2020 benchmark (`role: observer`): a damped oscillator seen
+/// through four outputs, p = 6, input order 2, h = 0.1 s, σ = 0.0183 and
+/// s = 0.5 for both noises; the keys given (`input: known`, …) come first.
+macro_rules! acc2020 {
+    ($(#[$attr:meta])* $name:ident { $($extra:tt)* }) => {
+        activeinf::activeinf! {
+            $(#[$attr])*
+            pub $name {
+                role: observer,
+                $($extra)*
+                plant: {
+                    A: [[-0.25, 1], [-0.5, -0.25]],
+                    B: [[1], [0]],
+                    C: [[0.125, 0.1633], [0.125, 0.0676], [0.125, -0.0676], [0.125, -0.1633]],
+                },
+                embedding_order: 6,
+                input_order: 2,
+                sample_time: 0.1,
+                process_noise: { sigma: [0.0183, 0.0183], smoothness: 0.5 },
+                observation_noise: { sigma: [0.0183, 0.0183, 0.0183, 0.0183], smoothness: 0.5 },
+            }
+        }
+    };
+}

@@ -18,7 +18,7 @@ use num_traits::{One, Signed, Zero};
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::tokens::{elements, index, row_terms, scalars, window_after_push};
+use super::tokens::{elements, index, row_terms, scalars};
 use super::{constants, tokens};
 use crate::observer::DerivedObserver;
 
@@ -439,19 +439,17 @@ fn multiply_adds(d: &DerivedObserver, s: &Sizes) -> usize {
 /// `differentiate`: ỹ (and a known ũ) from the windows, unrolled.
 fn differentiate(d: &DerivedObserver, s: &Sizes) -> TokenStream {
     let one = Rational::one();
-    let window = window_after_push("before", "y", s.q * s.output_window, s.q);
+    let window = elements("window", s.q * s.output_window);
     let outputs = (0..s.qp).map(|r| linear(row_terms(&d.output_difference, r, &window, &one)));
     let private = quote!(::activeinf::__private);
-    let [wy_, wu_, q_] = [s.output_window, s.input_window, s.q].map(index);
-    // The input sample, read only with a known input.
-    let u_ = index(if d.input_difference.is_some() { s.l } else { 0 });
+    let [wy_, wu_] = [s.output_window, s.input_window].map(index);
     let inputs = match &d.input_difference {
         Some((_, difference)) => {
-            let window = window_after_push("before", "u", s.l * s.input_window, s.l);
+            let window = elements("window", s.l * s.input_window);
             let rows = (0..s.ld).map(|r| linear(row_terms(difference, r, &window, &one)));
             quote! {
                 if self.filled >= #wu_ {
-                    let before = self.inputs.samples();
+                    let window = self.inputs.samples();
                     self.input = [#(#rows),*];
                 } else {
                     self.input = #private::leading(u);
@@ -461,15 +459,13 @@ fn differentiate(d: &DerivedObserver, s: &Sizes) -> TokenStream {
         None => TokenStream::new(),
     };
     quote! {
-        /// ỹ = OUTPUT_DIFFERENCE · window (and ũ = INPUT_DIFFERENCE · window), unrolled,
-        /// for the windows after the push of `y` (`u`), read from the windows before it
-        /// and the sample itself; while a window fills, the newest sample with zero
-        /// derivatives.
+        /// ỹ = OUTPUT_DIFFERENCE · window (and ũ = INPUT_DIFFERENCE · window), unrolled;
+        /// while a window fills, the newest sample `y` (`u`) with zero derivatives.
         #[inline]
         #[allow(clippy::possible_missing_comma, unused_variables)]
-        fn differentiate(&mut self, y: &[f64; #q_], u: &[f64; #u_]) {
+        fn differentiate(&mut self, y: &[f64], u: &[f64]) {
             if self.filled >= #wy_ {
-                let before = self.outputs.samples();
+                let window = self.outputs.samples();
                 self.output = [#(#outputs),*];
             } else {
                 self.output = #private::leading(y);
@@ -651,12 +647,12 @@ fn observe_methods(d: &DerivedObserver, s: &Sizes, private: &TokenStream) -> Tok
         #[doc = #observe_doc]
         pub fn observe(&mut self, #args) -> [f64; #n_] {
             #check
+            self.outputs.push(&y);
+            #push_input
             if self.filled < #warm_ {
                 self.filled += 1;
             }
             self.differentiate(&y, #u_arg);
-            self.outputs.push(&y);
-            #push_input
             self.update();
             self.state()
         }
