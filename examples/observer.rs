@@ -13,32 +13,13 @@
 //! cargo run --release --example observer
 //! ```
 
+#[macro_use]
+#[path = "../tests/support/models.rs"]
+mod models;
+
 use activeinf_exact::spec::PlantIntegration;
 use activeinf_sim::noise::ColouredNoise;
 use activeinf_sim::plant::LtiPlant;
-
-/// The ACC 2020 observer, with the keys that differ added.
-macro_rules! acc2020 {
-    ($(#[$attr:meta])* $name:ident { $($extra:tt)* }) => {
-        activeinf::activeinf! {
-            $(#[$attr])*
-            pub $name {
-                role: observer,
-                $($extra)*
-                plant: {
-                    A: [[-0.25, 1], [-0.5, -0.25]],
-                    B: [[1], [0]],
-                    C: [[0.125, 0.1633], [0.125, 0.0676], [0.125, -0.0676], [0.125, -0.1633]],
-                },
-                embedding_order: 6,
-                input_order: 2,
-                sample_time: 0.1,
-                process_noise: { sigma: [0.0183, 0.0183], smoothness: 0.5 },
-                observation_noise: { sigma: [0.0183, 0.0183, 0.0183, 0.0183], smoothness: 0.5 },
-            }
-        }
-    };
-}
 
 acc2020! {
     /// The input is measured.
