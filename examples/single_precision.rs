@@ -45,36 +45,16 @@ table_5_1! {
     output_range: { min: [-0.5], max: [3] },
 }
 
-activeinf::activeinf! {
+stable_p5! {
     /// examples/configs/stable-p5.toml, f64.
-    pub StableP5 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 5,
-        stencil: least_squares,
-        window: 200,
-        degree: 5,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
-        learning_rate: { perception: 9/40, action: 9/160 },
-    }
+    pub StableP5
 }
 
-activeinf::activeinf! {
+stable_p5! {
     /// examples/configs/stable-p5.toml, f32.
-    pub StableP5F32 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 5,
-        stencil: least_squares,
-        window: 200,
-        degree: 5,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
-        learning_rate: { perception: 9/40, action: 9/160 },
-        scalar: f32,
-        output_range: { min: [-0.5], max: [3] },
-    }
+    pub StableP5F32
+    scalar: f32,
+    output_range: { min: [-0.5], max: [3] },
 }
 
 const SEEDS: u64 = 20;

@@ -55,20 +55,10 @@ activeinf::activeinf! {
     }
 }
 
-activeinf::activeinf! {
+stable_p5! {
     /// Embedding order 5, the best settings of docs/baselines.md's search: a
     /// least-squares fit over 200 samples with the precision of its own output.
-    pub StableP5 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 5,
-        stencil: least_squares,
-        window: 200,
-        degree: 5,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
-        learning_rate: { perception: 9/40, action: 9/160 },
-    }
+    pub StableP5
 }
 
 activeinf::activeinf! {

@@ -33,6 +33,32 @@ macro_rules! table_5_1 {
     };
 }
 
+/// `stable_p5! { /// docs  pub Name }` generates the stable embedding-order-5
+/// agent of `examples/configs/stable-p5.toml` (the best settings of
+/// docs/baselines.md's search) as `Name`: table 5.1's plant and noise with a
+/// least-squares fit of degree 5 over 200 samples, the precision of its own
+/// output, α_μ = 9/40 and α_u = 9/160; keys after the name (such as
+/// `scalar: f32,`) follow the model's own.
+macro_rules! stable_p5 {
+    ($(#[$attr:meta])* $vis:vis $name:ident $($extra:tt)*) => {
+        activeinf::activeinf! {
+            $(#[$attr])*
+            $vis $name {
+                plant: { A: [[-1]], B: [[1]], C: [[1]] },
+                embedding_order: 5,
+                stencil: least_squares,
+                window: 200,
+                degree: 5,
+                sample_time: 0.001,
+                process_noise: { sigma: [0.05], smoothness: 0.1 },
+                observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
+                learning_rate: { perception: 9/40, action: 9/160 },
+                $($extra)*
+            }
+        }
+    };
+}
+
 /// `four_state! { /// docs  Name }` generates the MIMO model n = 4, q = 2,
 /// l = 2, p = 5, o = 2 at h = 1 ms as `Name`; keys after the name follow the
 /// model's own.

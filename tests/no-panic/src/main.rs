@@ -87,21 +87,11 @@ table_5_1! {
     output_range: { min: [-0.5], max: [3] },
 }
 
-activeinf::activeinf! {
+stable_p5! {
     /// The stable p = 5 agent (least squares over 200 samples) in single precision.
-    StableP5F32 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 5,
-        stencil: least_squares,
-        window: 200,
-        degree: 5,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1, precision: estimator },
-        learning_rate: { perception: 9/40, action: 9/160 },
-        scalar: f32,
-        output_range: { min: [-0.5], max: [3] },
-    }
+    StableP5F32
+    scalar: f32,
+    output_range: { min: [-0.5], max: [3] },
 }
 
 struct Guard;

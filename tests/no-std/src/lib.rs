@@ -3,6 +3,10 @@
 //! neither `std` nor `alloc`.
 #![no_std]
 
+#[macro_use]
+#[path = "../../support/models.rs"]
+mod models;
+
 activeinf::activeinf! {
     /// A two-state, two-output plant at embedding order 2.
     pub Embedded {
@@ -73,34 +77,20 @@ pub fn estimate(samples: &[([f64; 2], f64)]) -> [f64; 2] {
     observer.state()
 }
 
-activeinf::activeinf! {
+table_5_1! {
     /// Thesis table 5.1 in single precision, over samples 10 periods apart
     /// (the stride its f32 rounding bound demands): for controllers with a
     /// single-precision FPU only, such as a Cortex-M4F.
-    pub ThesisF32 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        stride: 10,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-        scalar: f32,
-        output_range: { min: [-0.5], max: [3] },
-    }
+    pub ThesisF32
+    stride: 10,
+    scalar: f32,
+    output_range: { min: [-0.5], max: [3] },
 }
 
-activeinf::activeinf! {
+table_5_1! {
     /// Its f64 twin.
-    pub ThesisF64 {
-        plant: { A: [[-1]], B: [[1]], C: [[1]] },
-        embedding_order: 3,
-        stride: 10,
-        sample_time: 0.001,
-        process_noise: { sigma: [0.05], smoothness: 0.1 },
-        observation_noise: { sigma: [0.05], smoothness: 0.1 },
-        learning_rate: { perception: 0.2, action: 0.1 },
-    }
+    pub ThesisF64
+    stride: 10,
 }
 
 /// One step of the f32 thesis agent, out of line: the function whose code
