@@ -63,6 +63,7 @@ pub(super) fn structure(cx: &Context, form: &FormState) -> TokenStream {
 
 /// Constructors, builders, stepping, accessors and learning rates.
 pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
+    let divergence_bound = divergence_bound_methods(&cx.ty, "output samples, belief and action");
     let (private, ty, generic) = (&cx.private, &cx.ty, &cx.generic);
     let [n_, q_, l_, p_, np_, qp_, lp_] = [cx.n, cx.q, cx.l, cx.p, cx.np, cx.qp, cx.lp].map(index);
     let full_ = index(cx.full_table);
@@ -287,22 +288,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
             self.monitor.reset();
         }
 
-        /// The bound that output samples, belief and action must stay within
-        /// (`activeinf::runtime::agent::DEFAULT_DIVERGENCE_BOUND`, 1e12, unless changed).
-        pub fn divergence_bound(&self) -> #ty {
-            self.monitor.bound()
-        }
-
-        /// Changes the divergence bound (NaN or a bound that is not positive means the default).
-        pub fn set_divergence_bound(&mut self, bound: #ty) {
-            self.monitor.set_bound(bound);
-        }
-
-        /// Uses divergence bound `bound` (see [`set_divergence_bound`](Self::set_divergence_bound)).
-        pub fn with_divergence_bound(mut self, bound: #ty) -> Self {
-            self.set_divergence_bound(bound);
-            self
-        }
+        #divergence_bound
 
         /// The belief μ̃ (derivative-major: entry `d·n + i` is `μ_i^(d)`).
         pub fn belief(&self) -> &[#ty; #np_] {
@@ -417,6 +403,33 @@ fn update(cx: &Context) -> TokenStream {
                 self.hold();
             }
             self.monitor.count_sample();
+        }
+    }
+}
+
+/// `divergence_bound`, `set_divergence_bound` and `with_divergence_bound` of
+/// a type whose `monitor` is the runtime's `FaultMonitor` over `ty`, the
+/// bound that `guarded` must stay within: an agent's and an observer's alike.
+pub(super) fn divergence_bound_methods(ty: &TokenStream, guarded: &str) -> TokenStream {
+    let doc = format!(
+        " The bound that {guarded} must stay within (`activeinf::runtime::agent::DEFAULT_DIVERGENCE_BOUND`, \
+         1e12, unless changed)."
+    );
+    quote! {
+        #[doc = #doc]
+        pub fn divergence_bound(&self) -> #ty {
+            self.monitor.bound()
+        }
+
+        /// Changes the divergence bound (NaN or a bound that is not positive means the default).
+        pub fn set_divergence_bound(&mut self, bound: #ty) {
+            self.monitor.set_bound(bound);
+        }
+
+        /// Uses divergence bound `bound` (see [`set_divergence_bound`](Self::set_divergence_bound)).
+        pub fn with_divergence_bound(mut self, bound: #ty) -> Self {
+            self.set_divergence_bound(bound);
+            self
         }
     }
 }

@@ -689,6 +689,7 @@ fn observe_methods(d: &DerivedObserver, s: &Sizes, private: &TokenStream) -> Tok
 
 /// The estimate, ỹ, the counters and the bound.
 fn accessors(d: &DerivedObserver, s: &Sizes) -> TokenStream {
+    let divergence_bound = super::api::divergence_bound_methods(&quote!(f64), "samples and the estimate");
     let [n_, l_, np_, qp_, ld_, size_] = [s.n, s.l, s.np, s.qp, s.ld, s.size].map(index);
     let private = quote!(::activeinf::__private);
     let input = if d.known_input() {
@@ -772,22 +773,7 @@ fn accessors(d: &DerivedObserver, s: &Sizes) -> TokenStream {
             self.monitor.reset();
         }
 
-        /// The bound that samples and the estimate must stay within
-        /// (`activeinf::runtime::agent::DEFAULT_DIVERGENCE_BOUND`, 1e12, unless changed).
-        pub fn divergence_bound(&self) -> f64 {
-            self.monitor.bound()
-        }
-
-        /// Changes the divergence bound (NaN or a bound that is not positive means the default).
-        pub fn set_divergence_bound(&mut self, bound: f64) {
-            self.monitor.set_bound(bound);
-        }
-
-        /// Uses divergence bound `bound` (see [`set_divergence_bound`](Self::set_divergence_bound)).
-        pub fn with_divergence_bound(mut self, bound: f64) -> Self {
-            self.set_divergence_bound(bound);
-            self
-        }
+        #divergence_bound
     }
 }
 

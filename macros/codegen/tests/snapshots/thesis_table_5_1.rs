@@ -688,8 +688,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
         self.held = [0.0; 1];
         self.monitor.reset();
     }
-    /// The bound that output samples, belief and action must stay within
-    /// (`activeinf::runtime::agent::DEFAULT_DIVERGENCE_BOUND`, 1e12, unless changed).
+    /// The bound that output samples, belief and action must stay within (`activeinf::runtime::agent::DEFAULT_DIVERGENCE_BOUND`, 1e12, unless changed).
     pub fn divergence_bound(&self) -> f64 {
         self.monitor.bound()
     }
