@@ -32,8 +32,8 @@
 
 use std::path::Path;
 
-use activeinf_cli::config::Config;
-use activeinf_cli::data::{write_data, Data};
+use activeinf_config::config::Config;
+use activeinf_config::data::{write_data, Data};
 use activeinf_exact::spec::ObserverSpec;
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::Rational;

@@ -35,7 +35,7 @@ use std::path::Path;
 use std::thread;
 
 use activeinf::runtime::agent::Controller;
-use activeinf_cli::config::{Config, NoisePlan};
+use activeinf_config::config::{Config, NoisePlan};
 use activeinf_exact::{to_f64, Matrix};
 use activeinf_sim::baselines::{Pid, PidGains};
 use activeinf_sim::noise::{ColouredNoise, NoiseSignal};

@@ -23,7 +23,7 @@ mod stability_map;
 #[cfg(test)]
 mod test_support;
 
-use activeinf_cli::{config, data, error, table};
+use activeinf_config::{config, data, error, table};
 use activeinf_plot as plot;
 use std::io::{self, Write};
 use std::process::ExitCode;

@@ -6,8 +6,8 @@ mod common;
 
 use std::fs;
 
-use activeinf_cli::config::Config;
-use activeinf_cli::data::{write_data, Data};
+use activeinf_config::config::Config;
+use activeinf_config::data::{write_data, Data};
 use activeinf_sim::observer::simulate_record;
 use common::{activeinf, assert_usage_error, configs, file_names, json, stderr, Scratch};
 use serde_json::Value;

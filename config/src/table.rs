@@ -21,14 +21,14 @@
 //! is one, the line: `data.csv:7: expected 3 fields (t, y_0, y_1), found 2`.
 //!
 //! ```
-//! use activeinf_cli::table::Table;
+//! use activeinf_config::table::Table;
 //!
 //! let table = Table::parse("t, y_0\n0, 0.5\n0.1, 0.25\n", "data.csv")?;
 //! assert_eq!(table.names(), ["t", "y_0"]);
 //! assert_eq!(table.column("y_0")?, &[0.5, 0.25]);
 //! let missing = table.column("u_0").unwrap_err();
 //! assert_eq!(missing.to_string(), "data.csv: missing column `u_0` (the file has: t, y_0)");
-//! # Ok::<(), activeinf_cli::table::TableError>(())
+//! # Ok::<(), activeinf_config::table::TableError>(())
 //! ```
 
 use std::fmt;

@@ -117,7 +117,7 @@ impl<T> Setting<T> {
 pub enum NoiseSource {
     /// Coloured noise generated from this seed (thesis eq. 3.1).
     Seed(u64),
-    /// Samples read from a CSV file (`activeinf_cli::table`).
+    /// Samples read from a CSV file (`activeinf_config::table`).
     File(PathBuf),
 }
 
