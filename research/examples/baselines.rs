@@ -4,8 +4,8 @@
 //! 2 m/s, runs of 5 s from x₀ = 0, the on-line scenario (`gp = 0`).
 //!
 //! ```text
-//! cargo run --release --example baselines            # the tables of docs/baselines.md, from the recorded settings
-//! cargo run --release --example baselines -- --tune  # repeat every search first, then the tables with what it found
+//! cargo run --release -p activeinf-research --example baselines            # the tables of docs/baselines.md, from the recorded settings
+//! cargo run --release -p activeinf-research --example baselines -- --tune  # repeat every search first, then the tables with what it found
 //! ```
 //!
 //! Every controller runs through `simulation::run` (PID and LQG through

@@ -5,7 +5,7 @@
 //! loop diverges for p ≥ 4.
 //!
 //! ```text
-//! cargo run --release --example figure_5_4 [OUTPUT_DIR]   # default out/figure_5_4
+//! cargo run --release -p activeinf-research --example figure_5_4 [OUTPUT_DIR]   # default out/figure_5_4
 //! ```
 //!
 //! Writes `figure_5_3_noise`, `figure_5_4a_simulation`,

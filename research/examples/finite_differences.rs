@@ -10,7 +10,7 @@
 //! found) to the folder given as its argument, `out/finite_differences` by
 //! default.
 //!
-//! `cargo run --release --example finite_differences [DIR]`
+//! `cargo run --release -p activeinf-research --example finite_differences [DIR]`
 
 use activeinf_exact::parse_rational;
 use activeinf_exact::stencil::Stencil;

@@ -4,7 +4,7 @@
 //! agent's precisions follow the noise, as in the thesis: it knows its noise.
 //!
 //! ```text
-//! cargo run --release --example figures_5_5_5_6 [OUTPUT_DIR]   # default out/figures_5_5_5_6
+//! cargo run --release -p activeinf-research --example figures_5_5_5_6 [OUTPUT_DIR]   # default out/figures_5_5_5_6
 //! ```
 //!
 //! Table 5.2's columns are shifted in the thesis (the column o is missing

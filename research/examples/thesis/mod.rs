@@ -15,7 +15,7 @@ use activeinf_sim::thesis::table_5_1;
 pub use activeinf_sim::thesis::{SEEDS, SETTLING_TIME, SET_POINT, STEPS};
 
 #[macro_use]
-#[path = "../../tests/support/models.rs"]
+#[path = "../../../tests/support/models.rs"]
 mod models;
 
 table_5_1! {

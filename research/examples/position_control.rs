@@ -4,7 +4,7 @@
 //! motor with its current if `dc_motor_position_full.toml` is there).
 //!
 //! ```text
-//! cargo run --release --example position_control
+//! cargo run --release -p activeinf-research --example position_control
 //! ```
 //!
 //! Everything comes from the configuration, read by the reader
@@ -344,7 +344,7 @@ fn noise_free_table(rows: &[(String, Score)]) {
 }
 
 fn main() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/configs");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/configs");
     for file in CONFIGS {
         let path = dir.join(file);
         if !path.exists() {

@@ -15,7 +15,7 @@
 //! §5.5.2 makes.
 //!
 //! ```text
-//! cargo run --release --example generalised_plant [OUTPUT_DIR]   # default out/generalised_plant
+//! cargo run --release -p activeinf-research --example generalised_plant [OUTPUT_DIR]   # default out/generalised_plant
 //! ```
 
 #[allow(dead_code)] // each example uses part of the shared code

@@ -21,10 +21,10 @@
 //! example then compares the RMSE of x against 2 m/s over t ∈ [1, 5] s with
 //! the thesis's p = 3 agent, on 20 noise seeds.
 //!
-//! `cargo run --release --example stable_high_order`
+//! `cargo run --release -p activeinf-research --example stable_high_order`
 
 #[macro_use]
-#[path = "../tests/support/models.rs"]
+#[path = "../../tests/support/models.rs"]
 mod models;
 
 use activeinf::runtime::agent::Agent;

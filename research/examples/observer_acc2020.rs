@@ -13,9 +13,9 @@
 //! learning rate 1, exponential (exact-flow) integration.
 //!
 //! ```text
-//! cargo run --release --example observer_acc2020            # the tables of docs/findings.md ("Observers")
-//! cargo run --release --example observer_acc2020 -- --quick  # 5 seeds, for a look
-//! cargo run --release --example observer_acc2020 -- --write-data DIR  # DIR/DATA.csv of seed 1
+//! cargo run --release -p activeinf-research --example observer_acc2020            # the tables of docs/findings.md ("Observers")
+//! cargo run --release -p activeinf-research --example observer_acc2020 -- --quick  # 5 seeds, for a look
+//! cargo run --release -p activeinf-research --example observer_acc2020 -- --write-data DIR  # DIR/DATA.csv of seed 1
 //! ```
 //!
 //! The observers are those of the shipped configurations
@@ -53,7 +53,7 @@ const BASE: Setting = Setting { smoothness: 0.5, order: 6, stencil: Stencil::Cen
 /// The configuration `examples/configs/observer_acc2020[_unknown].toml`.
 fn config(known: bool) -> ObserverSpec {
     let name = if known { "observer_acc2020.toml" } else { "observer_acc2020_unknown.toml" };
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/configs").join(name);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/configs").join(name);
     let config = Config::load(Some(&path)).unwrap_or_else(|e| panic!("{e}"));
     config.observer_spec().unwrap_or_else(|e| panic!("{e}"))
 }

@@ -1,0 +1,1 @@
+//! The research reproductions of `activeinf`, as the examples of this crate.
