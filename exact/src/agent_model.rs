@@ -32,8 +32,8 @@ use num_traits::{One, Zero};
 
 use super::covariance::{channel_precision, temporal_precision};
 use super::forward::{forward_model, ForwardModel};
-use super::spec::ForwardModelKind;
 use super::{Matrix, Rational, SingularMatrix};
+use crate::spec::options::ForwardModelKind;
 
 /// Coloured-noise parameters of one noise source: σ per channel and the
 /// smoothness (kernel width) `s` shared by the channels.

@@ -20,8 +20,8 @@
 
 use alloc::vec::Vec;
 
-use super::spec::ForwardModelKind;
 use super::{Matrix, Rational, SingularMatrix};
+use crate::spec::options::ForwardModelKind;
 
 /// G̃ together with the pieces it is made of, for verification.
 #[derive(Debug, Clone)]

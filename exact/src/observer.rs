@@ -90,10 +90,10 @@ impl ObserverInput {
     }
 
     /// Whether the input is measured or estimated, as the `input` key names it.
-    pub fn kind(&self) -> crate::spec::InputKind {
+    pub fn kind(&self) -> crate::spec::options::InputKind {
         match self {
-            ObserverInput::Known { .. } => crate::spec::InputKind::Known,
-            ObserverInput::Unknown { .. } => crate::spec::InputKind::Unknown,
+            ObserverInput::Known { .. } => crate::spec::options::InputKind::Known,
+            ObserverInput::Unknown { .. } => crate::spec::options::InputKind::Unknown,
         }
     }
 }

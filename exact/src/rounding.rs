@@ -25,7 +25,8 @@ use num_bigint::BigInt;
 use num_integer::Integer;
 use num_traits::{One, Signed, Zero};
 
-use crate::spec::{OutputRange, SpecError};
+use crate::spec::error::SpecError;
+use crate::spec::ranges::OutputRange;
 use crate::{to_f32, Matrix, Rational};
 
 /// The largest rounding error of an order of ỹ, in percent of the standard
