@@ -71,7 +71,7 @@ pub fn check_scalar(scalar: ScalarType, range: Option<&OutputRange>, integrator:
     }
     if range.is_none() {
         errors.push(SpecError::new(
-            "output_range",
+            "scalar",
             "`scalar: f32` needs the range of every output, to bound the f32 rounding of ỹ",
             "`output_range: { min: [..], max: [..] }` with one entry per output (a row of plant.C): the values \
              the outputs can take",
@@ -173,6 +173,10 @@ pub struct SpecParts<'a> {
     pub forward_model: Option<ForwardModelKind>,
     /// The prior's own dynamics matrix, if given (n × n, Hurwitz).
     pub prior_dynamics: Option<&'a Matrix>,
+    /// Whether the agent runs the thesis's prior, `prior_dynamics` not
+    /// given (a plant with an integrator needs its own). `false` when
+    /// unknown.
+    pub thesis_prior: bool,
     /// Embedding order p.
     pub order: Option<usize>,
     /// The embedding (its least-squares degree depends on p).
@@ -210,6 +214,7 @@ impl<'a> SpecParts<'a> {
             d: agent.d.as_ref(),
             forward_model: Some(agent.forward_model),
             prior_dynamics: agent.prior_dynamics.as_ref(),
+            thesis_prior: agent.prior_dynamics.is_none(),
             order: Some(agent.order),
             embedding: Some(embedding),
             sample_time: Some(sample_time),
@@ -239,6 +244,9 @@ pub fn check_parts(parts: &SpecParts) -> Vec<SpecError> {
     }
     if let (Some(a), Some(kind)) = (parts.a.filter(|a| a.rows() == a.cols()), parts.forward_model) {
         errors.extend(check_forward_model(a, kind).err());
+        if parts.thesis_prior {
+            errors.extend(check_thesis_prior(a, kind).err());
+        }
     }
     if let Some(prior) = parts.prior_dynamics {
         let states = parts.a.filter(|a| a.rows() == a.cols()).map(Matrix::rows);
@@ -340,6 +348,26 @@ pub fn check_forward_model(a: &Matrix, kind: ForwardModelKind) -> Result<(), Spe
         )),
         _ => Ok(()),
     }
+}
+
+/// The thesis's prior `ξ̃ = (D̃ − Ã) μ̃_ref`, the belief `x' = A (x − x_ref)`,
+/// does not see a set point in the null space of A: for a plant with an
+/// integrator (a singular A, which only the Markov forward model admits)
+/// the agent never moves towards a position set point, so such a plant
+/// needs `prior_dynamics`.
+pub fn check_thesis_prior(a: &Matrix, kind: ForwardModelKind) -> Result<(), SpecError> {
+    if kind != ForwardModelKind::Markov || a.inverse().is_ok() {
+        return Ok(());
+    }
+    Err(SpecError::new(
+        "plant.A",
+        "A is singular (the plant has an integrator) and no `prior_dynamics` is given: the thesis's prior \
+         x' = A (x − x_ref) is the same for every set point in the null space of A, so the agent never moves \
+         towards a position set point",
+        "`prior_dynamics: [[..]]` (`prior_dynamics = [[..]]` in a configuration file), the prior's own dynamics \
+         x' = A_prior (x − x_ref) with A_prior n × n and Hurwitz, e.g. A − BK for a stabilising K ([[0, 1], \
+         [−ω², −2ω]] for a double integrator); see examples/position.rs and docs/findings.md, \"Position control\"",
+    ))
 }
 
 /// The prior's dynamics matrix: square, one row per state of A (`states`,

@@ -49,7 +49,7 @@ pub use error::{KeyPath, MatrixError, MatrixTextError, SpecError};
 pub use matrix_text::{check_rows, parse_matrix};
 pub use observer::{
     check_observer_input, misplaced_observer_key, missing_input_prior, not_an_observer_key, not_an_observer_key_named,
-    ObserverSpec, DEFAULT_INPUT_ORDER, NOT_OBSERVER_KEYS,
+    ObserverSpec, DEFAULT_INPUT_ORDER,
 };
 pub use options::{
     stencil_from_name, ForwardModelKind, InputKind, Integrator, PlantIntegration, Role, ScalarType, StencilName,

@@ -6,6 +6,7 @@ use alloc::vec::Vec;
 
 use super::check::{check_f64, check_parts, check_smoothness, positive_sigma, SpecParts, MAX_ORDER, ORDER_CAP_REASON};
 use super::error::SpecError;
+use super::keys;
 use super::options::Integrator;
 use super::text::count;
 use crate::observer::{ObserverInput, ObserverModel};
@@ -126,22 +127,6 @@ pub fn misplaced_observer_key(key: &str, context: &str) -> SpecError {
     SpecError::new(key, format!("`{key}` does not apply to {context}"), expected)
 }
 
-/// The keys of a controller that an observer does not read, and why.
-pub const NOT_OBSERVER_KEYS: [(&str, &str); 9] = [
-    ("scalar", "a generated observer computes in f64 only"),
-    ("output_range", "it bounds an f32 agent's rounding, and a generated observer computes in f64 only"),
-    ("learning_rate.action", "an observer does not act, so it has no action learning rate"),
-    ("input_limits", "an observer does not act, so there is no action to limit"),
-    ("forward_model", "an observer does not act, so it needs no forward model of its action"),
-    ("prior_dynamics", "an observer's prior is the plant's own dynamics driven by its input"),
-    ("update_form", "an observer's update has one form, the gradient of its free energy"),
-    ("plant.D", "an observer of a plant with feedthrough is not supported"),
-    (
-        "observation_noise.precision",
-        "an observer weighs ỹ with the ideal precision S(s_z²)⁻¹ ⊗ Σ_z⁻¹ of its generative model",
-    ),
-];
-
 /// The error for a controller's key given to an observer (`role:
 /// observer`), or `None` if an observer reads `key`.
 pub fn not_an_observer_key(key: &str) -> Option<SpecError> {
@@ -152,13 +137,12 @@ pub fn not_an_observer_key(key: &str) -> Option<SpecError> {
 /// (a configuration's `observation_noise.agent_precision` is the
 /// specification's `observation_noise.precision`).
 pub fn not_an_observer_key_named(key: &str, name: &str) -> Option<SpecError> {
-    NOT_OBSERVER_KEYS.iter().find(|(k, _)| *k == key).map(|(_, why)| {
-        SpecError::new(
-            name,
-            format!("`{name}` does not apply to an observer: {why}"),
-            "the key removed (only a controller reads it)",
-        )
-    })
+    let why = keys::find(key)?.not_for_observer().filter(|why| !why.is_empty())?;
+    Some(SpecError::new(
+        name,
+        format!("`{name}` does not apply to an observer: {why}"),
+        "the key removed (only a controller reads it)",
+    ))
 }
 
 /// The error for an unknown-input observer without `input_prior`.

@@ -182,7 +182,7 @@ fn single_precision_needs_an_output_range_and_forward_euler() {
     assert!(check_scalar(ScalarType::F64, None, Integrator::Exponential).is_empty(), "f64 needs neither");
     assert!(check_scalar(ScalarType::F32, Some(&range), Integrator::Euler).is_empty());
     let keys = |errors: Vec<SpecError>| errors.into_iter().map(|e| e.key.to_string()).collect::<Vec<_>>();
-    assert_eq!(keys(check_scalar(ScalarType::F32, None, Integrator::Exponential)), ["output_range", "integrator"]);
+    assert_eq!(keys(check_scalar(ScalarType::F32, None, Integrator::Exponential)), ["scalar", "integrator"]);
     // Bounds per output, each lower below its upper, named by entry; through the one checker.
     let c = Matrix::identity(2);
     let two = OutputRange { min: vec![q("0"), q("1")], max: vec![q("1"), q("1")] };
@@ -261,4 +261,28 @@ fn matrices_from_text() {
         assert!(e.contains(needle), "{text}: {e}");
     }
     assert_eq!(parse_matrix("[[1, 2], [3]]").unwrap_err().column, 10);
+}
+
+#[test]
+fn an_integrator_needs_a_prior_of_its_own() {
+    let m = |rows: &[&[&str]]| Matrix::from_rows(rows.iter().map(|r| r.iter().map(|t| q(t)).collect()).collect());
+    let double_integrator = m(&[&["0", "1"], &["0", "0"]]);
+    let e = check_thesis_prior(&double_integrator, ForwardModelKind::Markov).unwrap_err();
+    assert_eq!(e.key.as_str(), "plant.A");
+    assert!(e.expected.contains("`prior_dynamics: [[..]]`") && e.expected.contains("examples/position.rs"), "{e}");
+    // An invertible A feels every set point; steady state refuses a singular A itself.
+    assert!(check_thesis_prior(&m(&[&["-1", "0"], &["0", "-2"]]), ForwardModelKind::Markov).is_ok());
+    assert!(check_thesis_prior(&double_integrator, ForwardModelKind::SteadyState).is_ok());
+    let prior = m(&[&["0", "1"], &["-4", "-4"]]);
+    let parts = |thesis_prior, prior_dynamics| SpecParts {
+        a: Some(&double_integrator),
+        forward_model: Some(ForwardModelKind::Markov),
+        prior_dynamics,
+        thesis_prior,
+        ..SpecParts::default()
+    };
+    assert_eq!(check_parts(&parts(true, None)).len(), 1);
+    assert!(check_parts(&parts(false, Some(&prior))).is_empty());
+    // Unknown (a reader that reported its prior_dynamics): nothing to add.
+    assert!(check_parts(&parts(false, None)).is_empty());
 }

@@ -8,9 +8,15 @@
 //! list   := (number | '[' number,* ']'),*
 //! number := '-'? literal ('/' '-'? literal)?      literal := integer | float
 //! ```
+//!
+//! The value of the key `crate` is a path (`crate: ::activeinf`, or the
+//! string `"::activeinf"` as serde writes it). A literal with a type suffix
+//! (`1ms`) is kept with its error, which validation reports with the
+//! invocation's other errors.
 
 use proc_macro2::{Span, TokenStream};
 use quote::ToTokens;
+use syn::ext::IdentExt;
 use syn::parse::{Parse, ParseStream, Parser};
 use syn::punctuated::Punctuated;
 use syn::{braced, bracketed, Attribute, Ident, Token, Visibility};
@@ -45,6 +51,8 @@ pub enum Value {
     Ident(Ident),
     /// A number.
     Number(Number),
+    /// A path: the value of `crate`.
+    Path(syn::Path),
 }
 
 /// Contents of `[...]`.
@@ -71,6 +79,9 @@ pub struct Number {
     pub text: String,
     /// The tokens, from the sign to the last digit.
     pub tokens: TokenStream,
+    /// Why the number cannot be read although it parses (a type suffix),
+    /// reported by validation with the other errors.
+    pub problem: Option<syn::Error>,
 }
 
 /// Something an error can point at.
@@ -95,6 +106,7 @@ impl Locate for &Value {
     fn error(&self, message: String) -> syn::Error {
         match self {
             Value::Number(n) => (&n).error(message),
+            Value::Path(path) => syn::Error::new_spanned(path, message),
             other => syn::Error::new(other.span(), message),
         }
     }
@@ -113,6 +125,7 @@ impl Value {
             Value::Block { span, .. } => *span,
             Value::List(list) => list.span,
             Value::Ident(ident) => ident.span(),
+            Value::Path(path) => path.segments.first().map_or_else(Span::call_site, |s| s.ident.span()),
             Value::Number(number) => {
                 number.tokens.clone().into_iter().next().map_or_else(Span::call_site, |t| t.span())
             }
@@ -149,12 +162,24 @@ fn parse_fields(input: ParseStream) -> syn::Result<Vec<Field>> {
 
 impl Parse for Field {
     fn parse(input: ParseStream) -> syn::Result<Self> {
+        // Any identifier, keywords too: `crate` is a key, and a keyword
+        // given by mistake is an unknown key, not a syntax error.
         let key: Ident =
-            input.parse().map_err(|e| syn::Error::new(e.span(), "expected a key such as `sample_time`"))?;
+            Ident::parse_any(input).map_err(|e| syn::Error::new(e.span(), "expected a key such as `sample_time`"))?;
         input.parse::<Token![:]>().map_err(|e| syn::Error::new(e.span(), format!("expected `:` after `{key}`")))?;
-        let value = parse_value(input)?;
+        let value = if key == "crate" { parse_path(input).map(Value::Path)? } else { parse_value(input)? };
         Ok(Field { key, value })
     }
+}
+
+/// A path, `::activeinf`, or a string holding one, `"::activeinf"`.
+fn parse_path(input: ParseStream) -> syn::Result<syn::Path> {
+    let expected = "expected the path of the `activeinf` crate, e.g. `crate: ::activeinf` or `crate: my_activeinf`";
+    if input.peek(syn::LitStr) {
+        let lit: syn::LitStr = input.parse()?;
+        return lit.parse_with(syn::Path::parse_mod_style).map_err(|_| syn::Error::new(lit.span(), expected));
+    }
+    input.call(syn::Path::parse_mod_style).map_err(|e| syn::Error::new(e.span(), expected))
 }
 
 fn parse_value(input: ParseStream) -> syn::Result<Value> {
@@ -196,17 +221,24 @@ fn parse_list(input: ParseStream) -> syn::Result<List> {
 /// `-`? literal (`/` `-`? literal)?
 pub fn parse_number(input: ParseStream) -> syn::Result<Number> {
     let mut tokens = TokenStream::new();
-    let mut text = parse_signed_literal(input, &mut tokens)?;
+    let mut problem = None;
+    let mut text = parse_signed_literal(input, &mut tokens, &mut problem)?;
     if input.peek(Token![/]) {
         let slash: Token![/] = input.parse()?;
         slash.to_tokens(&mut tokens);
         text.push('/');
-        text.push_str(&parse_signed_literal(input, &mut tokens)?);
+        text.push_str(&parse_signed_literal(input, &mut tokens, &mut problem)?);
     }
-    Ok(Number { text, tokens })
+    Ok(Number { text, tokens, problem })
 }
 
-fn parse_signed_literal(input: ParseStream, tokens: &mut TokenStream) -> syn::Result<String> {
+/// One literal with its sign; a type suffix is recorded in `problem` (the
+/// first one found), not returned, so that parsing goes on.
+fn parse_signed_literal(
+    input: ParseStream,
+    tokens: &mut TokenStream,
+    problem: &mut Option<syn::Error>,
+) -> syn::Result<String> {
     let mut text = String::new();
     if input.peek(Token![-]) {
         let minus: Token![-] = input.parse()?;
@@ -215,12 +247,12 @@ fn parse_signed_literal(input: ParseStream, tokens: &mut TokenStream) -> syn::Re
     }
     if input.peek(syn::LitInt) {
         let lit: syn::LitInt = input.parse()?;
-        reject_suffix(lit.suffix(), lit.span())?;
+        *problem = problem.take().or_else(|| suffix_error(lit.suffix(), lit.span()));
         text.push_str(lit.base10_digits());
         lit.to_tokens(tokens);
     } else if input.peek(syn::LitFloat) {
         let lit: syn::LitFloat = input.parse()?;
-        reject_suffix(lit.suffix(), lit.span())?;
+        *problem = problem.take().or_else(|| suffix_error(lit.suffix(), lit.span()));
         text.push_str(lit.base10_digits());
         lit.to_tokens(tokens);
     } else if input.peek(syn::LitStr) {
@@ -241,12 +273,11 @@ fn parse_signed_literal(input: ParseStream, tokens: &mut TokenStream) -> syn::Re
     Ok(text)
 }
 
-fn reject_suffix(suffix: &str, span: Span) -> syn::Result<()> {
-    if suffix.is_empty() {
-        Ok(())
-    } else {
-        Err(syn::Error::new(span, format!("remove the `{suffix}` suffix: numbers are read exactly, not as `{suffix}`")))
-    }
+/// The error for a literal's type suffix, if it has one.
+fn suffix_error(suffix: &str, span: Span) -> Option<syn::Error> {
+    (!suffix.is_empty()).then(|| {
+        syn::Error::new(span, format!("remove the `{suffix}` suffix: numbers are read exactly, not as `{suffix}`"))
+    })
 }
 
 #[cfg(test)]
@@ -291,7 +322,16 @@ mod tests {
         assert!(err.is_ok(), "bare identifiers are values; validate rejects them");
         let err = parse(quote! { X { sample_time: "0.1" } }).err().unwrap();
         assert!(err.to_string().contains("expected a number"), "{err}");
-        let err = parse(quote! { X { sample_time: 0.1f32 } }).err().unwrap();
-        assert!(err.to_string().contains("suffix"), "{err}");
+        let spec = parse(quote! { X { sample_time: 0.1f32 } }).unwrap();
+        match &spec.fields[0].value {
+            Value::Number(n) => assert!(n.problem.as_ref().unwrap().to_string().contains("suffix")),
+            _ => panic!("sample_time is a number"),
+        }
+        let spec = parse(quote! { X { crate: ::renamed::facade, } }).unwrap();
+        assert!(matches!(&spec.fields[0].value, Value::Path(p) if p.segments.len() == 2 && p.leading_colon.is_some()));
+        let spec = parse(quote! { X { crate: "my_activeinf" } }).unwrap();
+        assert!(matches!(&spec.fields[0].value, Value::Path(p) if p.is_ident("my_activeinf")));
+        let err = parse(quote! { X { crate: 1 } }).err().unwrap();
+        assert!(err.to_string().contains("expected the path of the `activeinf` crate"), "{err}");
     }
 }

@@ -6,6 +6,7 @@ use std::ops::Deref;
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_exact::observer::{InputPrior, ObserverInput, ObserverModel};
+use activeinf_exact::spec::keys::{self, FrontEnd, Roles};
 use activeinf_exact::spec::{
     self, check_parts, AgentSpec, ForwardModelKind, InputKind, InputLimits, Integrator, ObserverSpec, OutputRange,
     Role, ScalarType, SpecError, SpecParts, StencilName,
@@ -13,7 +14,9 @@ use activeinf_exact::spec::{
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::{One, Signed};
-use proc_macro2::Span;
+use proc_macro2::{Span, TokenStream};
+use quote::ToTokens;
+use syn::parse::Parser;
 use syn::{Attribute, Ident, Visibility};
 
 use crate::parse::{Field, List, ListItem, Locate, Number, Spec, Value};
@@ -46,6 +49,29 @@ pub struct Model {
     pub span: Span,
     /// Where `scalar` is (the name when not given), for the rounding check.
     pub scalar_span: Span,
+    /// The path of the facade crate (`crate: path`), if given.
+    pub runtime_path: Option<syn::Path>,
+}
+
+impl Model {
+    /// The path of the facade crate whose `__private` module generated code
+    /// names, as given by `crate: path`; `None`: the default `::activeinf`.
+    pub fn runtime_path(&self) -> Option<&syn::Path> {
+        self.runtime_path.as_ref()
+    }
+
+    /// The path of the facade crate as tokens, `::activeinf` when not given.
+    pub fn runtime_tokens(&self) -> TokenStream {
+        runtime_tokens(self.runtime_path())
+    }
+}
+
+/// `path`, or `::activeinf` when none is given.
+pub fn runtime_tokens(path: Option<&syn::Path>) -> TokenStream {
+    match path {
+        Some(path) => path.to_token_stream(),
+        None => quote::quote!(::activeinf),
+    }
 }
 
 /// A validated observer (`role: observer`), ready for exact derivation:
@@ -61,6 +87,21 @@ pub struct ObserverInvocation {
     pub spec: ObserverSpec,
     /// Where the invocation is, for errors found later.
     pub span: Span,
+    /// The path of the facade crate (`crate: path`), if given.
+    pub runtime_path: Option<syn::Path>,
+}
+
+impl ObserverInvocation {
+    /// The path of the facade crate whose `__private` module generated code
+    /// names, as given by `crate: path`; `None`: the default `::activeinf`.
+    pub fn runtime_path(&self) -> Option<&syn::Path> {
+        self.runtime_path.as_ref()
+    }
+
+    /// The path of the facade crate as tokens, `::activeinf` when not given.
+    pub fn runtime_tokens(&self) -> TokenStream {
+        runtime_tokens(self.runtime_path())
+    }
 }
 
 /// What an invocation defines: a controller (the default) or an observer.
@@ -79,38 +120,11 @@ impl Deref for Model {
     }
 }
 
-const TOP_KEYS: &[&str] = &[
-    "plant",
-    "embedding_order",
-    "accuracy",
-    "stencil",
-    "stride",
-    "window",
-    "degree",
-    "sample_time",
-    "process_noise",
-    "observation_noise",
-    "learning_rate",
-    "update_form",
-    "forward_model",
-    "prior_dynamics",
-    "integrator",
-    "input_limits",
-    "role",
-    "input",
-    "input_order",
-    "input_prior",
-    "scalar",
-    "output_range",
-];
-/// The keys only an observer reads.
-const OBSERVER_KEYS: &[&str] = &["input", "input_order", "input_prior"];
-const INPUT_PRIOR_KEYS: &[&str] = &["mean", "sigma", "smoothness"];
-const LIMIT_KEYS: &[&str] = &["min", "max"];
-const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
-const NOISE_KEYS: &[&str] = &["sigma", "smoothness"];
-const OBSERVATION_NOISE_KEYS: &[&str] = &["sigma", "smoothness", "precision"];
-const RATE_KEYS: &[&str] = &["perception", "action"];
+/// The keys the macro reads directly in `table` (`""` at the top level),
+/// from the one key table.
+fn known(table: &str) -> Vec<&'static str> {
+    keys::known(FrontEnd::Macro, table)
+}
 
 /// Collects errors so that all of them are reported at once.
 #[derive(Default)]
@@ -119,7 +133,11 @@ pub struct Errors(Option<syn::Error>);
 impl Errors {
     /// Adds an error at `place`.
     pub fn push(&mut self, place: impl Locate, message: impl std::fmt::Display) {
-        let error = place.error(message.to_string());
+        self.push_error(place.error(message.to_string()));
+    }
+
+    /// Adds an error made elsewhere.
+    pub fn push_error(&mut self, error: syn::Error) {
         match &mut self.0 {
             Some(all) => all.combine(error),
             None => self.0 = Some(error),
@@ -147,11 +165,66 @@ pub fn validate(spec: Spec) -> syn::Result<Model> {
     }
 }
 
+/// The Rust item an invocation becomes, whatever its role.
+struct Item {
+    attrs: Vec<Attribute>,
+    vis: Visibility,
+    name: Ident,
+    runtime_path: Option<syn::Path>,
+}
+
 /// Validates a parsed invocation of either role.
 pub fn validate_invocation(spec: Spec) -> syn::Result<Invocation> {
     let Spec { attrs, vis, name, fields } = spec;
     let mut errors = Errors::default();
-    for attr in &attrs {
+    check_attributes(&attrs, &mut errors);
+    let top = Block::new(&fields, &known(""), "agent", name.span(), &mut errors);
+    let mut places = Places { values: Vec::new(), fallback: name.span() };
+    let observer = read_role(&top, &mut errors) == Role::Observer;
+    check_role_keys(&top, observer, &mut errors);
+    let runtime_path = match top.get("crate") {
+        // Re-read from its tokens: syn's paths are not `Clone` without its `clone-impls`.
+        Some(Value::Path(path)) => Parser::parse2(syn::Path::parse_mod_style, path.to_token_stream()).ok(),
+        _ => None,
+    };
+    let common = read_common(&top, observer, &mut places, &mut errors);
+    let span = name.span();
+    let item = Item { attrs, vis, name, runtime_path };
+    if observer {
+        let spec = observer_spec(&top, common, &mut places, &mut errors);
+        return match (errors.0, spec) {
+            (Some(error), _) => Err(error),
+            (None, Some(spec)) => Ok(Invocation::Observer(ObserverInvocation {
+                attrs: item.attrs,
+                vis: item.vis,
+                name: item.name,
+                spec,
+                span,
+                runtime_path: item.runtime_path,
+            })),
+            (None, None) => Err(syn::Error::new(Span::call_site(), "invalid observer definition")),
+        };
+    }
+    let agent_spec = controller_spec(&top, common, &mut places, &mut errors);
+    let scalar_span = top.get("scalar").map_or(span, Value::span);
+    match (errors.0, agent_spec) {
+        (Some(error), _) => Err(error),
+        (None, Some(spec)) => Ok(Invocation::Controller(Model {
+            attrs: item.attrs,
+            vis: item.vis,
+            name: item.name,
+            spec,
+            span,
+            scalar_span,
+            runtime_path: item.runtime_path,
+        })),
+        (None, None) => Err(syn::Error::new(Span::call_site(), "invalid agent definition")),
+    }
+}
+
+/// Only doc comments may be given on the type.
+fn check_attributes(attrs: &[Attribute], errors: &mut Errors) {
+    for attr in attrs {
         if !attr.path().is_ident("doc") {
             errors.push(
                 attr,
@@ -159,41 +232,66 @@ pub fn validate_invocation(spec: Spec) -> syn::Result<Invocation> {
             );
         }
     }
-    let top = Block::new(&fields, TOP_KEYS, "agent", name.span(), &mut errors);
-    let mut places = Places { values: Vec::new(), fallback: name.span() };
-    // Not given: a controller. An unknown name (reported) is read as the
-    // role it was taken for, if any, so that its keys are not reported too.
-    let role = match top.get("role") {
+}
+
+/// The role; not given: a controller. An unknown name (reported) is read
+/// as the role it was taken for, if any, so that its keys are not reported
+/// too.
+fn read_role(top: &Block, errors: &mut Errors) -> Role {
+    match top.get("role") {
         None => Role::Controller,
         Some(value) => Role::from_name(&text_of(value)).unwrap_or_else(|e| {
             errors.push(value, e);
             spec::closest(&text_of(value), spec::ROLE_NAMES)
                 .map_or(Role::Controller, |name| Role::from_name(name).unwrap_or_default())
         }),
-    };
-    let observer = role == Role::Observer;
-    // A controller's key that an observer does not read, or the reverse.
-    let misplaced = |key: &str, place: Span, errors: &mut Errors| {
-        if observer {
-            if let Some(e) = spec::not_an_observer_key(key) {
-                errors.push(place, e);
-            }
-        } else if OBSERVER_KEYS.contains(&key) {
-            errors.push(place, spec::misplaced_observer_key(key, "a controller"));
+    }
+}
+
+/// A controller's key that an observer does not read, or the reverse,
+/// reported at `place`.
+fn misplaced(key: &str, place: Span, observer: bool, errors: &mut Errors) {
+    if observer {
+        if let Some(e) = spec::not_an_observer_key(key) {
+            errors.push(place, e);
         }
-    };
-    // The top-level keys of either role's list; nested ones are checked where they are read.
-    let top_level = spec::NOT_OBSERVER_KEYS.iter().map(|(key, _)| key).filter(|key| !key.contains('.'));
-    for key in OBSERVER_KEYS.iter().chain(top_level) {
+    } else if keys::find(key).is_some_and(|k| k.roles == Roles::Observer) {
+        errors.push(place, spec::misplaced_observer_key(key, "a controller"));
+    }
+}
+
+/// The top-level keys of the other role; nested ones are checked where
+/// they are read.
+fn check_role_keys(top: &Block, observer: bool, errors: &mut Errors) {
+    let refused = keys::observer_only(FrontEnd::Macro, "").into_iter();
+    let not_for_observer = keys::not_for_observer(FrontEnd::Macro).map(|(key, _)| key);
+    for key in refused.chain(not_for_observer.filter(|key| !key.contains('.'))) {
         if let Some(span) = top.key_span(key) {
-            misplaced(key, span, &mut errors);
+            misplaced(key, span, observer, errors);
         }
     }
+}
 
-    let plant = top.required("plant", "the plant `{ A: [[..]], B: [[..]], C: [[..]] }`", &mut errors);
+/// What both roles read: the plant, the embedding, the sample time and
+/// the noises; `None` for a part that is missing or invalid (reported).
+struct Common {
+    a: Option<Matrix>,
+    b: Option<Matrix>,
+    c: Option<Matrix>,
+    d: Option<Matrix>,
+    prior_dynamics: Option<Matrix>,
+    order: Option<usize>,
+    embedding: Option<(Embedding, bool)>,
+    sample_time: Option<Rational>,
+    process: Option<NoiseValues>,
+    observation: Option<NoiseValues>,
+}
+
+fn read_common<'a>(top: &Block<'a>, observer: bool, places: &mut Places<'a>, errors: &mut Errors) -> Common {
+    let plant = top.required("plant", "the plant `{ A: [[..]], B: [[..]], C: [[..]] }`", errors);
     let plant = plant
-        .and_then(|v| block_fields(v, &mut errors).map(|f| (f, v.span())))
-        .map(|(f, place)| Block::new(f, PLANT_KEYS, "plant", place, &mut errors));
+        .and_then(|v| block_fields(v, errors).map(|f| (f, v.span())))
+        .map(|(f, place)| Block::new(f, &known("plant"), "plant", place, errors));
     let mut matrix = |key: &str, errors: &mut Errors| -> Option<Matrix> {
         let block = plant.as_ref()?;
         let value = if key == "D" {
@@ -206,104 +304,133 @@ pub fn validate_invocation(spec: Spec) -> syn::Result<Invocation> {
         places.push(&path, value);
         exact_matrix(value, &path, errors)
     };
-    let a = matrix("A", &mut errors);
-    let b = matrix("B", &mut errors);
-    let c = matrix("C", &mut errors);
+    let a = matrix("A", errors);
+    let b = matrix("B", errors);
+    let c = matrix("C", errors);
     let d = match plant.as_ref().and_then(|p| p.key_span("D")) {
         Some(span) if observer => {
-            misplaced("plant.D", span, &mut errors);
+            misplaced("plant.D", span, observer, errors);
             None
         }
-        _ => matrix("D", &mut errors),
+        _ => matrix("D", errors),
     };
     let prior_dynamics = top.get("prior_dynamics").filter(|_| !observer).and_then(|value| {
         places.push("prior_dynamics", value);
-        exact_matrix(value, "prior_dynamics", &mut errors)
+        exact_matrix(value, "prior_dynamics", errors)
     });
-
     let order = top
-        .required("embedding_order", "the embedding order p, e.g. `embedding_order: 3`", &mut errors)
-        .and_then(|v| places.read(v, "embedding_order", &mut errors, whole_number));
-    let embedding = embedding(&top, order, &mut places, &mut errors);
+        .required("embedding_order", "the embedding order p, e.g. `embedding_order: 3`", errors)
+        .and_then(|v| places.read(v, "embedding_order", errors, whole_number));
+    let embedding = embedding(top, order, places, errors);
     let sample_time = top
-        .required("sample_time", "the sample time h in seconds, e.g. `sample_time: 0.001`", &mut errors)
-        .and_then(|v| places.read(v, "sample_time", &mut errors, number));
-    let process = noise(&top, "process_noise", NOISE_KEYS, &mut places, &mut errors);
-    let observation = noise(&top, "observation_noise", OBSERVATION_NOISE_KEYS, &mut places, &mut errors);
+        .required("sample_time", "the sample time h in seconds, e.g. `sample_time: 0.001`", errors)
+        .and_then(|v| places.read(v, "sample_time", errors, number));
+    let process = noise(top, "process_noise", places, errors);
+    let observation = noise(top, "observation_noise", places, errors);
     if observer {
         if let Some(span) = top.get("observation_noise").and_then(precision_key_span) {
-            misplaced("observation_noise.precision", span, &mut errors);
+            misplaced("observation_noise.precision", span, observer, errors);
         }
-        let parts = ObserverParts { a, b, c, order, embedding, sample_time, process, observation };
-        let spec = observer_spec(&top, parts, &mut places, &mut errors);
-        let span = name.span();
-        return match (errors.0, spec) {
-            (Some(error), _) => Err(error),
-            (None, Some(spec)) => Ok(Invocation::Observer(ObserverInvocation { attrs, vis, name, spec, span })),
-            (None, None) => Err(syn::Error::new(Span::call_site(), "invalid observer definition")),
-        };
     }
+    Common { a, b, c, d, prior_dynamics, order, embedding, sample_time, process, observation }
+}
 
+/// The value of the keyword key `key`: `default` when not given, `None`
+/// when unknown (reported at the value).
+fn keyword<'a, T>(
+    top: &Block<'a>,
+    key: &str,
+    default: T,
+    from_name: fn(&str) -> Result<T, SpecError>,
+    places: &mut Places<'a>,
+    errors: &mut Errors,
+) -> Option<T> {
+    match top.get(key) {
+        None => Some(default),
+        Some(value) => {
+            places.push(key, value);
+            from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok()
+        }
+    }
+}
+
+/// What only a controller reads; `None` for a value that is missing or
+/// invalid (reported).
+struct ControllerKeys {
+    perception_rate: Option<Rational>,
+    action_rate: Option<Rational>,
+    /// None: not given (the emitter chooses); Some(None): invalid (reported).
+    update_form: Option<Option<UpdateForm>>,
+    forward_model: Option<ForwardModelKind>,
+    integrator: Option<Integrator>,
+    /// None: invalid (reported); Some(None): not given.
+    input_limits: Option<Option<InputLimits>>,
+    scalar: Option<ScalarType>,
+    /// None: invalid (reported); Some(None): not given.
+    output_range: Option<Option<OutputRange>>,
+}
+
+fn controller_keys<'a>(top: &Block<'a>, places: &mut Places<'a>, errors: &mut Errors) -> ControllerKeys {
     let rates = top
-        .required("learning_rate", "the default learning rates `{ perception: 0.2, action: 0.1 }`", &mut errors)
-        .and_then(|v| block_fields(v, &mut errors).map(|f| (f, v.span())))
-        .map(|(f, place)| Block::new(f, RATE_KEYS, "learning_rate", place, &mut errors));
+        .required("learning_rate", "the default learning rates `{ perception: 0.2, action: 0.1 }`", errors)
+        .and_then(|v| block_fields(v, errors).map(|f| (f, v.span())))
+        .map(|(f, place)| Block::new(f, &known("learning_rate"), "learning_rate", place, errors));
     let mut rate = |key: &str, errors: &mut Errors| {
         let what = format!("the {key} learning rate, e.g. `{key}: 0.1`");
         let value = rates.as_ref()?.required(key, &what, errors)?;
         places.read(value, &format!("learning_rate.{key}"), errors, number)
     };
-    let perception_rate = rate("perception", &mut errors);
-    let action_rate = rate("action", &mut errors);
-    // None: not given (the emitter chooses); Some(None): invalid (reported).
-    let update_form = top.get("update_form").map(|value| match UpdateForm::from_name(&text_of(value)) {
-        Ok(form) => Some(form),
-        Err(e) => {
-            errors.push(value, e);
-            None
-        }
-    });
-    // Not given: the thesis's steady-state model; None: invalid (reported).
-    let forward_model = match top.get("forward_model") {
-        None => Some(ForwardModelKind::default()),
-        Some(value) => ForwardModelKind::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok(),
-    };
-
-    // Not given: the thesis's forward Euler; None: invalid (reported).
-    let integrator = match top.get("integrator") {
-        None => Some(Integrator::default()),
-        Some(value) => {
-            places.push("integrator", value);
-            Integrator::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok()
-        }
-    };
-
+    let perception_rate = rate("perception", errors);
+    let action_rate = rate("action", errors);
+    let update_form = top
+        .get("update_form")
+        .map(|value| UpdateForm::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok());
+    let forward_model =
+        keyword(top, "forward_model", ForwardModelKind::default(), ForwardModelKind::from_name, places, errors);
+    let integrator = keyword(top, "integrator", Integrator::default(), Integrator::from_name, places, errors);
     if let (Some(integrator), Some(Some(form)), Some(value)) = (integrator, update_form, top.get("update_form")) {
         if let Err(e) = spec::check_update_form(integrator, Some(form)) {
             errors.push(value, e);
         }
     }
-    // None: invalid (reported); Some(None): not given.
-    let input_limits = input_limits(&top, &mut places, &mut errors);
-    // Not given: f64; None: invalid (reported).
-    let scalar = match top.get("scalar") {
-        None => Some(ScalarType::default()),
-        Some(value) => {
-            places.push("scalar", value);
-            ScalarType::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok()
-        }
-    };
-    // None: invalid (reported); Some(None): not given.
-    let output_range = output_range(&top, &mut places, &mut errors);
+    let input_limits = input_limits(top, places, errors);
+    let scalar = keyword(top, "scalar", ScalarType::default(), ScalarType::from_name, places, errors);
+    // Errors about `scalar` itself (an f32 agent without a range) point at the key.
+    if let Some(span) = top.key_span("scalar") {
+        places.push_span("scalar", span);
+    }
+    let output_range = output_range(top, places, errors);
+    ControllerKeys {
+        perception_rate,
+        action_rate,
+        update_form,
+        forward_model,
+        integrator,
+        input_limits,
+        scalar,
+        output_range,
+    }
+}
 
-    check_sizes(a.as_ref(), b.as_ref(), c.as_ref(), order, &places, &mut errors);
+/// A controller's own keys, then the one checker and the macro's size
+/// caps, then the specification if every part is valid.
+fn controller_spec<'a>(
+    top: &Block<'a>,
+    common: Common,
+    places: &mut Places<'a>,
+    errors: &mut Errors,
+) -> Option<AgentSpec> {
+    let own = controller_keys(top, places, errors);
+    let Common { a, b, c, d, prior_dynamics, order, embedding, sample_time, process, observation } = common;
+    check_sizes(a.as_ref(), b.as_ref(), c.as_ref(), order, places, errors);
     let parts = SpecParts {
         a: a.as_ref(),
         b: b.as_ref(),
         c: c.as_ref(),
         d: d.as_ref(),
-        forward_model,
+        forward_model: own.forward_model,
         prior_dynamics: prior_dynamics.as_ref(),
+        thesis_prior: top.get("prior_dynamics").is_none(),
         order,
         embedding: embedding.as_ref().map(|(embedding, _)| embedding),
         sample_time: sample_time.as_ref(),
@@ -311,65 +438,43 @@ pub fn validate_invocation(spec: Spec) -> syn::Result<Invocation> {
         process_smoothness: process.as_ref().and_then(|n| n.smoothness.as_ref()),
         observation_sigma: observation.as_ref().and_then(|n| n.sigma.as_deref()),
         observation_smoothness: observation.as_ref().and_then(|n| n.smoothness.as_ref()),
-        perception_rate: perception_rate.as_ref(),
-        action_rate: action_rate.as_ref(),
-        input_limits: input_limits.as_ref().and_then(Option::as_ref),
+        perception_rate: own.perception_rate.as_ref(),
+        action_rate: own.action_rate.as_ref(),
+        input_limits: own.input_limits.as_ref().and_then(Option::as_ref),
         // An output range given but unreadable is reported already, not missing.
-        scalar: scalar.zip(integrator).filter(|_| output_range.is_some()),
-        output_range: output_range.as_ref().and_then(Option::as_ref),
+        scalar: own.scalar.zip(own.integrator).filter(|_| own.output_range.is_some()),
+        output_range: own.output_range.as_ref().and_then(Option::as_ref),
     };
     for error in check_parts(&parts) {
-        places.report(error, &mut errors);
+        places.report(error, errors);
     }
-
-    let agent_spec = (|| {
-        let observation = observation?;
-        Some(AgentSpec {
-            agent: AgentModel {
-                a: a?,
-                b: b?,
-                c: c?,
-                d,
-                order: order?,
-                process: process?.model()?,
-                observation_precision: observation.precision?,
-                observation: observation.model()?,
-                forward_model: forward_model?,
-                prior_dynamics,
-            },
-            embedding: embedding.filter(|(_, named)| *named)?.0,
-            sample_time: sample_time?,
-            perception_rate: perception_rate?,
-            action_rate: action_rate?,
-            update_form: match update_form {
-                Some(form) => Some(form?),
-                None => None,
-            },
-            integrator: integrator?,
-            input_limits: input_limits?,
-            scalar: scalar?,
-            output_range: output_range?,
-        })
-    })();
-    let span = name.span();
-    let scalar_span = top.get("scalar").map_or(span, Value::span);
-    match (errors.0, agent_spec) {
-        (Some(error), _) => Err(error),
-        (None, Some(spec)) => Ok(Invocation::Controller(Model { attrs, vis, name, spec, span, scalar_span })),
-        (None, None) => Err(syn::Error::new(Span::call_site(), "invalid agent definition")),
-    }
-}
-
-/// What the reading common to both roles found.
-struct ObserverParts {
-    a: Option<Matrix>,
-    b: Option<Matrix>,
-    c: Option<Matrix>,
-    order: Option<usize>,
-    embedding: Option<(Embedding, bool)>,
-    sample_time: Option<Rational>,
-    process: Option<NoiseValues>,
-    observation: Option<NoiseValues>,
+    let observation = observation?;
+    Some(AgentSpec {
+        agent: AgentModel {
+            a: a?,
+            b: b?,
+            c: c?,
+            d,
+            order: order?,
+            process: process?.model()?,
+            observation_precision: observation.precision?,
+            observation: observation.model()?,
+            forward_model: own.forward_model?,
+            prior_dynamics,
+        },
+        embedding: embedding.filter(|(_, named)| *named)?.0,
+        sample_time: sample_time?,
+        perception_rate: own.perception_rate?,
+        action_rate: own.action_rate?,
+        update_form: match own.update_form {
+            Some(form) => Some(form?),
+            None => None,
+        },
+        integrator: own.integrator?,
+        input_limits: own.input_limits?,
+        scalar: own.scalar?,
+        output_range: own.output_range?,
+    })
 }
 
 /// The observer's own keys (`learning_rate.perception`, `integrator`,
@@ -377,60 +482,18 @@ struct ObserverParts {
 /// macro's own rules for an observer.
 fn observer_spec<'a>(
     top: &Block<'a>,
-    parts: ObserverParts,
+    common: Common,
     places: &mut Places<'a>,
     errors: &mut Errors,
 ) -> Option<ObserverSpec> {
-    let ObserverParts { a, b, c, order, embedding, sample_time, process, observation } = parts;
-    // Not given: α = 1, DEM's.
-    let rate = match top.get("learning_rate") {
-        None => Some(Rational::one()),
-        Some(value) => {
-            let fields = block_fields(value, errors)?;
-            let block = Block::new(fields, RATE_KEYS, "learning_rate", value.span(), errors);
-            if let Some(e) = block
-                .key_span("action")
-                .and_then(|span| Some((span, spec::not_an_observer_key("learning_rate.action")?)))
-            {
-                errors.push(e.0, e.1);
-            }
-            block
-                .required("perception", "the perception learning rate α, e.g. `perception: 1`", errors)
-                .and_then(|v| places.read(v, "learning_rate.perception", errors, number))
-        }
-    };
+    let Common { a, b, c, order, embedding, sample_time, process, observation, .. } = common;
+    let rate = observer_rate(top, places, errors);
     // Not given: the exact flow, DEM's local linearisation.
     let integrator = match top.get("integrator") {
         None => Some(Integrator::Exponential),
         Some(value) => Integrator::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok(),
     };
-    let kind = top
-        .required(
-            "input",
-            "whether the plant's input is measured, `input: known`, or estimated, `input: unknown` with `input_prior`",
-            errors,
-        )
-        .and_then(|value| {
-            places.push("input", value);
-            InputKind::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok()
-        });
-    let input_order = match top.get("input_order") {
-        None => Some(spec::DEFAULT_INPUT_ORDER),
-        Some(value) => places.read(value, "input_order", errors, whole_number),
-    };
-    let prior = match (kind, top.get("input_prior")) {
-        (Some(InputKind::Unknown), Some(value)) => input_prior(value, places, errors),
-        (Some(InputKind::Unknown), None) => {
-            places.report(spec::missing_input_prior(), errors);
-            None
-        }
-        (Some(InputKind::Known), Some(_)) => {
-            let span = top.key_span("input_prior").unwrap_or(places.fallback);
-            errors.push(span, spec::misplaced_observer_key("input_prior", "an observer with `input: known`"));
-            None
-        }
-        _ => None,
-    };
+    let (kind, input_order, prior) = observer_input(top, places, errors);
     check_sizes(a.as_ref(), b.as_ref(), c.as_ref(), order, places, errors);
     let checked = SpecParts {
         a: a.as_ref(),
@@ -473,6 +536,60 @@ fn observer_spec<'a>(
         rate: rate?,
         integrator: integrator?,
     })
+}
+
+/// An observer's learning rate α; not given: α = 1, DEM's.
+fn observer_rate<'a>(top: &Block<'a>, places: &mut Places<'a>, errors: &mut Errors) -> Option<Rational> {
+    let Some(value) = top.get("learning_rate") else {
+        return Some(Rational::one());
+    };
+    let fields = block_fields(value, errors)?;
+    let block = Block::new(fields, &known("learning_rate"), "learning_rate", value.span(), errors);
+    if let Some(e) =
+        block.key_span("action").and_then(|span| Some((span, spec::not_an_observer_key("learning_rate.action")?)))
+    {
+        errors.push(e.0, e.1);
+    }
+    block
+        .required("perception", "the perception learning rate α, e.g. `perception: 1`", errors)
+        .and_then(|v| places.read(v, "learning_rate.perception", errors, number))
+}
+
+/// An observer's input: its kind, its order and, for an unknown input,
+/// its prior; `None` for a part that is missing or invalid (reported).
+fn observer_input<'a>(
+    top: &Block<'a>,
+    places: &mut Places<'a>,
+    errors: &mut Errors,
+) -> (Option<InputKind>, Option<usize>, Option<InputPrior>) {
+    let kind = top
+        .required(
+            "input",
+            "whether the plant's input is measured, `input: known`, or estimated, `input: unknown` with `input_prior`",
+            errors,
+        )
+        .and_then(|value| {
+            places.push("input", value);
+            InputKind::from_name(&text_of(value)).map_err(|e| errors.push(value, e)).ok()
+        });
+    let input_order = match top.get("input_order") {
+        None => Some(spec::DEFAULT_INPUT_ORDER),
+        Some(value) => places.read(value, "input_order", errors, whole_number),
+    };
+    let prior = match (kind, top.get("input_prior")) {
+        (Some(InputKind::Unknown), Some(value)) => input_prior(value, places, errors),
+        (Some(InputKind::Unknown), None) => {
+            places.report(spec::missing_input_prior(), errors);
+            None
+        }
+        (Some(InputKind::Known), Some(_)) => {
+            let span = top.key_span("input_prior").unwrap_or(places.fallback);
+            errors.push(span, spec::misplaced_observer_key("input_prior", "an observer with `input: known`"));
+            None
+        }
+        _ => None,
+    };
+    (kind, input_order, prior)
 }
 
 /// The macro's own rules for an observer, beyond the specification's: the
@@ -523,7 +640,7 @@ fn observer_rules(
 fn input_prior<'a>(value: &'a Value, places: &mut Places<'a>, errors: &mut Errors) -> Option<InputPrior> {
     places.push("input_prior", value);
     let fields = block_fields(value, errors)?;
-    let block = Block::new(fields, INPUT_PRIOR_KEYS, "input_prior", value.span(), errors);
+    let block = Block::new(fields, &known("input_prior"), "input_prior", value.span(), errors);
     let mut list = |key: &str, what: &str, errors: &mut Errors| {
         let v = block.required(key, &format!("{what} per input, e.g. `{key}: [0.5]`"), errors)?;
         let messages = (
@@ -576,6 +693,10 @@ impl Locate for Place<'_> {
 impl<'a> Places<'a> {
     fn push(&mut self, path: &str, value: &'a Value) {
         self.values.push((path.to_string(), Place::Value(value)));
+    }
+
+    fn push_span(&mut self, path: &str, span: Span) {
+        self.values.push((path.to_string(), Place::Span(span)));
     }
 
     fn push_entry(&mut self, path: String, number: &'a Number) {
@@ -792,17 +913,11 @@ impl NoiseValues {
 }
 
 /// A noise block under `key`, its values recorded in `places`.
-fn noise<'a>(
-    top: &Block<'a>,
-    key: &str,
-    keys: &'static [&'static str],
-    places: &mut Places<'a>,
-    errors: &mut Errors,
-) -> Option<NoiseValues> {
+fn noise<'a>(top: &Block<'a>, key: &str, places: &mut Places<'a>, errors: &mut Errors) -> Option<NoiseValues> {
     let what = "its parameters `{ sigma: [0.05], smoothness: 0.1 }`";
     let value = top.required(key, what, errors)?;
     let fields = block_fields(value, errors)?;
-    let block = Block::new(fields, keys, key, value.span(), errors);
+    let block = Block::new(fields, &known(key), key, value.span(), errors);
     let precision = match block.get("precision") {
         None => Some(ObservationPrecision::Ideal),
         Some(value) => spec::precision_from_name(&format!("{key}.precision"), &text_of(value))
@@ -888,7 +1003,7 @@ fn bounds<'a>(
 ) -> Option<[Vec<Rational>; 2]> {
     let value = top.get(key)?;
     let fields = block_fields(value, errors)?;
-    let block = Block::new(fields, LIMIT_KEYS, key, value.span(), errors);
+    let block = Block::new(fields, &known(key), key, value.span(), errors);
     let mut side = |side: &str, errors: &mut Errors| {
         let (bound, example) = if side == "min" { ("lower", low) } else { ("upper", high) };
         let what = format!("one {bound} {noun} per {channel}, e.g. `{side}: [{example}]`");
@@ -937,6 +1052,10 @@ fn exact_matrix(value: &Value, path: &str, errors: &mut Errors) -> Option<Matrix
 
 /// A number under key `path`, exactly, that a 64-bit float can hold.
 fn exact(n: &Number, path: &str, errors: &mut Errors) -> Option<Rational> {
+    if let Some(problem) = &n.problem {
+        errors.push_error(problem.clone());
+        return None;
+    }
     let q = parse_rational(&n.text).map_err(|e| errors.push(n, e)).ok()?;
     spec::check_f64(path, &q).map_err(|e| errors.push(n, e)).ok()?;
     Some(q)
@@ -971,6 +1090,7 @@ fn text_of(value: &Value) -> String {
     match value {
         Value::Number(n) => n.text.clone(),
         Value::Ident(i) => i.to_string(),
+        Value::Path(path) => path.to_token_stream().to_string(),
         _ => "a non-number".into(),
     }
 }
@@ -985,8 +1105,8 @@ mod tests {
 
     #[test]
     fn suggestions_are_close_words_only() {
-        assert_eq!(closest("embeding_order", TOP_KEYS.iter().copied()), Some("embedding_order"));
-        assert_eq!(closest("sigmas", NOISE_KEYS.iter().copied()), Some("sigma"));
-        assert_eq!(closest("zzz", TOP_KEYS.iter().copied()), None);
+        assert_eq!(closest("embeding_order", known("")), Some("embedding_order"));
+        assert_eq!(closest("sigmas", known("process_noise")), Some("sigma"));
+        assert_eq!(closest("zzz", known("")), None);
     }
 }

@@ -312,6 +312,7 @@ mod tests {
                 observation_noise: { sigma: [0.05], smoothness: 0.2 },
                 learning_rate: { perception: 0.2, action: 0.1 },
                 forward_model: markov,
+                prior_dynamics: [[0, 1], [-4, -4]],
             }
         })
         .unwrap();
