@@ -19,8 +19,10 @@
 //! is read exactly (`0.05` is 1/20, `1/3` is one third, `-1` is minus one).
 //! Keys may come in any order; `accuracy`, `stencil`, `stride`,
 //! `update_form`, `forward_model`, `prior_dynamics`, `integrator`,
-//! `input_limits`, `scalar`, `output_range`, `precision`, `D` and `role`
-//! are optional (`output_range` is required with `scalar: f32`).
+//! `input_limits`, `scalar`, `output_range`, `precision`, `D`, `role` and
+//! `crate` are optional (`output_range` is required with `scalar: f32`,
+//! `prior_dynamics` with a singular A). The [key reference](#key-reference)
+//! lists every key.
 //!
 //! - `integrator: exponential` replaces the thesis's forward-Euler update
 //!   (default `euler`, which diverges once `|λ|h > 2` for an eigenvalue λ of
@@ -59,7 +61,10 @@
 //!   and Hurwitz (decided exactly, by the Routh test of its characteristic
 //!   polynomial). A plant with an integrator needs it: its own A has no
 //!   restoring term, so the thesis's prior exerts no pull on the integrated
-//!   state and the agent never moves towards a position set point. A
+//!   state and the agent never moves towards a position set point; a
+//!   singular A with `forward_model: markov` and no `prior_dynamics` is
+//!   therefore refused, at `A`, by the macro and by the configuration
+//!   check (`docs/findings.md`, "Position control"). A
 //!   natural choice is the closed loop one wants, `A − BK` for a
 //!   stabilising K: for a double integrator `[[0, 1], [−ω², −2ω]]`
 //!   (critically damped at ω). `examples/position.rs` controls a unit
@@ -87,6 +92,10 @@
 //!   what the stencil really delivers from noise of that smoothness, the
 //!   inverse of `E_h R E_hᵀ` with `R[i][j] = exp(−((i−j)h)²/(4s²))`, instead
 //!   of the ideal `S(s²)⁻¹` (default `ideal`).
+//! - `crate: path` (as serde's `#[serde(crate = "…")]`; also written as a
+//!   string, `crate: "::activeinf"`) is the path by which generated code
+//!   names this crate (its `__private` module), default `::activeinf`: give
+//!   it when the crate is a renamed dependency or re-exported by another.
 //! - Stencils other than `backward` read samples after the one they estimate
 //!   at; in an on-line loop they estimate the derivatives of a sample that is
 //!   `WINDOW_LEN / 2` (central) or `WINDOW_LEN − 1` (forward) periods old.
@@ -170,20 +179,35 @@
 //! Bad input is a compile error at the offending token that says what is
 //! wrong and what would be right: ragged or mis-shaped matrices, a singular A
 //! with the steady-state forward model (it needs A⁻¹; `forward_model: markov`
-//! does not), prior dynamics that are not n × n or not Hurwitz, `accuracy: 0`,
+//! does not), a singular A with the thesis's prior (it needs
+//! `prior_dynamics`), prior dynamics that are not n × n or not Hurwitz, `accuracy: 0`,
 //! orders or sizes beyond the caps, unknown stencils, forward models,
 //! integrators or roles, `update_form` with `integrator: exponential`, an
 //! exponential update whose f64 flow matrix disagrees with the exact series,
 //! non-positive sample time, σ or smoothness, the wrong number of σ, of input
 //! limits or of output bounds, an upper input limit or output bound not above
 //! its lower one (at `max[i]`), an unknown `scalar`, `scalar: f32` without
-//! `output_range` or with `integrator: exponential`, an f32 rounding of ỹ
+//! `output_range` (at `scalar`) or with `integrator: exponential`, an f32 rounding of ỹ
 //! beyond 10 % of its standard deviation (at `scalar`), a controller's key
 //! given to an observer or an observer's key to a controller, non-numbers,
+//! numbers with a type suffix (`1ms`), a `crate` that is not a path,
 //! and duplicate, missing or misspelt keys
 //! (with the closest known key suggested). All errors of an invocation are
-//! reported together. A failed exact verification is a compile error too,
+//! reported together, a suffix's among them. A failed exact verification is a compile error too,
 //! and then nothing is emitted.
+//!
+//! ## Key reference
+//!
+//! Every key of the macro input and of a configuration file (`activeinf
+//! simulate CONFIG.toml`), from the one key table
+//! (`activeinf_exact::spec::keys`, which both front ends read; a test checks
+//! this list against it). "macro" is the macro's default ("required": the
+//! invocation must give it), "config" a configuration file's (every key is
+//! optional there and falls back to table 5.1); "roles" says whether a
+//! controller, an observer (`role: observer`) or both read the key.
+//!
+//! | key | value | macro | config | read by | roles | meaning |
+//! |---|---|---|---|---|---|---|
 //!
 //! ## The generated type
 //!

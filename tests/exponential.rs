@@ -49,6 +49,7 @@ activeinf::activeinf! {
         observation_noise: { sigma: [0.05], smoothness: 0.1 },
         learning_rate: { perception: 0.2, action: 0.1 },
         forward_model: markov,
+        prior_dynamics: [[0, 1], [-4, -4]],
         integrator: exponential,
     }
 }
@@ -132,7 +133,8 @@ fn the_exponential_agent_tracks_the_stiff_motor() {
     assert!(euler.state()[1].abs() > 1e10, "i = {}", euler.state()[1]);
 }
 
-/// A singular A needs the Markov forward model; the exponential update
+/// A singular A needs the Markov forward model (and a prior of its own);
+/// the exponential update
 /// works with it (J is singular in any case: the action's columns are zero).
 #[test]
 fn the_exponential_update_works_with_the_markov_forward_model() {
@@ -153,6 +155,7 @@ fn the_exponential_update_works_with_the_markov_forward_model() {
     model.c = Matrix::from_rows(vec![vec![q("1"), q("0")]]);
     model.process.sigma = vec![q("0.05"), q("0.05")];
     model.forward_model = ForwardModelKind::Markov;
+    model.prior_dynamics = Some(Matrix::from_rows(vec![vec![q("0"), q("1")], vec![q("-4"), q("-4")]]));
     let mut runtime = RuntimeAgent::new(&AgentConfig { model, ..config }, &[1.0, 0.0]).unwrap();
     let mut generated = DoubleIntegrator::new([1.0, 0.0]);
     for k in 0..200 {

@@ -394,11 +394,11 @@ fn controller_keys<'a>(top: &Block<'a>, places: &mut Places<'a>, errors: &mut Er
         }
     }
     let input_limits = input_limits(top, places, errors);
-    let scalar = keyword(top, "scalar", ScalarType::default(), ScalarType::from_name, places, errors);
     // Errors about `scalar` itself (an f32 agent without a range) point at the key.
     if let Some(span) = top.key_span("scalar") {
         places.push_span("scalar", span);
     }
+    let scalar = keyword(top, "scalar", ScalarType::default(), ScalarType::from_name, places, errors);
     let output_range = output_range(top, places, errors);
     ControllerKeys {
         perception_rate,

@@ -1,5 +1,6 @@
 // A double integrator (a unit mass, force input, position measured): A is
-// singular, so only the Markov forward model exists.
+// singular, so only the Markov forward model exists, and the thesis's prior
+// cannot see a position set point: the prior has dynamics of its own.
 activeinf::activeinf! {
     /// Position of a unit mass.
     pub UnitMass {
@@ -12,6 +13,7 @@ activeinf::activeinf! {
         observation_noise: { sigma: [0.05], smoothness: 0.1 },
         learning_rate: { perception: 0.2, action: 0.1 },
         forward_model: markov,
+        prior_dynamics: [[0, 1], [-4, -4]],
     }
 }
 
