@@ -287,7 +287,7 @@
 //!         learning_rate: { perception: 0.2, action: 0.1 },
 //!     }
 //! }
-//! use activeinf::runtime::agent::FaultKind;
+//! use activeinf::runtime::agent::{Component, FaultKind, Quantity};
 //!
 //! let mut agent = Loop::new([2.0]);
 //! for k in 0..10 {
@@ -299,7 +299,7 @@
 //! assert_eq!(agent.missing_samples(), 2);
 //! // A refused sample leaves the agent untouched.
 //! let rejected = agent.try_step([f64::INFINITY]).unwrap_err();
-//! assert_eq!(rejected.output, 0);
+//! assert_eq!(rejected.component, Component::Output(0));
 //!
 //! // A loop that leaves its bound holds its last finite action until reset.
 //! let mut agent = Loop::new([2.0]).with_divergence_bound(1.0);
@@ -311,6 +311,7 @@
 //!     }
 //! }
 //! assert_eq!(agent.fault().unwrap().kind, FaultKind::Diverged);
+//! assert!(matches!(agent.fault().unwrap().quantity, Quantity::Belief | Quantity::Action));
 //! assert_eq!(agent.step([0.0]), last);
 //! agent.reset();
 //! assert!(agent.fault().is_none());
@@ -418,7 +419,7 @@ pub use activeinf_runtime as runtime;
 pub mod __private {
     pub use activeinf_runtime::agent::{
         all_within, first_outside, step, step_missing, try_step, Agent, Controller, Dimensions, Fault, FaultMonitor,
-        LearningRates, Observer, Rejected,
+        LearningRates, Observer, Quantity, Rejected,
     };
     pub use activeinf_runtime::exponential::flow_of_parts;
     pub use activeinf_runtime::generated::{

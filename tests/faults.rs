@@ -8,7 +8,7 @@
 #[macro_use]
 mod support;
 
-use activeinf::runtime::agent::{Agent, Controller, FaultKind, LearningRates, DEFAULT_DIVERGENCE_BOUND};
+use activeinf::runtime::agent::{Agent, Component, Controller, FaultKind, LearningRates, DEFAULT_DIVERGENCE_BOUND};
 use activeinf_sim::faults::{Burst, SampleFaults};
 use activeinf_sim::runtime_agent::{AgentConfig, RuntimeAgent};
 use activeinf_sim::simulation::{run, summarise, RunSettings};
@@ -211,7 +211,7 @@ fn a_refused_sample_leaves_the_agent_as_it_was() {
     let before = format!("{agent:?}");
     for (y, output) in [([0.0, f64::NAN], 1), ([f64::INFINITY, 0.0], 0), ([0.0, -1e300], 1), ([2e12, 0.0], 0)] {
         let rejected = agent.try_step(y).unwrap_err();
-        assert_eq!(rejected.output, output);
+        assert_eq!(rejected.component, Component::Output(output));
         assert!(rejected.value.to_bits() == y[output].to_bits());
         assert!(rejected.to_string().contains(&format!("output {output}")), "{rejected}");
     }
@@ -226,7 +226,7 @@ fn a_refused_sample_leaves_the_agent_as_it_was() {
     }
     let before = format!("{runtime:?}");
     let rejected = runtime.try_step(&[f64::NAN], &mut u).unwrap_err();
-    assert_eq!((rejected.output, format!("{runtime:?}")), (0, before));
+    assert_eq!((rejected.output(), format!("{runtime:?}")), (Some(0), before));
 }
 
 #[test]

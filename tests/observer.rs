@@ -24,6 +24,7 @@
 #[path = "support/models.rs"]
 mod models;
 
+use activeinf::runtime::agent::{Component, Quantity};
 use activeinf::runtime::Observer;
 use activeinf_exact::agent_model::NoiseModel;
 use activeinf_exact::observer::{InputPrior, ObserverInput, ObserverModel};
@@ -406,7 +407,7 @@ fn missing_and_bad_samples_are_predicted_and_counted() {
     let (a, b) = (clean.state(), dropped.state());
     assert!((a[0] - b[0]).abs() + (a[1] - b[1]).abs() < 0.05, "{a:?} vs {b:?}");
     assert!(dropped.try_observe([f64::INFINITY; 4], [0.0]).is_err());
-    assert_eq!(dropped.try_observe(data[0].0, [f64::NAN]).unwrap_err().output, 4, "input 0 is index q + 0");
+    assert_eq!(dropped.try_observe(data[0].0, [f64::NAN]).unwrap_err().component, Component::Input(0));
 }
 
 #[test]
@@ -419,7 +420,7 @@ fn a_diverging_estimate_is_held_until_reset() {
         assert!(observer.state().iter().all(|v| v.abs() <= 1e3));
     }
     let fault = observer.fault().expect("the estimate diverged");
-    assert_eq!(fault.quantity, "state");
+    assert_eq!(fault.quantity, Quantity::State);
     observer.reset();
     assert!(observer.fault().is_none() && !observer.windows_full());
     assert_eq!(observer.state(), [0.0, 0.0]);

@@ -697,7 +697,7 @@ fn summary_json(plan: &Plan, t: &Trajectory, summary: &Summary, faults: Option<&
                 Some(fault) => Json::Object(vec![
                     ("kind", Json::of(format!("{:?}", fault.kind).to_lowercase())),
                     ("sample", Json::of(fault.sample)),
-                    ("quantity", Json::of(fault.quantity)),
+                    ("quantity", Json::of(fault.quantity.name())),
                     ("value", Json::of(fault.value)),
                 ]),
                 None => Json::Value(Value::Null),

@@ -48,26 +48,62 @@ pub struct Dimensions {
 /// ([`Scalar::DEFAULT_DIVERGENCE_BOUND`]).
 pub const DEFAULT_DIVERGENCE_BOUND: f64 = 1e12;
 
-/// A refused output sample: [`Controller::try_step`] found component
-/// `output` not finite (or, for an agent, beyond its divergence bound) and
-/// left the controller's state as it was.
+/// Which component of a sample [`Controller::try_step`] (or an observer's
+/// `try_observe`) refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Component {
+    /// Component `i` of the output sample `y` (0-based, `i < q`).
+    Output(usize),
+    /// Component `j` of the input sample `u` that a known-input observer
+    /// reads with `y` (0-based, `j < l`).
+    Input(usize),
+}
+
+impl core::fmt::Display for Component {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Component::Output(i) => write!(f, "output {i}"),
+            Component::Input(j) => write!(f, "input {j}"),
+        }
+    }
+}
+
+/// A refused sample: [`Controller::try_step`] found the first bad
+/// [`component`](Rejected::component) not finite (or, for an agent, beyond
+/// its divergence bound) and left the controller's state as it was.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rejected<S = f64> {
-    /// Index of the first bad component of the sample.
-    pub output: usize,
+    /// The first bad component of the sample.
+    pub component: Component,
     /// Its value.
     pub value: S,
 }
 
-impl<S: Scalar> core::fmt::Display for Rejected<S> {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(
-            f,
-            "output {} of the sample is {}, not a finite value within the divergence bound",
-            self.output, self.value
-        )
+impl<S> Rejected<S> {
+    /// The index of the bad output component, `None` if the bad component
+    /// is one of the input.
+    pub fn output(&self) -> Option<usize> {
+        match self.component {
+            Component::Output(i) => Some(i),
+            Component::Input(_) => None,
+        }
+    }
+
+    /// The same refusal for a component of the input sample `u`: what
+    /// [`first_outside`] found, applied to `u` instead of `y`.
+    pub fn in_input(self) -> Self {
+        let (Component::Output(j) | Component::Input(j)) = self.component;
+        Rejected { component: Component::Input(j), ..self }
     }
 }
+
+impl<S: Scalar> core::fmt::Display for Rejected<S> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{} of the sample is {}, not a finite value within the divergence bound", self.component, self.value)
+    }
+}
+
+impl<S: Scalar> core::error::Error for Rejected<S> {}
 
 /// What went wrong with an agent's own state.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,6 +115,34 @@ pub enum FaultKind {
     Diverged,
 }
 
+/// The part of a state that a [`Fault`] was found in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// An agent's belief μ̃.
+    Belief,
+    /// An agent's generalised action ũ.
+    Action,
+    /// An observer's estimate.
+    State,
+}
+
+impl Quantity {
+    /// Its name in messages and reports: `"belief"`, `"action"` or `"state"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Quantity::Belief => "belief",
+            Quantity::Action => "action",
+            Quantity::State => "state",
+        }
+    }
+}
+
+impl core::fmt::Display for Quantity {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// A fault of an agent: its state failed the check after the update of
 /// sample `sample` (counted from 0 since construction or the last
 /// [`Controller::reset`]). The agent holds its last finite action from then on.
@@ -88,9 +152,8 @@ pub struct Fault<S = f64> {
     pub kind: FaultKind,
     /// The sample whose update failed.
     pub sample: u64,
-    /// Where the first failing entry was: `"belief"` or `"action"` (an
-    /// observer's: `"state"`).
-    pub quantity: &'static str,
+    /// Where the first failing entry was.
+    pub quantity: Quantity,
     /// Its value.
     pub value: S,
 }
@@ -109,10 +172,13 @@ impl<S: Scalar> core::fmt::Display for Fault<S> {
     }
 }
 
-/// The index and value of the first entry of `values` that is not finite
-/// or exceeds `bound` in magnitude.
+impl<S: Scalar> core::error::Error for Fault<S> {}
+
+/// The first entry of `values` that is not finite or exceeds `bound` in
+/// magnitude, as the [`Component::Output`] of that index.
 pub fn first_outside<S: Scalar>(values: &[S], bound: S) -> Option<Rejected<S>> {
-    values.iter().position(|v| !within(*v, bound)).map(|output| Rejected { output, value: values[output] })
+    let (i, &value) = values.iter().enumerate().find(|(_, v)| !within(**v, bound))?;
+    Some(Rejected { component: Component::Output(i), value })
 }
 
 /// `|value| ≤ bound`: false for NaN and, for a finite bound, for ±∞.
@@ -181,14 +247,14 @@ impl<S: Scalar> FaultMonitor<S> {
     /// Records the fault of a state (named parts `values`, e.g. the belief
     /// and the action) that failed the check at the current sample.
     #[cold]
-    pub fn trip(&mut self, values: &[(&'static str, &[S])]) {
+    pub fn trip(&mut self, values: &[(Quantity, &[S])]) {
         let bound = self.bound;
         let first = values
             .iter()
             .find_map(|&(quantity, part)| part.iter().find(|v| !within(**v, bound)).map(|&value| (quantity, value)));
         let finite = values.iter().all(|(_, part)| part.iter().all(|v| v.is_finite()));
         let kind = if finite { FaultKind::Diverged } else { FaultKind::NonFinite };
-        let (quantity, value) = first.unwrap_or(("belief", S::NAN));
+        let (quantity, value) = first.unwrap_or((Quantity::Belief, S::NAN));
         self.fault = Some(Fault { kind, sample: self.samples, quantity, value });
     }
 
@@ -391,5 +457,51 @@ pub fn try_step<S: Scalar, A: Agent<S> + ?Sized>(agent: &mut A, y: &[S], action:
 fn write_action<S: Scalar, A: Agent<S> + ?Sized>(agent: &A, action: &mut [S]) {
     for (slot, u) in action.iter_mut().zip(agent.generalised_action()).take(agent.dimensions().inputs) {
         *slot = *u;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use std::string::ToString;
+
+    fn describe(error: &dyn core::error::Error) -> std::string::String {
+        assert!(error.source().is_none(), "a refusal or a fault has no cause below it");
+        error.to_string()
+    }
+
+    #[test]
+    fn a_fault_names_its_quantity_in_words() {
+        let mut monitor = FaultMonitor::<f64>::NEW;
+        monitor.count_sample();
+        monitor.trip(&[(Quantity::Belief, &[0.5, 1.0]), (Quantity::Action, &[2e12])]);
+        let fault = monitor.fault().unwrap();
+        assert_eq!(
+            (fault.kind, fault.sample, fault.quantity, fault.value),
+            (FaultKind::Diverged, 1, Quantity::Action, 2e12)
+        );
+        assert_eq!(
+            describe(&fault),
+            "the state left the divergence bound at sample 1 (action = 2000000000000); \
+             the last finite action is held until reset"
+        );
+        monitor.trip(&[(Quantity::State, &[f64::NAN])]);
+        let fault = monitor.fault().unwrap();
+        assert_eq!((fault.kind, fault.quantity.name()), (FaultKind::NonFinite, "state"));
+        assert_eq!(Quantity::Belief.to_string(), "belief");
+    }
+
+    #[test]
+    fn a_refusal_says_which_component_of_which_sample() {
+        let rejected = first_outside(&[0.0, f64::INFINITY], 1.0).unwrap();
+        assert_eq!((rejected.component, rejected.output()), (Component::Output(1), Some(1)));
+        assert_eq!(
+            describe(&rejected),
+            "output 1 of the sample is inf, not a finite value within the divergence bound"
+        );
+        let input = first_outside(&[3.0f32], 1.0).unwrap().in_input();
+        assert_eq!((input.component, input.output()), (Component::Input(0), None));
+        assert_eq!(describe(&input), "input 0 of the sample is 3, not a finite value within the divergence bound");
     }
 }

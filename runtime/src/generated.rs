@@ -468,14 +468,16 @@ mod tests {
 
     #[test]
     fn a_bad_component_is_replaced_and_found() {
-        use crate::agent::{all_within, first_outside};
+        use crate::agent::{all_within, first_outside, Component};
         let sample = [1.0, f64::NAN, -3e12, f64::NEG_INFINITY, 5e-324];
         assert_eq!(substitute(sample, [9.0; 5], 1e12), [1.0, 9.0, 9.0, 9.0, 5e-324]);
         assert!(!all_within(&sample, 1e12) && all_within(&[1.0, -1e12, 5e-324], 1e12));
         let first = first_outside(&sample, 1e12).unwrap();
-        assert_eq!(first.output, 1);
+        assert_eq!((first.component, first.output()), (Component::Output(1), Some(1)));
         assert!(first.value.is_nan());
-        assert_eq!(first_outside(&sample[2..], 1e12).unwrap().output, 0);
+        assert_eq!(first_outside(&sample[2..], 1e12).unwrap().component, Component::Output(0));
+        let input = first.in_input();
+        assert_eq!((input.component, input.output()), (Component::Input(1), None));
         assert_eq!(self::sample::<f64, 3>(&[1.0])[0], 1.0);
         assert!(self::sample::<f64, 3>(&[1.0])[1..].iter().all(|v| v.is_nan()), "absent components are missing");
     }

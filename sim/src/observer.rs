@@ -51,7 +51,7 @@ use activeinf_exact::observer::{input_difference_matrix, ObserverMatrices, Obser
 use activeinf_exact::spec::{Integrator, ObserverSpec};
 use activeinf_exact::stencil::{DifferenceMatrix, Embedding, Stencil};
 use activeinf_exact::{to_f64, Matrix, Rational};
-use activeinf_runtime::agent::{all_within, within, Fault, FaultMonitor, Observer};
+use activeinf_runtime::agent::{all_within, within, Fault, FaultMonitor, Observer, Quantity};
 use activeinf_runtime::exponential::{flow_integral_into, flow_scratch_len};
 use activeinf_runtime::generated::{extrapolate, EXTRAPOLATION_DEGREE};
 use activeinf_runtime::sparse::push_sample;
@@ -531,7 +531,7 @@ impl RuntimeObserver {
             }
         }
         if !all_within(&self.z, self.monitor.bound()) {
-            self.monitor.trip(&[("state", &self.z)]);
+            self.monitor.trip(&[(Quantity::State, &self.z)]);
             self.z.copy_from_slice(&self.held);
         }
         self.monitor.count_sample();

@@ -35,7 +35,7 @@ use activeinf_exact::spec::{check_agent, check_input_limits, AgentSpec, InputLim
 use activeinf_exact::stencil::Embedding;
 use activeinf_exact::{to_f64, Matrix, Rational};
 use activeinf_runtime::agent::{
-    self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Rejected,
+    self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Quantity, Rejected,
 };
 use activeinf_runtime::exponential::{flow_of_parts_into, flow_scratch_len};
 use activeinf_runtime::generated::{clamp_action, extrapolate, observe_generalised, EXTRAPOLATION_DEGREE};
@@ -531,7 +531,7 @@ impl RuntimeAgent {
     /// state and restores the held action.
     #[cold]
     fn hold(&mut self) {
-        self.monitor.trip(&[("belief", &self.belief), ("action", &self.action)]);
+        self.monitor.trip(&[(Quantity::Belief, &self.belief), (Quantity::Action, &self.action)]);
         self.clear_state();
         let l = self.dimensions.inputs;
         self.action[..l].copy_from_slice(&self.held);

@@ -673,7 +673,7 @@ fn measure<'a>(fault: SampleFault, y: &'a [f64], measured: &'a mut [f64]) -> Opt
 /// cleared its belief and holds its action, so the values no longer show it).
 fn diverged<A: Agent + ?Sized>(step: usize, dt: f64, bound: f64, state: &[f64], agent: &A) -> Option<Divergence> {
     if let Some(fault) = agent.fault() {
-        return Some(Divergence { step, time: step as f64 * dt, quantity: fault.quantity, value: fault.value });
+        return Some(Divergence { step, time: step as f64 * dt, quantity: fault.quantity.name(), value: fault.value });
     }
     outside(step, dt, bound, &[("state", state), ("belief", agent.belief()), ("action", agent.generalised_action())])
 }

@@ -102,7 +102,10 @@ impl<A: Agent<f32>> Controller for Widened<A> {
                 Ok(())
             }
             // The f64 value itself, not its f32 rounding: a finite f64 beyond f32's range is infinite in f32.
-            Err(rejected) => Err(Rejected { output: rejected.output, value: y[rejected.output] }),
+            Err(rejected) => {
+                let value = rejected.output().and_then(|i| y.get(i).copied()).unwrap_or(f64::from(rejected.value));
+                Err(Rejected { component: rejected.component, value })
+            }
         }
     }
     fn missing_samples(&self) -> u64 {

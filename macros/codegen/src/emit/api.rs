@@ -234,7 +234,7 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
         #[cold]
         #[inline(never)]
         fn hold(&mut self) {
-            self.monitor.trip(&[("belief", &self.belief), ("action", &self.action)]);
+            self.monitor.trip(&[(#private::Quantity::Belief, &self.belief), (#private::Quantity::Action, &self.action)]);
             self.window = #private::SampleWindow::EMPTY;
             self.belief = [0.0; #np_];
             self.output = [0.0; #qp_];

@@ -276,7 +276,7 @@ pub fn emit(d: &DerivedObserver) -> TokenStream {
             #[cold]
             #[inline(never)]
             fn hold(&mut self, held: [f64; #size_]) {
-                self.monitor.trip(&[("state", &self.state)]);
+                self.monitor.trip(&[(#private::Quantity::State, &self.state)]);
                 self.state = held;
             }
 
@@ -616,7 +616,7 @@ fn observe_methods(d: &DerivedObserver, s: &Sizes, private: &TokenStream) -> Tok
                 return Err(rejected);
             }
             if let Some(rejected) = #private::first_outside(&u, bound) {
-                return Err(#private::Rejected { output: #q_ + rejected.output, ..rejected });
+                return Err(rejected.in_input());
             }
         }
     } else {

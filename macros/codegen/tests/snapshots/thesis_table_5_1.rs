@@ -640,7 +640,13 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     #[cold]
     #[inline(never)]
     fn hold(&mut self) {
-        self.monitor.trip(&[("belief", &self.belief), ("action", &self.action)]);
+        self.monitor
+            .trip(
+                &[
+                    (::activeinf::__private::Quantity::Belief, &self.belief),
+                    (::activeinf::__private::Quantity::Action, &self.action),
+                ],
+            );
         self.window = ::activeinf::__private::SampleWindow::EMPTY;
         self.belief = [0.0; 4];
         self.output = [0.0; 4];
