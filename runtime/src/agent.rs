@@ -89,8 +89,8 @@ impl<S> Rejected<S> {
         }
     }
 
-    /// The same refusal for a component of the input sample `u`: what
-    /// [`first_outside`] found, applied to `u` instead of `y`.
+    /// The same refusal, naming component `j` of the input sample `u`
+    /// instead of the output: for a check that ran over `u`.
     pub fn in_input(self) -> Self {
         let (Component::Output(j) | Component::Input(j)) = self.component;
         Rejected { component: Component::Input(j), ..self }
@@ -176,6 +176,7 @@ impl<S: Scalar> core::error::Error for Fault<S> {}
 
 /// The first entry of `values` that is not finite or exceeds `bound` in
 /// magnitude, as the [`Component::Output`] of that index.
+#[doc(hidden)]
 pub fn first_outside<S: Scalar>(values: &[S], bound: S) -> Option<Rejected<S>> {
     let (i, &value) = values.iter().enumerate().find(|(_, v)| !within(**v, bound))?;
     Some(Rejected { component: Component::Output(i), value })
@@ -183,6 +184,7 @@ pub fn first_outside<S: Scalar>(values: &[S], bound: S) -> Option<Rejected<S>> {
 
 /// `|value| ≤ bound`: false for NaN and, for a finite bound, for ±∞.
 #[inline(always)]
+#[doc(hidden)]
 pub fn within<S: Scalar>(value: S, bound: S) -> bool {
     value.abs() <= bound
 }
@@ -190,6 +192,7 @@ pub fn within<S: Scalar>(value: S, bound: S) -> bool {
 /// Whether every entry of `values` is within `bound`, tested without
 /// branches (one comparison per entry, combined with `&`).
 #[inline(always)]
+#[doc(hidden)]
 pub fn all_within<S: Scalar>(values: &[S], bound: S) -> bool {
     values.iter().fold(true, |ok, &v| ok & within(v, bound))
 }
@@ -198,6 +201,7 @@ pub fn all_within<S: Scalar>(values: &[S], bound: S) -> bool {
 /// samples it has updated with and how many were missing, its divergence
 /// bound and its fault, if any.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[doc(hidden)]
 pub struct FaultMonitor<S = f64> {
     samples: u64,
     missing: u64,
@@ -320,7 +324,7 @@ pub trait Controller<S: Scalar = f64> {
 /// window and form the generalised output ỹ) followed by
 /// [`update`](Agent::update) (one forward-Euler step of eq. 5.4 and 5.5, or
 /// with `integrator: exponential` their exact flow over the sample);
-/// its [`Controller::step`] is the two together ([`step`]). Between the
+/// its [`Controller::step`] is the two together. Between the
 /// two, [`free_energy`](Agent::free_energy) is the thesis's
 /// `F(μ̃_k, ỹ_k)`. While the window fills, the agent runs at the highest
 /// embedding order the samples so far support; higher orders of μ̃ and ũ keep
@@ -427,6 +431,7 @@ pub trait Observer {
 /// The [`Controller::step`] of an agent: [`observe`](Agent::observe) then
 /// [`update`](Agent::update), and write the action `u = ũ[0..l]` to apply
 /// until the next sample.
+#[doc(hidden)]
 pub fn step<S: Scalar, A: Agent<S> + ?Sized>(agent: &mut A, y: &[S], action: &mut [S]) {
     agent.observe(y);
     agent.update();
@@ -436,6 +441,7 @@ pub fn step<S: Scalar, A: Agent<S> + ?Sized>(agent: &mut A, y: &[S], action: &mu
 /// The [`Controller::step_missing`] of an agent:
 /// [`observe_missing`](Agent::observe_missing) then [`update`](Agent::update),
 /// and write the action.
+#[doc(hidden)]
 pub fn step_missing<S: Scalar, A: Agent<S> + ?Sized>(agent: &mut A, action: &mut [S]) {
     agent.observe_missing();
     agent.update();
@@ -444,6 +450,7 @@ pub fn step_missing<S: Scalar, A: Agent<S> + ?Sized>(agent: &mut A, action: &mut
 
 /// The [`Controller::try_step`] of an agent: refuses a sample with a
 /// component beyond the agent's divergence bound (or not finite).
+#[doc(hidden)]
 pub fn try_step<S: Scalar, A: Agent<S> + ?Sized>(agent: &mut A, y: &[S], action: &mut [S]) -> Result<(), Rejected<S>> {
     match first_outside(y, agent.divergence_bound()) {
         Some(rejected) => Err(rejected),
