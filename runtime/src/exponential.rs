@@ -161,6 +161,10 @@ fn copy(x: &mut [f64], y: &[f64]) {
 /// solve, which the scaling rules out for finite input), or a matrix or
 /// scratch smaller than that, leaves NaN in every entry.
 pub fn exp_into(a: &mut [f64], m: usize, scratch: &mut [f64]) {
+    if m == 0 {
+        // The empty matrix, whose exponential is empty.
+        return;
+    }
     let mm = m * m;
     let (Some(a), Some(scratch)) = (a.get_mut(..mm), scratch.get_mut(..exp_scratch_len(m))) else {
         a.fill(f64::NAN);
@@ -184,7 +188,8 @@ pub fn exp_into(a: &mut [f64], m: usize, scratch: &mut [f64]) {
     let (Some(a2), Some(a4), Some(a6), Some(u), Some(v), Some(t)) =
         (parts.next(), parts.next(), parts.next(), parts.next(), parts.next(), parts.next())
     else {
-        // m = 0: the empty matrix, whose exponential is empty.
+        // Unreachable: the scratch holds six m × m parts.
+        a.fill(f64::NAN);
         return;
     };
     mul(a, a, m, a2);
@@ -232,14 +237,15 @@ pub fn exp_into(a: &mut [f64], m: usize, scratch: &mut [f64]) {
 /// `scratch` has at least [`flow_scratch_len`]`(n)` entries (with less,
 /// `out` is NaN).
 pub fn flow_integral_into(j: &[f64], n: usize, h: f64, out: &mut [f64], scratch: &mut [f64]) {
-    let m = 2 * n;
-    let Some((augmented, rest)) = scratch.split_at_mut_checked(m * m) else {
-        out.fill(f64::NAN);
-        return;
-    };
     if n == 0 {
         return;
     }
+    // Checked, so that the optimiser knows m ≠ 0 and the chunks below have no panic path.
+    let split = n.checked_mul(2).and_then(|m| Some((m, scratch.split_at_mut_checked(m.checked_mul(m)?)?)));
+    let Some((m, (augmented, rest))) = split else {
+        out.fill(f64::NAN);
+        return;
+    };
     augmented.fill(0.0);
     for (r, (row, j_row)) in augmented.chunks_exact_mut(m).zip(j.chunks_exact(n)).enumerate() {
         for (slot, &jv) in row.iter_mut().zip(j_row) {
@@ -283,7 +289,8 @@ pub fn generator_into(parts: [&[f64]; 3], rates: LearningRates, out: &mut [f64])
 
 /// [`flow_integral_into`] of the generator [`generator_into`] forms from
 /// `parts` at `rates`: the `Ψ` of one exponential update.
-/// `scratch` has at least `n² +` [`flow_scratch_len`]`(n)` entries.
+/// `scratch` has at least `n² +` [`flow_scratch_len`]`(n)` entries (with
+/// less, `out` is NaN).
 pub fn flow_of_parts_into(
     parts: [&[f64]; 3],
     n: usize,
@@ -292,7 +299,10 @@ pub fn flow_of_parts_into(
     out: &mut [f64],
     scratch: &mut [f64],
 ) {
-    let (j, rest) = scratch.split_at_mut(n * n);
+    let Some((j, rest)) = n.checked_mul(n).and_then(|nn| scratch.split_at_mut_checked(nn)) else {
+        out.fill(f64::NAN);
+        return;
+    };
     generator_into(parts, rates, j);
     flow_integral_into(j, n, h, out, rest);
 }
@@ -381,5 +391,23 @@ mod tests {
     fn non_finite_input_gives_nan_not_a_panic() {
         let e = exp(&[[f64::INFINITY, 0.0], [0.0, 1.0]]);
         assert!(e.iter().flatten().all(|v| v.is_nan()));
+    }
+
+    #[test]
+    fn a_short_scratch_gives_nan_not_a_panic() {
+        let part = [0.5; 4];
+        let rates = LearningRates { perception: 1.0, action: 1.0 };
+        let enough = 4 + flow_scratch_len(2);
+        let mut scratch = [0.0; 4 + 4 * 4 + 6 * 16];
+        assert_eq!(scratch.len(), enough);
+        for short in [0, 3, 4, enough - 1] {
+            let mut out = [0.0; 4];
+            flow_of_parts_into([&part, &part, &part], 2, rates, 0.1, &mut out, &mut scratch[..short]);
+            assert!(out.iter().all(|v| v.is_nan()), "scratch of {short}: {out:?}");
+        }
+        let mut out = [0.0; 4];
+        flow_of_parts_into([&part, &part, &part], 2, rates, 0.1, &mut out, &mut scratch);
+        let expected = flow_of_parts::<2, 4>(&[[[0.5; 2]; 2]; 3], rates, 0.1);
+        assert_eq!(out, *expected.as_flattened());
     }
 }

@@ -483,6 +483,22 @@ mod tests {
     }
 
     #[test]
+    fn a_pushed_sample_shifts_the_window_by_its_channels() {
+        use crate::sparse::push_sample;
+        let mut window = [1, 2, 3, 4, 5, 6];
+        push_sample(&mut window, &[7, 8]);
+        assert_eq!(window, [3, 4, 5, 6, 7, 8]);
+        push_sample(&mut window, &[9]);
+        assert_eq!(window, [4, 5, 6, 7, 8, 9]);
+        push_sample(&mut window, &[]);
+        assert_eq!(window, [4, 5, 6, 7, 8, 9], "no channels, no shift");
+        push_sample(&mut window, &[0; 7]);
+        assert_eq!(window, [4, 5, 6, 7, 8, 9], "a sample longer than the window is not taken");
+        push_sample(&mut window, &[10, 11, 12, 13, 14, 15]);
+        assert_eq!(window, [10, 11, 12, 13, 14, 15]);
+    }
+
+    #[test]
     fn a_set_point_is_the_zeroth_order_of_its_reference() {
         assert_eq!(set_point_reference::<f64, 2, 6>([1.0, 2.0]), [1.0, 2.0, 0.0, 0.0, 0.0, 0.0]);
         assert_eq!(leading::<f64, 2>(&[1.0, 2.0, 3.0]), [1.0, 2.0]);

@@ -10,6 +10,8 @@
 //! generator and the run-time agent write them); an entry out of range would
 //! read as zero and a scratch too short would leave the update undone.
 
+use core::cell::Cell;
+
 use crate::scalar::Scalar;
 
 /// A constant matrix in compressed-row form holding only the entries that
@@ -310,15 +312,22 @@ where
 }
 
 /// Shifts a window of `q`-channel samples (oldest first) by one sample and
-/// writes `sample` as the newest.
+/// writes `sample` as the newest; a window shorter than `sample` is left as
+/// it is.
+///
+/// Element by element over iterators of cells rather than with
+/// `copy_within` and `copy_from_slice`, whose length checks stay in the
+/// code (as calls to `slice_index_fail` and `panic_fmt`) in a release build
+/// without LTO: this form has no index to check.
 #[inline(always)]
 pub fn push_sample<S: Copy>(window: &mut [S], sample: &[S]) {
     let q = sample.len();
-    // The checked difference shows the optimiser that q ≤ len, so neither
-    // the shift nor the copy (of len − kept = q values) has a reachable panic.
     let Some(kept) = window.len().checked_sub(q) else { return };
-    window.copy_within(q.., 0);
-    if let Some(newest) = window.get_mut(kept..) {
-        newest.copy_from_slice(sample);
+    let cells = Cell::from_mut(window).as_slice_of_cells();
+    for (older, newer) in cells.iter().zip(cells.iter().skip(q)) {
+        older.set(newer.get());
+    }
+    for (slot, &value) in cells.iter().skip(kept).zip(sample) {
+        slot.set(value);
     }
 }

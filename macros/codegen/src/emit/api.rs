@@ -126,13 +126,17 @@ pub(super) fn methods(cx: &Context, form: &FormState) -> TokenStream {
 
         /// Starts the belief at `μ = state` (higher orders zero), as listing B.9 does with x₀.
         pub fn with_initial_belief(mut self, state: [#ty; #n_]) -> Self {
-            self.belief[..#n_].copy_from_slice(&state);
+            for (slot, x) in self.belief.iter_mut().zip(state) {
+                *slot = x;
+            }
             self
         }
 
         /// Starts the action at `u = action` (higher orders zero).
         pub fn with_initial_action(mut self, action: [#ty; #l_]) -> Self {
-            self.action[..#l_].copy_from_slice(&action);
+            for (slot, u) in self.action.iter_mut().zip(action) {
+                *slot = u;
+            }
             self
         }
 

@@ -514,12 +514,16 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     }
     /// Starts the belief at `μ = state` (higher orders zero), as listing B.9 does with x₀.
     pub fn with_initial_belief(mut self, state: [f64; 1]) -> Self {
-        self.belief[..1].copy_from_slice(&state);
+        for (slot, x) in self.belief.iter_mut().zip(state) {
+            *slot = x;
+        }
         self
     }
     /// Starts the action at `u = action` (higher orders zero).
     pub fn with_initial_action(mut self, action: [f64; 1]) -> Self {
-        self.action[..1].copy_from_slice(&action);
+        for (slot, u) in self.action.iter_mut().zip(action) {
+            *slot = u;
+        }
         self
     }
     /// Uses `rates` instead of [`Self::DEFAULT_LEARNING_RATES`].
