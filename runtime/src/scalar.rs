@@ -72,7 +72,9 @@ impl Scalar for f64 {
     const NAME: &'static str = "f64";
     #[inline(always)]
     fn abs(self) -> Self {
-        f64::abs(self)
+        // The sign bit cleared, as `f64::abs` does: that method is in `core` only
+        // from Rust 1.85, and before it the call would resolve to this very method.
+        f64::from_bits(self.to_bits() & !(1 << 63))
     }
     #[inline(always)]
     fn is_finite(self) -> bool {
@@ -94,7 +96,8 @@ impl Scalar for f32 {
     const NAME: &'static str = "f32";
     #[inline(always)]
     fn abs(self) -> Self {
-        f32::abs(self)
+        // As for f64.
+        f32::from_bits(self.to_bits() & !(1 << 31))
     }
     #[inline(always)]
     fn is_finite(self) -> bool {
@@ -117,5 +120,16 @@ mod tests {
         let single = f64::from(<f32 as Scalar>::DEFAULT_DIVERGENCE_BOUND);
         assert!((single - 1e12).abs() <= 32768.0, "{single}");
         assert_eq!(<f32 as Scalar>::from_count(16_777_215), 16_777_215.0);
+    }
+
+    #[test]
+    fn abs_clears_the_sign_as_the_inherent_method_does() {
+        extern crate std;
+        let values = [0.0, -0.0, 1.5, -1.5, 5e-324, -f64::MAX, f64::NEG_INFINITY, f64::NAN, -f64::NAN];
+        for v in values {
+            assert_eq!(Scalar::abs(v).to_bits(), std::primitive::f64::abs(v).to_bits(), "{v}");
+            let single = v as f32;
+            assert_eq!(Scalar::abs(single).to_bits(), std::primitive::f32::abs(single).to_bits(), "{single}");
+        }
     }
 }
