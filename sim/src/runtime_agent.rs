@@ -729,18 +729,41 @@ mod tests {
     /// difference of the states).
     #[test]
     fn the_exponential_update_is_the_flow_of_the_euler_rates() {
-        let p = 3;
-        let config = exponential(p);
-        let mut agent = RuntimeAgent::new(&config, &[2.0]).unwrap();
+        let config = exponential(3);
+        assert_update_is_the_flow(&config, warmed_up(&config), ("0.2", "0.1"));
+    }
+
+    /// Changing the rates re-forms Ψ: after switching an agent built with
+    /// the table's rates (0.2, 0.1) to (0.5, 0.3), its update is the flow of
+    /// the generator at the new rates, formed independently by nalgebra.
+    #[test]
+    fn new_rates_reform_the_flow() {
+        let config = exponential(3);
+        let mut agent = warmed_up(&config);
+        agent.set_learning_rates(LearningRates { perception: 0.5, action: 0.3 });
+        assert_update_is_the_flow(&config, agent, ("0.5", "0.3"));
+    }
+
+    /// An agent of `config` after 30 samples of a sine, with one more
+    /// observation read in and not yet acted on.
+    fn warmed_up(config: &AgentConfig) -> RuntimeAgent {
+        let mut agent = RuntimeAgent::new(config, &[2.0]).unwrap();
         for k in 0..30 {
             agent.observe(&[(k as f64 * 0.05).sin()]);
             agent.update();
         }
         agent.observe(&[0.3]);
+        agent
+    }
+
+    /// Checks that `agent`'s next update is the exact flow over one sample of
+    /// the generator of `config` at `rates` (perception, action), as decimals.
+    fn assert_update_is_the_flow(config: &AgentConfig, mut agent: RuntimeAgent, rates: (&str, &str)) {
+        let p = config.model.order;
         assert_eq!(agent.active_order(), p);
         let exact = derive_order(&config.model, &config.embedding, &config.sample_time, p).unwrap();
         let q = |t: &str| activeinf_exact::parse_rational(t).unwrap();
-        let j_exact = FlowGenerator::new(&exact.fold(&config.model), 1, 1, p).at(&q("0.2"), &q("0.1"));
+        let j_exact = FlowGenerator::new(&exact.fold(&config.model), 1, 1, p).at(&q(rates.0), &q(rates.1));
         let size = j_exact.rows();
         let j = DMatrix::from_fn(size, size, |r, c| to_f64(&j_exact[(r, c)]));
 
@@ -762,18 +785,6 @@ mod tests {
         agent.update();
         let got = state(&agent);
         assert!((&got - &expected).amax() <= 1e-9 * expected.amax(), "{got} vs {expected}");
-    }
-
-    /// Changing the rates re-forms Ψ: an agent built with rates r and one
-    /// switched to r stay identical.
-    #[test]
-    fn new_rates_reform_the_flow() {
-        let rates = LearningRates { perception: 0.5, action: 0.3 };
-        let built = RuntimeAgent::new(&AgentConfig { rates, ..exponential(2) }, &[1.0]).unwrap();
-        let mut switched = RuntimeAgent::new(&exponential(2), &[1.0]).unwrap();
-        switched.set_learning_rates(rates);
-        let (a, b) = (built.exponential.unwrap(), switched.exponential.unwrap());
-        assert_eq!(a.flows, b.flows);
     }
 
     /// A least-squares agent of one output and of two keeps its full
