@@ -756,17 +756,29 @@ mod tests {
     }
 
     /// The exponential agent and the zero-order-hold plant of table 5.1
-    /// (h = 1 ms, every |λ|h small) keep the forward-Euler loop's spectral
-    /// radius to within 10⁻⁴, and the hold's plant entry is e^{−h}.
+    /// (h = 1 ms, every |λ|h small) turn the forward-Euler loop's slowest
+    /// mode 1 + λh into the exact flow's e^{λh}, and the hold's plant entry
+    /// is e^{−h}. Here λh ≈ −1.6·10⁻⁵, so e^{λh} − (1 + λh) = (λh)²/2 ≈
+    /// 1.26·10⁻¹⁰; what is left besides is the O(h²) coupling of the hold
+    /// and the agent within a sample, measured at 3.5·10⁻¹³. The bound 10⁻¹¹
+    /// leaves a margin of about 30 over that and lies a factor 12 below the
+    /// Euler–exponential difference, so a loop that kept Euler's radius fails.
     #[test]
     fn the_exponential_update_and_the_hold_keep_table_5_1s_spectrum() {
         let (a_mu, a_u) = (q("0.2"), q("0.1"));
-        let euler = analyse(&transition(&table_5_1(3), &a_mu, &a_u).unwrap()).unwrap().spectral_radius;
+        let euler_loop = analyse(&transition(&table_5_1(3), &a_mu, &a_u).unwrap()).unwrap();
+        let euler = euler_loop.spectral_radius;
         let mut config = table_5_1(3);
         config.integrator = Integrator::Exponential;
         let t = transition_of_loop(&config, &a_mu, &a_u, ActionDelivery::ZeroOrder, PlantIntegration::Zoh).unwrap();
         let exponential = analyse(&t).unwrap();
-        assert!((exponential.spectral_radius - euler).abs() < 1e-4, "{} vs {euler}", exponential.spectral_radius);
+        assert!(euler_loop.stable && exponential.stable, "ρ_Euler = {euler}, ρ_exp = {}", exponential.spectral_radius);
+        let flow_of_euler_mode = (euler - 1.0).exp();
+        assert!(
+            (exponential.spectral_radius - flow_of_euler_mode).abs() < 1e-11,
+            "ρ_exp = {} vs e^(ρ_Euler − 1) = {flow_of_euler_mode}",
+            exponential.spectral_radius
+        );
         assert_eq!(exponential.marginal_unread, 3, "ũ's higher orders still reach nothing");
         assert!((to_f64(&t.matrix[(0, 0)]) - (-0.001f64).exp()).abs() < 1e-16);
         assert!(
