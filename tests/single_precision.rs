@@ -33,23 +33,29 @@ fn simulate(agent: &mut dyn Agent, seeds: (u64, u64)) -> Trajectory {
     run(agent, &table.plant, &w, &z, &table.settings).expect("consistent dimensions")
 }
 
-/// Over 20 seed pairs the f64 agent with stride 10 has an RMSE of
-/// 0.273 ± 0.013 (examples/single_precision.rs); the thesis's own agent
-/// 0.318 ± 0.013. The f32 agent must track as well: within 0.35 on every
-/// seed (the f64 mean plus six of its standard deviations), and its action
-/// must follow the f64 agent's to within 1e-3 (measured: at most 8.3e-6).
+/// Over the 20 seed pairs (100 + i, 200 + i) of examples/single_precision.rs
+/// the f64 agent with stride 10 has an RMSE of 0.273 ± 0.013; the thesis's
+/// own agent 0.318 ± 0.013. On each of those 20 pairs the f32 agent must
+/// track as well: within 0.35 (the f64 mean plus six of its standard
+/// deviations). Its action must follow the f64 agent's to within 2.5e-5 and
+/// its RMSE the f64 agent's to within 1e-5: measured over the 20 pairs, the
+/// largest action difference is 8.2e-6 and the largest RMSE difference
+/// 2.5e-6, so both bounds leave a margin of 3 to 4 (about 4 s in a debug
+/// build).
 #[test]
 fn the_f32_agent_tracks_the_set_point_like_its_f64_twin() {
-    for i in [0, 7] {
+    for i in 0..20 {
         let seeds = (100 + i, 200 + i);
         let double = simulate(&mut Stride10::new([2.0]), seeds);
         let single = simulate(&mut Widened::new(Stride10F32::new([2.0])), seeds);
         assert!(single.divergence.is_none() && double.divergence.is_none());
         let rmse = |t: &Trajectory| summarise(t, &[SET_POINT], SETTLING_TIME).rmse_x[0];
         assert!(rmse(&single) < 0.35, "seed {i}: RMSE {}", rmse(&single));
-        assert!((rmse(&single) - rmse(&double)).abs() < 1e-3);
+        let d_rmse = (rmse(&single) - rmse(&double)).abs();
+        assert!(d_rmse < 1e-5, "seed {i}: RMSE {} vs {}", rmse(&single), rmse(&double));
         let du = (0..single.action.len()).map(|k| (single.action.row(k)[0] - double.action.row(k)[0]).abs());
-        assert!(du.fold(0.0, f64::max) < 1e-3);
+        let du = du.fold(0.0, f64::max);
+        assert!(du < 2.5e-5, "seed {i}: the f32 action is {du:e} from the f64 one");
     }
 }
 
