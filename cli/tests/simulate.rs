@@ -96,9 +96,22 @@ fn every_example_config_runs() {
         if status == 0 {
             assert_eq!(s["diverged"], Value::Bool(false), "{name}");
             assert_eq!(s["steps"], steps, "{name}");
-            assert!((final_x(&s) - target).abs() < 0.5, "{name}: {s}");
+            assert_tracks(name, &s, target);
         }
     }
+}
+
+/// A settled run tracks its final set point `target`: its RMSE over the
+/// settled time is below half the set point (a loop that stays where it
+/// starts has an RMSE of about the set point), and the last sample lies
+/// within three RMSEs of the set point (over the shipped configurations the
+/// last sample's error is at most 1.7 RMSEs), so a run that drifts off at
+/// its end fails on the scale of its own tracking error.
+fn assert_tracks(name: &str, summary: &Value, target: f64) {
+    let rmse = summary["rmse_x"][0].as_f64().expect("an RMSE of x₀");
+    assert!(rmse < 0.5 * target.abs(), "{name}: RMSE {rmse} for set point {target}");
+    let error = (final_x(summary) - target).abs();
+    assert!(error < 3.0 * rmse, "{name}: the last x is {error} from {target}, RMSE {rmse}");
 }
 
 #[test]
