@@ -2,7 +2,9 @@
 
 mod common;
 
-use common::{activeinf, assert_success, assert_usage_error, file_names, json, stderr, success_stdout, Scratch};
+use common::{
+    activeinf, assert_success, assert_usage_error, file_names, json, png_expected, stderr, success_stdout, Scratch,
+};
 use serde_json::Value;
 
 fn check_cases(value: &Value) {
@@ -63,8 +65,7 @@ fn out_writes_every_file_and_no_temporary_one() {
         "fig4_5a_sigma2e-3_s0.5",
         "fig4_5b_sigma5e-3_s0.5",
     ];
-    // PNG files need a font; without one the command warns and writes SVG only.
-    let png = !err.contains("warning:");
+    let png = png_expected("out_writes_every_file_and_no_temporary_one", &err);
     let mut expected = vec!["finite_differences.json".to_string()];
     for stem in stems {
         expected.push(format!("{stem}.svg"));

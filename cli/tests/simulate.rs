@@ -7,7 +7,8 @@ use std::fs;
 use std::path::Path;
 
 use common::{
-    activeinf, assert_usage_error, configs, file_names, json, json_ignoring_status, stderr, success_stdout, Scratch,
+    activeinf, assert_usage_error, configs, file_names, json, json_ignoring_status, png_expected, stderr,
+    success_stdout, Scratch,
 };
 use serde_json::Value;
 
@@ -173,7 +174,7 @@ fn out_draws_the_figures() {
     let dir = scratch.path("run");
     let o = activeinf(&["simulate", "--out", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let png = !stderr(&o).contains("SVG only");
+    let png = png_expected("out_draws_the_figures", &stderr(&o));
     for stem in ["simulation", "generalised_output", "noise"] {
         let svg = fs::read_to_string(dir.join(format!("{stem}.svg"))).unwrap();
         assert!(svg.contains("<svg") && svg.contains("</svg>"), "{stem}.svg");

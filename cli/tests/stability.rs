@@ -7,7 +7,8 @@ mod common;
 use std::fs;
 
 use common::{
-    activeinf, assert_success, assert_usage_error, configs, file_names, json, stderr, success_stdout, Scratch,
+    activeinf, assert_success, assert_usage_error, configs, file_names, json, png_expected, stderr, success_stdout,
+    Scratch,
 };
 
 #[test]
@@ -132,9 +133,7 @@ fn a_small_map_writes_its_files_and_agrees_with_single_runs() {
     assert_eq!(lines.len(), 17, "{csv}");
     let svg = fs::read_to_string(out.join("stability_map.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("<rect"), "not an SVG with cells");
-    // PNG only when a font is found; it is on the machines the tests run on,
-    // and a warning says so otherwise.
-    if !stderr(&o).contains("writing the figure as SVG only") {
+    if png_expected("a_small_map_writes_its_files_and_agrees_with_single_runs", &stderr(&o)) {
         let png = fs::read(out.join("stability_map.png")).unwrap();
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     }

@@ -118,3 +118,31 @@ impl Drop for Scratch {
         let _ = fs::remove_dir_all(&self.0);
     }
 }
+
+/// Whether a command that draws figures, and printed `err` on stderr, must
+/// have written its PNG files. PNG text needs a TrueType font: when this
+/// process finds one (as the command would, with the same environment), the
+/// command must not have fallen back to SVG, and the answer is yes. When
+/// none is found, the command must have said that it writes SVG only; the
+/// PNG checks of `test` are then skipped, and the skip is written straight
+/// to stderr (past the test harness's capture) with its reason.
+pub fn png_expected(test: &str, err: &str) -> bool {
+    use std::io::Write;
+    let fallback = err.lines().find(|line| {
+        line.starts_with("warning: ")
+            && (line.ends_with("; writing the figure as SVG only")
+                || line.ends_with("; writing the figures as SVG only"))
+    });
+    match activeinf_plot::find_font() {
+        Ok(_) => {
+            assert!(fallback.is_none(), "{test}: a font is found here, yet the command wrote SVG only:\n{err}");
+            true
+        }
+        Err(reason) => {
+            let fallback = fallback
+                .unwrap_or_else(|| panic!("{test}: no font here ({reason}), yet no SVG-only warning in:\n{err}"));
+            let _ = writeln!(std::io::stderr(), "skipped: the PNG checks of {test}: {fallback}");
+            false
+        }
+    }
+}
