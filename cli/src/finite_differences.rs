@@ -412,6 +412,70 @@ mod tests {
         assert_eq!(value["cases"][0]["mse"]["central"].as_array().unwrap().len(), STUDY_MAX_ORDER);
     }
 
+    /// Half a unit in the last digit of `printed`, a value printed in units
+    /// of `10^unit`: how far from it the value it was rounded from can lie.
+    fn half_unit_of(printed: &str, unit: i32) -> f64 {
+        let (mantissa, exponent) = printed.split_once('e').unwrap_or((printed, "0"));
+        let decimals = mantissa.split_once('.').map_or(0, |(_, fraction)| fraction.len());
+        let exponent: i32 = exponent.parse().expect("an integer exponent");
+        0.5 * 10f64.powi(exponent - decimals as i32 + unit)
+    }
+
+    #[test]
+    fn half_units_follow_the_printed_digits() {
+        for (printed, unit, half) in [("0.0124", 0, 0.5e-4), ("8.95e11", -4, 0.5e5), ("110670", -8, 0.5e-8)] {
+            assert!((half_unit_of(printed, unit) / half - 1.0).abs() < 1e-15, "{printed}");
+        }
+    }
+
+    /// Tables 4.2–4.4 cell by cell against the values the thesis prints
+    /// (`CASES`, transcribed from the thesis and checked against its text).
+    ///
+    /// An MSE is the truncation error's mean square plus what rounding the
+    /// samples adds, at most `2√truncation·r + r²` with `r` the worst-case
+    /// round-off of [`MseEntry::roundoff`]. Where that is below half a unit of
+    /// the last printed digit, the cell is truncation alone, the same on any
+    /// machine, and ours must round to the printed value: within half a
+    /// printed unit plus that round-off (24 of the 54 cells). Elsewhere the
+    /// value depends on how the samples were rounded, and both the printed
+    /// value and ours must lie within the round-off allowance of the leading
+    /// Taylor term `t` (the printed one also within half a printed unit),
+    /// widened by 1 % of `t` for the higher Taylor terms (where round-off is
+    /// negligible they move the MSE by at most 0.1 % of `t`). That checks the
+    /// Taylor term and keeps the two within twice the allowance of each other.
+    #[test]
+    fn tables_agree_with_the_thesis_cell_by_cell() {
+        let mut truncation_cells = 0;
+        for case in &CASES {
+            let table = mse_table(&parse_rational(case.h).unwrap(), case.accuracy, DURATION, STUDY_MAX_ORDER);
+            for (c, (stencil, unit)) in Stencil::ALL.iter().zip(case.units).enumerate() {
+                for (d, entry) in table.column(*stencil).entries.iter().enumerate() {
+                    let text = case.thesis[d][c];
+                    let printed = text.parse::<f64>().unwrap() * 10f64.powi(unit);
+                    let half = half_unit_of(text, unit);
+                    let t = entry.truncation;
+                    let rounding = 2.0 * t.sqrt() * entry.roundoff + entry.roundoff.powi(2);
+                    let cell = format!(
+                        "table {} {} d = {}: ours {:e}, printed {text}",
+                        case.table,
+                        stencil.name(),
+                        d + 1,
+                        entry.mse
+                    );
+                    if rounding < half {
+                        truncation_cells += 1;
+                        assert!((entry.mse - printed).abs() <= half + rounding, "{cell}");
+                    } else {
+                        let allowance = rounding + 0.01 * t;
+                        assert!((printed - t).abs() <= allowance + half, "{cell}, Taylor term {t:e}");
+                        assert!((entry.mse - t).abs() <= allowance, "{cell}, Taylor term {t:e}");
+                    }
+                }
+            }
+        }
+        assert_eq!(truncation_cells, 24, "cells free of round-off at the printed precision");
+    }
+
     #[test]
     fn notes_wrap_at_spaces() {
         assert_eq!(wrap("note: a bb ccc", 8, "  "), "note: a\n  bb ccc\n");

@@ -36,15 +36,52 @@ fn json_has_three_cases_of_six_positive_numbers() {
     check_cases(&json(&activeinf(&["finite-differences", "--json"])));
 }
 
+/// Half a unit in the last digit of `shown`, a number shown in units of
+/// `10^unit` (as `0.0124`, `14705.3` or `1.6828e12`).
+fn half_unit_of(shown: &str, unit: i32) -> f64 {
+    let (mantissa, exponent) = shown.split_once('e').unwrap_or((shown, "0"));
+    let decimals = mantissa.split_once('.').map_or(0, |(_, fraction)| fraction.len());
+    0.5 * 10f64.powi(exponent.parse::<i32>().unwrap() - decimals as i32 + unit)
+}
+
+/// The text's tables and the JSON output are two renderings of the same
+/// computation: every "ours" cell of the text, read in its column's unit,
+/// rounds the JSON value of the same table, stencil and order.
 #[test]
 fn text_shows_our_values_next_to_the_thesis() {
     let text = success_stdout(&activeinf(&["finite-differences"]));
-    for needle in ["Table 4.2", "Table 4.3", "Table 4.4", "backward ×1e-3", "central ×1e-8", "thesis", "8975.8"] {
+    for needle in ["Table 4.2", "Table 4.3", "Table 4.4", "backward ×1e-3", "central ×1e-8", "thesis"] {
         assert!(text.contains(needle), "missing {needle:?} in\n{text}");
     }
-    // d = 1 of table 4.2: ours and the thesis's both round to 0.0124.
-    let row = text.lines().find(|l| l.starts_with("1 ")).expect("a row for d = 1");
-    assert_eq!(row.matches("0.0124").count(), 2, "{row}");
+    let value = json(&activeinf(&["finite-differences", "--json"]));
+    let lines: Vec<&str> = text.lines().collect();
+    let starts: Vec<usize> = (0..lines.len()).filter(|&i| lines[i].starts_with("Table 4.")).collect();
+    assert_eq!(starts.len(), 3, "{text}");
+    let mut cells = 0;
+    for (case, &start) in starts.iter().enumerate() {
+        let units: Vec<i32> = lines[start + 1]
+            .split("×1e")
+            .skip(1)
+            .map(|s| s.split_whitespace().next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(units.len(), 3, "{}", lines[start + 1]);
+        for d in 1..=6 {
+            let row: Vec<&str> = lines[start + 2 + d].split_whitespace().collect();
+            assert_eq!(row.first(), Some(&d.to_string().as_str()), "{}", lines[start + 2 + d]);
+            for (c, stencil) in ["backward", "forward", "central"].iter().enumerate() {
+                let shown = row[1 + 2 * c].trim_end_matches('*');
+                let ours = value["cases"][case]["mse"][stencil][d - 1].as_f64().unwrap();
+                let read = shown.parse::<f64>().unwrap() * 10f64.powi(units[c]);
+                let half = half_unit_of(shown, units[c]);
+                assert!(
+                    (read - ours).abs() <= half * (1.0 + 1e-9),
+                    "table {case}, {stencil} d = {d}: {shown} vs {ours:e}"
+                );
+                cells += 1;
+            }
+        }
+    }
+    assert_eq!(cells, 54);
 }
 
 #[test]
