@@ -73,8 +73,36 @@ fn both_benchmark_observers_run_and_are_scored_against_the_kalman_filters() {
     }
 }
 
-/// `activeinf stability` on an observer configuration: the slowest mode of
-/// the update and the spectral radius of one sample, stable with the exact
+/// How fast the run-time observer of `config` forgets, measured on the
+/// observer itself rather than on its generator's eigenvalues: it reads a
+/// step in every output for 50 samples and then zeros (and a zero input),
+/// so that ỹ is zero and its state relaxes by the update of one sample,
+/// towards a fixed point (not quite 0 for an unknown input). The changes
+/// `|x̂_k − x̂_(k−1)|` then shrink by the spectral radius per sample. The
+/// slowest modes are complex and, for the unknown input, two of nearly the
+/// same magnitude beat with a period of about 1 800 samples, so the local
+/// rate wanders (0.9882–0.9902 there); the radius is read from the energy
+/// of the changes in two blocks of 300 samples, 1 500 samples apart, which
+/// gives 3.4·10⁻⁵ (known input) and 1.3·10⁻⁴ (unknown) off the eigenvalue
+/// analysis.
+fn measured_radius_per_sample(config: &str) -> f64 {
+    let config = Config::load(Some(&configs().join(config))).unwrap();
+    let spec = config.observer_spec().unwrap();
+    let observer = activeinf_sim::observer::RuntimeObserver::new(&spec).unwrap();
+    let (count, q, l, n) = (2501, observer.outputs(), observer.inputs(), observer.states());
+    let y: Vec<f64> = (0..count * q).map(|i| if i < 50 * q { 1.0 } else { 0.0 }).collect();
+    let u = vec![0.0; count * l];
+    let estimates = observer.run(count, &y, observer.known_input().then_some(&u[..])).unwrap();
+    let x = |k: usize| &estimates.states[k * n..(k + 1) * n];
+    let change = |k: usize| x(k).iter().zip(x(k - 1)).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+    let energy = |start: usize| (start..start + 300).map(|k| change(k).powi(2)).sum::<f64>();
+    // The energy of the changes falls by ρ² per sample, over 1 500 samples.
+    (energy(2200) / energy(700)).powf(1.0 / 3000.0)
+}
+
+/// `activeinf stability` on an observer configuration: the spectral radius
+/// of one sample, within 5·10⁻⁴ (5 % of 1 − ρ) of how fast the run-time
+/// observer actually relaxes, stable with the exact
 /// flow and unstable with Euler at the benchmark's precisions (where
 /// `observe` then stops with exit 1).
 #[test]
@@ -84,10 +112,12 @@ fn stability_of_the_observers() {
         let path = configs().join(config).display().to_string();
         let s = json(&activeinf(&["stability", &path, "--json"]));
         assert_eq!(s["role"], "observer");
-        let mode = s["slowest_mode"].as_f64().unwrap();
         let radius = s["spectral_radius"].as_f64().unwrap();
-        // The flow over h = 0.1 s of the slowest mode.
-        assert!((radius - (0.1 * mode).exp()).abs() < 1e-12, "{s}");
+        let measured = measured_radius_per_sample(config);
+        assert!(
+            (radius - measured).abs() < 5e-4,
+            "{config}: reported ρ = {radius}, the observer relaxes by {measured}"
+        );
         assert_eq!(s["stable"], true);
     }
     let text = fs::read_to_string(configs().join("observer_acc2020.toml")).unwrap();
