@@ -265,6 +265,18 @@ activeinf::activeinf! {
 "#,
     );
     let text = success_stdout(&activeinf(&["expand", &name]));
-    assert!(text.starts_with(&format!("// activeinf! at {name}:4\n")), "{text}");
-    assert!(text.contains("impl"), "{text}");
+    let header = format!("// activeinf! at {name}:4\n");
+    assert!(text.starts_with(&header), "{text}");
+    // What the compiler is given: the macro's own expansion of the same
+    // invocation (the printed text re-read and both laid out alike, so that
+    // only layout is left out of the comparison).
+    let source = std::fs::read_to_string(&name).unwrap();
+    let body = &source[source.find("activeinf! {").unwrap() + "activeinf! {".len()..source.rfind('}').unwrap()];
+    let expected = activeinf_codegen::try_expand(body.parse().unwrap()).expect("a valid invocation");
+    let printed: syn::File = syn::parse_str(&text[header.len()..]).expect("the expansion is Rust");
+    let expected: syn::File = syn::parse2(expected).unwrap();
+    let (printed, expected) = (prettyplease::unparse(&printed), prettyplease::unparse(&expected));
+    let first_difference = printed.lines().zip(expected.lines()).position(|(a, b)| a != b);
+    assert!(printed == expected, "line {first_difference:?} differs:\n{printed}");
+    assert!(text.contains("pub struct PointMass"), "{text}");
 }
