@@ -191,6 +191,56 @@ activeinf! {
     }
 }
 
+/// `two_by_two! { /// docs  Name { plant keys… } keys… }`: the n = 2, q = 2,
+/// l = 1, p = 2, o = 2 model of `TwoByTwo` as `Name`, with extra plant keys
+/// (a feedthrough) and the other keys (learning rates, a stencil).
+macro_rules! two_by_two {
+    ($(#[$attr:meta])* $name:ident { $($plant:tt)* } $($extra:tt)*) => {
+        activeinf! {
+            $(#[$attr])*
+            $name {
+                plant: {
+                    A: [[-1.0, 0.3], [0.7, -1.5]],
+                    B: [[0.5], [-0.9]],
+                    C: [[-0.5, 0.2], [-0.7, -1.0]],
+                    $($plant)*
+                },
+                embedding_order: 2,
+                accuracy: 2,
+                sample_time: 0.01,
+                process_noise: { sigma: [0.1, 0.2], smoothness: 0.2 },
+                observation_noise: { sigma: [0.1, 0.15], smoothness: 0.15 },
+                $($extra)*
+            }
+        }
+    };
+}
+
+two_by_two! {
+    /// `TwoByTwo` with a feedthrough D.
+    Feedthrough { D: [[0.02], [-0.03]], } learning_rate: { perception: 0.1, action: 0.05 },
+}
+
+two_by_two! {
+    /// `TwoByTwo` with central differences.
+    CentralTwoByTwo {} learning_rate: { perception: 0.1, action: 0.5 }, stencil: central,
+}
+
+two_by_two! {
+    /// `TwoByTwo` with forward differences.
+    ForwardTwoByTwo {} learning_rate: { perception: 0.1, action: 0.5 }, stencil: forward,
+}
+
+two_by_two! {
+    /// `TwoByTwo` with a feedthrough D and central differences.
+    CentralFeedthrough { D: [[0.02], [-0.03]], } learning_rate: { perception: 0.1, action: 0.05 }, stencil: central,
+}
+
+two_by_two! {
+    /// `Feedthrough` with the Markov forward model: G̃ with D on its diagonal.
+    MarkovFeedthrough { D: [[0.02], [-0.03]], } learning_rate: { perception: 0.1, action: 0.05 }, forward_model: markov,
+}
+
 // ---------------------------------------------------------------------------
 // A common face for both implementations.
 // ---------------------------------------------------------------------------
@@ -325,6 +375,11 @@ generated!(FourStateTransition, transition);
 generated!(LongWindow, transition);
 generated!(Static, transition);
 generated!(UnitMass);
+generated!(Feedthrough, transition, ("D", rows(&Feedthrough::D), rows(&Feedthrough::D_EXACT)));
+generated!(CentralTwoByTwo, transition);
+generated!(ForwardTwoByTwo, transition);
+generated!(CentralFeedthrough, transition, ("D", rows(&CentralFeedthrough::D), rows(&CentralFeedthrough::D_EXACT)));
+generated!(MarkovFeedthrough, transition, ("D", rows(&MarkovFeedthrough::D), rows(&MarkovFeedthrough::D_EXACT)));
 generated!(
     ThesisLimited,
     transition,
@@ -362,6 +417,22 @@ struct Model {
     prior_a: Option<DMatrix<f64>>,
     /// Input limits `(min, max)` the agent projects its action onto, if any.
     limits: Option<(Vec<f64>, Vec<f64>)>,
+    /// Which samples around `y_k` the derivative estimates use.
+    stencil: Nodes,
+    /// Feedthrough `D` (`y = Cx + Du`), if any.
+    d: Option<DMatrix<f64>>,
+}
+
+/// The stencils of thesis table 4.1, by where the estimated sample `y_k`
+/// sits among the samples used.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Nodes {
+    /// `y_k` is the newest sample.
+    Backward,
+    /// `y_k` is the middle one of an odd number of samples.
+    Central,
+    /// `y_k` is the oldest sample.
+    Forward,
 }
 
 impl Model {
@@ -399,6 +470,8 @@ fn thesis() -> Model {
         markov: false,
         prior_a: None,
         limits: None,
+        stencil: Nodes::Backward,
+        d: None,
     }
 }
 
@@ -421,6 +494,8 @@ fn two_by_two() -> Model {
         markov: false,
         prior_a: None,
         limits: None,
+        stencil: Nodes::Backward,
+        d: None,
     }
 }
 
@@ -443,6 +518,8 @@ fn three_state() -> Model {
         markov: false,
         prior_a: None,
         limits: None,
+        stencil: Nodes::Backward,
+        d: None,
     }
 }
 
@@ -470,6 +547,8 @@ fn sixth_order() -> Model {
         markov: false,
         prior_a: None,
         limits: None,
+        stencil: Nodes::Backward,
+        d: None,
     }
 }
 
@@ -497,6 +576,8 @@ fn four_state() -> Model {
         markov: false,
         prior_a: None,
         limits: None,
+        stencil: Nodes::Backward,
+        d: None,
     }
 }
 
@@ -521,6 +602,8 @@ fn unit_mass() -> Model {
         markov: true,
         prior_a: Some(matrix(&[&[0.0, 1.0], &[-4.0, -4.0]])),
         limits: None,
+        stencil: Nodes::Backward,
+        d: None,
     }
 }
 
@@ -547,6 +630,8 @@ fn long_window() -> Model {
         markov: false,
         prior_a: None,
         limits: None,
+        stencil: Nodes::Backward,
+        d: None,
     }
 }
 
@@ -558,29 +643,48 @@ fn factorial(k: usize) -> f64 {
     (1..=k).map(|i| i as f64).product()
 }
 
-/// Samples of the backward estimate of derivative `d` at accuracy `o`
-/// (thesis table 4.1): the sample itself for `d = 0`, else `d + o`.
-fn window_len(d: usize, o: usize) -> usize {
-    if d == 0 {
-        1
-    } else {
-        d + o
+/// Samples of the estimate of derivative `d` at accuracy `o` (thesis table
+/// 4.1): the sample itself for `d = 0`, else `d + o`, made odd for a central
+/// stencil (one more sample), as listing B.3 does.
+fn window_len(stencil: Nodes, d: usize, o: usize) -> usize {
+    match (d, stencil) {
+        (0, _) => 1,
+        (_, Nodes::Central) if (d + o) % 2 == 0 => d + o + 1,
+        _ => d + o,
     }
 }
 
-/// Backward weights `w_c` (oldest sample first) with `Σ_c w_c j_c^i = d! δ_id`
-/// for `i < m`, `j_c = c − (m − 1)`: the moment (Vandermonde) system, solved
-/// by LU on the nodes scaled into [−1, 0] for conditioning. The exact weights
-/// are rationals whose denominators divide `(m − 1)!` (the Lagrange
-/// denominators `c!(m−1−c)!` of consecutive integer nodes), so the solution
-/// is snapped to that lattice, which recovers them exactly.
+/// The sample offsets `j` (relative to the estimated sample `y_k`, oldest
+/// first) of the estimate of derivative `d`.
+fn offsets(stencil: Nodes, d: usize, o: usize) -> Vec<i64> {
+    let m = window_len(stencil, d, o) as i64;
+    let first = match stencil {
+        Nodes::Backward => -(m - 1),
+        Nodes::Central => -(m - 1) / 2,
+        Nodes::Forward => 0,
+    };
+    (first..first + m).collect()
+}
+
+/// Backward weights, see [`weights`].
 fn backward_weights(d: usize, o: usize) -> Vec<f64> {
-    let m = window_len(d, o);
+    weights(Nodes::Backward, d, o)
+}
+
+/// Weights `w_c` (oldest sample first) with `Σ_c w_c j_c^i = d! δ_id` for
+/// `i < m` at the offsets `j_c` of the stencil: the moment (Vandermonde)
+/// system, solved by LU on the nodes scaled into [−1, 1] for conditioning.
+/// The exact weights are rationals whose denominators divide `(m − 1)!`
+/// (the Lagrange denominators `c!(m−1−c)!` of consecutive integer nodes),
+/// so the solution is snapped to that lattice, which recovers them exactly.
+fn weights(stencil: Nodes, d: usize, o: usize) -> Vec<f64> {
+    let nodes = offsets(stencil, d, o);
+    let m = nodes.len();
     if m == 1 {
         return vec![1.0];
     }
-    let span = (m - 1) as f64;
-    let vandermonde = DMatrix::from_fn(m, m, |i, c| ((c as f64 - span) / span).powi(i as i32));
+    let span = nodes.iter().map(|j| j.unsigned_abs()).max().unwrap() as f64;
+    let vandermonde = DMatrix::from_fn(m, m, |i, c| (nodes[c] as f64 / span).powi(i as i32));
     let mut rhs = DVector::zeros(m);
     rhs[d] = factorial(d) / span.powi(d as i32);
     let w = vandermonde.lu().solve(&rhs).expect("Vandermonde matrices of distinct nodes are regular");
@@ -647,13 +751,13 @@ struct Order {
 impl Order {
     fn new(m: &Model, k: usize) -> Self {
         let (n, q, l, o) = (m.n(), m.q(), m.l(), m.o);
-        let len = window_len(k, o);
+        let len = window_len(m.stencil, k, o);
+        let first = offsets(m.stencil, k, o)[0];
         let mut e = DMatrix::zeros(k + 1, len);
         for d in 0..=k {
-            let w = backward_weights(d, o);
             let gain = m.h.powi(d as i32);
-            for (j, wj) in w.iter().enumerate() {
-                e[(d, len - w.len() + j)] = wj / gain;
+            for (j, wj) in offsets(m.stencil, d, o).into_iter().zip(weights(m.stencil, d, o)) {
+                e[(d, (j - first) as usize)] = wj / gain;
             }
         }
         let shift = DMatrix::from_fn(k + 1, k + 1, |r, c| if c == r + 1 { 1.0 } else { 0.0 });
@@ -693,6 +797,15 @@ impl Order {
                     forward.view_mut((d * q, c * l), (q, l)).copy_from(&gains[c - d]);
                     forward_magnitude.view_mut((d * q, c * l), (q, l)).copy_from(&magnitudes[c - d]);
                 }
+            }
+        }
+        if let Some(d) = &m.d {
+            // y⁽ᵈ⁾ = C x⁽ᵈ⁾ + D u⁽ᵈ⁾: the feedthrough on the block diagonal.
+            for b in 0..=k {
+                let mut block = forward.view_mut((b * q, b * l), (q, l));
+                block += d;
+                let mut block = forward_magnitude.view_mut((b * q, b * l), (q, l));
+                block += abs(d);
             }
         }
         Order {
@@ -961,7 +1074,7 @@ struct Scales {
     output: Vec<f64>,
 }
 
-/// `x' = Ax + Bu + w`, `y = Cx + z`, forward Euler at h: the agent sees
+/// `x' = Ax + Bu + w`, `y = Cx + Du + z`, forward Euler at h: the agent sees
 /// `y_k`, and `x_{k+1}` is driven by `u_k` while the agent's step at k
 /// yields `u_{k+1}`. Both implementations run this same code.
 struct Plant<'m> {
@@ -980,7 +1093,8 @@ impl<'m> Plant<'m> {
         let m = self.model;
         let t = self.k as f64 * m.h;
         let z = disturbance(&m.sigma_z, t, 0.5);
-        (0..m.q()).map(|i| z[i] + (0..m.n()).map(|j| m.c[(i, j)] * self.x[j]).sum::<f64>()).collect()
+        let feedthrough = |i: usize| m.d.as_ref().map_or(0.0, |d| (0..m.l()).map(|j| d[(i, j)] * self.u[j]).sum());
+        (0..m.q()).map(|i| z[i] + (0..m.n()).map(|j| m.c[(i, j)] * self.x[j]).sum::<f64>() + feedthrough(i)).collect()
     }
 
     fn advance(&mut self, next_u: Vec<f64>) {
@@ -1079,7 +1193,9 @@ fn compare_constants<T: Generated>(model: &Model, form: Option<&str>) {
     if let Some((min, max)) = &model.limits {
         assert_eq!(lookup("INPUT_LIMITS"), vec![min.clone(), max.clone()], "INPUT_LIMITS: the Model's limits");
     }
-    let plant = [("A", &model.a), ("B", &model.b), ("C", &model.c)];
+    let mut plant = vec![("A", &model.a), ("B", &model.b), ("C", &model.c)];
+    plant.extend(model.d.as_ref().map(|d| ("D", d)));
+    assert_eq!(consts.iter().any(|(n, _, _)| *n == "D"), model.d.is_some(), "a D constant exactly when D is given");
     for (name, m) in plant {
         let generated = lookup(name);
         for r in 0..m.nrows() {
@@ -1483,10 +1599,15 @@ fn closed_loop<T: Generated>(model: &Model, reference: Reference) -> ClosedLoop 
     let (jittered, _) = simulate_reference(model, &mut Reference::new(model).with_jitter(JITTER));
     assert_eq!(generated.order, ours.order, "active order over time");
     // The order grows as listing B.9 has it: pmax = min(max(0, k − o), p)
-    // after k samples.
+    // after k samples for backward differences; in general the highest
+    // order whose window of table 4.1 the k samples fill.
     for (k, &order) in generated.order.iter().enumerate() {
         let samples = k + 1;
-        assert_eq!(order, samples.saturating_sub(model.o).min(model.p), "active order after {samples} samples");
+        let filled = (0..=model.p).filter(|&d| window_len(model.stencil, d, model.o) <= samples).max().unwrap();
+        if model.stencil == Nodes::Backward {
+            assert_eq!(filled, samples.saturating_sub(model.o).min(model.p));
+        }
+        assert_eq!(order, filled, "active order after {samples} samples");
     }
     // The loop must stay bounded for the comparison to mean anything.
     let last = ours.belief.last().unwrap();
@@ -1645,13 +1766,60 @@ fn input_limits_projected_alike() {
 fn negative_control<T: Generated>(name: &str, model: Model) {
     let mut perturbed = Reference::new(&model);
     perturbed.orders[model.p].pi_z[(0, 0)] *= 1.0 + 1e-6;
+    negative_control_of::<T>(name, &model, perturbed);
+}
+
+/// Both comparisons of `model`'s agent against the `perturbed` reference must fail.
+fn negative_control_of<T: Generated>(name: &str, model: &Model, perturbed: Reference) {
     let mut lock = perturbed.clone();
-    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| lockstep::<T>(&model, &mut lock, &[])));
+    let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| lockstep::<T>(model, &mut lock, &[])));
     assert!(caught.is_err(), "{name}: lockstep accepted a perturbed reference");
-    let result = closed_loop::<T>(&model, perturbed);
+    let result = closed_loop::<T>(model, perturbed);
     let excess = result.errors.iter().zip(result.tolerance).map(|(e, t)| e.0 / t).fold(0.0, f64::max);
     eprintln!("{name} perturbed: closed-loop error / tolerance = {excess:.1e}");
     assert!(excess > 1.0, "{name}: the closed loop accepted a perturbed reference");
+}
+
+/// A feedthrough D on the block diagonal of G̃ and in the plant's output.
+/// It closes an algebraic loop through ỹ's 1/h^d gains, so the action rate
+/// is a tenth of `TwoByTwo`'s (at 0.5 the loop diverges).
+fn with_feedthrough(model: Model) -> Model {
+    Model { d: Some(matrix(&[&[0.02], &[-0.03]])), alpha_u: 0.05, ..model }
+}
+
+#[test]
+fn feedthrough_on_the_diagonal_of_the_forward_model() {
+    run::<Feedthrough>("2x2x1 p=2 o=2, D", with_feedthrough(two_by_two()));
+}
+
+#[test]
+fn feedthrough_on_the_diagonal_of_the_markov_model() {
+    run::<MarkovFeedthrough>("2x2x1 p=2 o=2, markov, D", Model { markov: true, ..with_feedthrough(two_by_two()) });
+}
+
+/// Central and forward differences: the window holds samples on both sides
+/// of (central) or after (forward) the estimated sample, lower orders
+/// placed at their own offsets inside it.
+#[test]
+fn central_and_forward_stencils() {
+    run::<CentralTwoByTwo>("2x2x1 p=2 o=2, central", Model { stencil: Nodes::Central, ..two_by_two() });
+    run::<ForwardTwoByTwo>("2x2x1 p=2 o=2, forward", Model { stencil: Nodes::Forward, ..two_by_two() });
+}
+
+#[test]
+fn central_stencil_with_feedthrough() {
+    let model = Model { stencil: Nodes::Central, ..with_feedthrough(two_by_two()) };
+    run::<CentralFeedthrough>("2x2x1 p=2 o=2, central, D", model);
+}
+
+/// The comparisons see D: a reference whose G̃ entry that holds D[1][0] is
+/// off by 1e-6 relative is rejected by the lockstep and the closed loop.
+#[test]
+fn negative_control_feedthrough() {
+    let model = Model { stencil: Nodes::Central, ..with_feedthrough(two_by_two()) };
+    let mut reference = Reference::new(&model);
+    reference.orders[model.p].forward[(1, 0)] *= 1.0 + 1e-6;
+    negative_control_of::<CentralFeedthrough>("central, D", &model, reference);
 }
 
 #[test]
@@ -1678,6 +1846,15 @@ fn reference_stencils_and_precisions() {
     }
     // Thesis eq. 4.5: the third derivative at o = 2 is (3/2, −7, 12, −9, 5/2)/h³.
     assert_eq!(backward_weights(3, 2), vec![1.5, -7.0, 12.0, -9.0, 2.5]);
+    // Textbook central and forward tables: y' ≈ (y₁ − y₋₁)/2h, y'' ≈ (y₋₁ − 2y₀ + y₁)/h²
+    // and (−y₋₂ + 16y₋₁ − 30y₀ + 16y₁ − y₂)/12h², y' ≈ (−y₂ + 8y₁ − 8y₋₁ + y₋₂)/12h, y' ≈ (−3y₀ + 4y₁ − y₂)/2h, y'' ≈ y₀ − 2y₁ + y₂.
+    assert_eq!((offsets(Nodes::Central, 1, 2), weights(Nodes::Central, 1, 2)), (vec![-1, 0, 1], vec![-0.5, 0.0, 0.5]));
+    assert_eq!(weights(Nodes::Central, 2, 1), vec![1.0, -2.0, 1.0]);
+    assert_eq!(weights(Nodes::Central, 2, 2), [-1.0, 16.0, -30.0, 16.0, -1.0].map(|w| w / 12.0).to_vec());
+    assert_eq!(offsets(Nodes::Central, 1, 1), vec![-1, 0, 1], "an odd number of samples");
+    assert_eq!(weights(Nodes::Central, 1, 4), [1.0, -8.0, 0.0, 8.0, -1.0].map(|w| w / 12.0).to_vec());
+    assert_eq!((offsets(Nodes::Forward, 1, 2), weights(Nodes::Forward, 1, 2)), (vec![0, 1, 2], vec![-1.5, 2.0, -0.5]));
+    assert_eq!(weights(Nodes::Forward, 2, 1), vec![1.0, -2.0, 1.0]);
     // p = 1: S = diag(1, 1/(2s²)), so S⁻¹ = diag(1, 2s²).
     let s = 0.3;
     let sp = temporal_precision(1, s);
