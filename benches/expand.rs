@@ -102,7 +102,7 @@ fn phases(input: TokenStream) -> ([Duration; 5], usize) {
     let t3 = Instant::now();
     verify::verify(&derived).expect("verifies");
     let t4 = Instant::now();
-    let code = emit::emit(&derived);
+    let code = emit::controller::emit(&derived, None);
     let t5 = Instant::now();
     let size = code.to_string().len();
     ([t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4], size)

@@ -59,7 +59,7 @@ fn main() {
     verify::verify(&derived).expect("verifies");
     time("verify", t);
     let t = (Instant::now(), cpu_seconds());
-    let code = emit::emit(&derived);
+    let code = emit::controller::emit(&derived, None);
     time("emit", t);
     let t = (Instant::now(), cpu_seconds());
     let size = code.to_string().len();

@@ -23,12 +23,19 @@ use proc_macro2::TokenStream;
 /// Expands one `activeinf!` invocation body into the generated agent, or the
 /// spanned errors that stopped it.
 pub fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
+    try_expand_with(input, None)
+}
+
+/// [`try_expand`] with the generated code's runtime items under
+/// `runtime_path::__private` instead of `::activeinf::__private` (see
+/// [`emit::RuntimePath`]).
+pub fn try_expand_with(input: TokenStream, runtime_path: Option<&syn::Path>) -> syn::Result<TokenStream> {
     match validate::validate_invocation(parse::parse(input)?)? {
-        validate::Invocation::Controller(model) => Ok(emit::emit(&derive_and_verify(model)?)),
+        validate::Invocation::Controller(model) => Ok(emit::controller::emit(&derive_and_verify(model)?, runtime_path)),
         validate::Invocation::Observer(invocation) => {
             let derived = observer::derive(invocation)?;
             observer::verify(&derived)?;
-            Ok(emit::observer::emit(&derived))
+            Ok(emit::observer::emit(&derived, runtime_path))
         }
     }
 }

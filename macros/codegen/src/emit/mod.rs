@@ -1,153 +1,132 @@
-//! [`Derived`] → tokens: one self-contained agent type, emitted item by item.
+//! Derivations → tokens: one self-contained type per invocation, emitted item
+//! by item, one file per generated item, the same way for both roles.
+//!
+//! [`controller`] emits an agent ([`Derived`](crate::derive::Derived)),
+//! [`observer`] an observer ([`DerivedObserver`](crate::observer::DerivedObserver)).
+//! Each has the same files: `structure` (the type and its docs),
+//! `constants`, `constructor` (constructors and builders), `step` (what runs
+//! once per sample), `update`, `accessors` and `traits` (the runtime traits
+//! it implements); the controller adds its full-order, warm-up and exact-flow
+//! paths. What both share is here: the [`Context`] every item emitter reads,
+//! the [`plan`] of the run-time state an update form adds, the [`tokens`] of
+//! literals and unrolled products, and the matrix [`constants`] with their
+//! `_EXACT` twins.
 //!
 //! Every float literal is `to_f64` (or, with `scalar: f32`, `to_f32`) of an
-//! exact rational (correctly rounded once),
-//! and every matrix constant has an `_EXACT` twin holding the rationals as
-//! strings ([`constants`]). The full-order update is straight-line code in
-//! which products by exact zeros are absent and products by ±1 are plain
-//! additions, with perception in the form the cost analysis chose
-//! ([`full_order`]); the warm-up orders (while the window fills) run from
-//! sparse tables, out of line ([`warm_up`]). The struct and its public API
-//! ([`api`]) and the `Controller` and `Agent` implementations ([`agent_impl`]) hand what does
-//! not depend on the model to the runtime.
+//! exact rational, correctly rounded once. Generated code names every
+//! runtime item through one path, [`Context::private`]:
+//! `::activeinf::__private`, or `PATH::__private` for a facade found at
+//! `PATH` ([`RuntimePath`]).
 
-mod agent_impl;
-mod api;
 mod constants;
-mod exponential;
-mod full_order;
+pub mod controller;
+mod monitor;
 pub mod observer;
+mod plan;
 mod tokens;
-mod warm_up;
 
 use activeinf_exact::spec::ScalarType;
-use activeinf_exact::stencil::Embedding;
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use crate::cost::{self, StepCost};
-use crate::derive::Derived;
-use tokens::index;
+/// Where generated code finds the facade crate `activeinf`: `None` for
+/// `::activeinf`, or the path of a renamed or re-exported facade (the
+/// invocation's `crate: path` key, as serde's `#[serde(crate = "…")]`).
+/// Its runtime items are under `PATH::__private`.
+pub type RuntimePath = Option<syn::Path>;
 
-/// What every item emitter reads: the derivation, its cost analysis, the
-/// sizes, and the path of the runtime items generated code calls.
-struct Context<'a> {
-    d: &'a Derived,
-    cost: StepCost,
+/// The tokens that name the runtime items: `PATH::__private` for the facade
+/// at `path`, `::activeinf::__private` without one.
+fn private_path(path: Option<&syn::Path>) -> TokenStream {
+    match path {
+        None => quote!(::activeinf::__private),
+        Some(path) => quote!(#path::__private),
+    }
+}
+
+/// What every item emitter reads: the derivation `d`, the path of the runtime
+/// items generated code calls, the scalar type, the sizes, and what is
+/// particular to the role (`role`: [`controller::Role`] or
+/// [`observer::Role`]).
+pub(crate) struct Context<'a, D, R> {
+    d: &'a D,
+    /// The path of the runtime items (see [`RuntimePath`]).
     private: TokenStream,
-    /// States n, outputs q, inputs l, embedding order p, window length w.
+    /// States n, outputs q, inputs l, embedding order p, and the input's
+    /// embedding order (a controller's generalised action has order p too).
     n: usize,
     q: usize,
     l: usize,
     p: usize,
-    w: usize,
-    /// The orders the agent has tables for ([`Derived::orders`]) and the
-    /// index of the full order's table, the last.
-    tables: usize,
-    full_table: usize,
-    /// Generalised sizes n(p+1), q(p+1), l(p+1) and the window's q·w values.
+    input_order: usize,
+    /// Generalised sizes n(p+1), q(p+1) and l(d+1), d the input order.
     np: usize,
     qp: usize,
-    lp: usize,
+    ld: usize,
+    /// The output window's length in samples and its q·w values.
+    w: usize,
     qw: usize,
-    /// `integrator: exponential`: the exact-flow update at every order.
+    /// With `integrator: exponential`: the exact-flow update.
     exponential: bool,
-    /// The floating-point type of the agent, its name as a type, and the
-    /// generic arguments the runtime's types take for it (none for f64, so
-    /// that the f64 expansion is what it was before the choice existed).
+    /// The floating-point type, its name as a type, and the generic
+    /// arguments the runtime's types take for it (none for f64, so that the
+    /// f64 expansion is what it was before the choice existed).
     scalar: ScalarType,
     ty: TokenStream,
     generic: TokenStream,
     window_scalar: TokenStream,
-    /// The output estimator's name, accuracy order and description.
-    stencil_name: &'static str,
-    accuracy: usize,
-    description: String,
+    /// What only one role has.
+    role: R,
 }
 
-impl<'a> Context<'a> {
-    fn new(d: &'a Derived) -> Self {
-        let agent = &d.model.agent;
-        let (n, q, l, p) = (agent.states(), agent.outputs(), agent.inputs(), agent.order);
-        let w = d.full().stencil.window_len();
-        let (stencil_name, accuracy, description) = match d.model.embedding {
-            Embedding::Stencil { stencil, accuracy, stride: 1 } => {
-                (stencil.name(), accuracy, format!("{} differences of accuracy {accuracy}", stencil.name()))
-            }
-            Embedding::Stencil { stencil, accuracy, stride } => (
-                stencil.name(),
-                accuracy,
-                format!("{} differences of accuracy {accuracy} over samples {stride} periods apart", stencil.name()),
-            ),
-            Embedding::LeastSquares { degree, .. } => {
-                ("least_squares", degree + 1 - p, format!("a least-squares (Savitzky–Golay) fit of degree {degree}"))
-            }
-        };
+/// The sizes a [`Context`] is built from.
+struct Sizes {
+    states: usize,
+    outputs: usize,
+    inputs: usize,
+    order: usize,
+    input_order: usize,
+    window_len: usize,
+}
+
+impl<'a, D, R> Context<'a, D, R> {
+    fn new(
+        d: &'a D,
+        runtime: Option<&syn::Path>,
+        sizes: Sizes,
+        scalar: ScalarType,
+        exponential: bool,
+        role: R,
+    ) -> Self {
+        let Sizes { states: n, outputs: q, inputs: l, order: p, input_order, window_len: w } = sizes;
         Context {
             d,
-            cost: cost::analyse(d),
-            private: quote!(::activeinf::__private),
+            private: private_path(runtime),
             n,
             q,
             l,
             p,
-            w,
-            tables: d.orders.len(),
-            full_table: d.orders.len() - 1,
+            input_order,
             np: n * (p + 1),
             qp: q * (p + 1),
-            lp: l * (p + 1),
+            ld: l * (input_order + 1),
+            w,
             qw: q * w,
-            exponential: d.model.integrator == activeinf_exact::spec::Integrator::Exponential,
-            scalar: d.model.scalar,
-            ty: match d.model.scalar {
+            exponential,
+            scalar,
+            ty: match scalar {
                 ScalarType::F64 => quote!(f64),
                 ScalarType::F32 => quote!(f32),
             },
-            generic: match d.model.scalar {
+            generic: match scalar {
                 ScalarType::F64 => TokenStream::new(),
                 ScalarType::F32 => quote!(<f32>),
             },
-            window_scalar: match d.model.scalar {
+            window_scalar: match scalar {
                 ScalarType::F64 => TokenStream::new(),
                 ScalarType::F32 => quote!(, f32),
             },
-            stencil_name,
-            accuracy,
-            description,
+            role,
         }
-    }
-
-    /// The table-driven update's scratch, sized by the runtime's own rule.
-    fn scratch_len(&self) -> TokenStream {
-        let private = &self.private;
-        let [n_, q_, l_, p_] = [self.n, self.q, self.l, self.p].map(index);
-        quote!(#private::OrderTables::scratch_len(#n_, #q_, #l_, #p_))
-    }
-}
-
-/// Emits the agent type.
-pub fn emit(d: &Derived) -> TokenStream {
-    let cx = Context::new(d);
-    let name = &d.model.name;
-    let form = full_order::form_state(&cx);
-    let structure = api::structure(&cx, &form);
-    let constants = constants::constants(&cx);
-    let methods = api::methods(&cx, &form);
-    let warm_up = if cx.exponential { exponential::items(&cx) } else { warm_up::warm_up(&cx) };
-    let full_order = full_order::full_order(&cx);
-    let agent_impl = agent_impl::agent_impl(&cx);
-    quote! {
-        #structure
-
-        #[allow(clippy::excessive_precision, clippy::unreadable_literal, clippy::approx_constant)]
-        impl #name {
-            #constants
-            #methods
-            #warm_up
-            #full_order
-        }
-
-        #agent_impl
     }
 }

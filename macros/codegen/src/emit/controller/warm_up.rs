@@ -6,11 +6,11 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::tokens::index;
-use super::Context;
+use super::super::tokens::index;
+use super::Cx;
 
 /// `update_warm_up`, out of line and cold.
-pub(super) fn warm_up(cx: &Context) -> TokenStream {
+pub(super) fn warm_up(cx: &Cx) -> TokenStream {
     let private = &cx.private;
     let [n_, l_] = [cx.n, cx.l].map(index);
     let scratch_len = cx.scratch_len();

@@ -7,25 +7,25 @@
 //! the rates of change `J z + c` come from the order's sparse tables, as the
 //! warm-up path's do. Nothing of the forward-Euler path is emitted.
 
-use activeinf_exact::{format_rational, Matrix};
+use activeinf_exact::spec::ScalarType;
+use activeinf_exact::Rational;
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::full_order::FormState;
-use activeinf_exact::spec::ScalarType;
-
-use super::tokens::{float, index};
-use super::Context;
+use super::super::constants::{exact_string, flow_parts};
+use super::super::plan::UpdatePlan;
+use super::super::tokens::{float, index};
+use super::Cx;
 
 /// Side of `[μ̃; ũ]` at the full order.
-fn size(cx: &Context) -> usize {
-    cx.np + cx.lp
+fn size(cx: &Cx) -> usize {
+    cx.np + cx.ld
 }
 
 /// The flow matrices the agent keeps, one per order.
-pub(super) fn form_state(cx: &Context) -> FormState {
-    let [size_, orders_] = [size(cx), cx.tables].map(index);
-    FormState {
+pub(super) fn plan(cx: &Cx) -> UpdatePlan {
+    let [size_, orders_] = [size(cx), cx.role.tables].map(index);
+    UpdatePlan {
         fields: quote! {
             /// `Ψ = ∫₀ʰ e^{Jτ} dτ` of every order the agent runs at, for the current learning rates.
             flows: [[[f64; #size_]; #size_]; #orders_],
@@ -37,28 +37,15 @@ pub(super) fn form_state(cx: &Context) -> FormState {
 }
 
 /// `FLOW_PARTS` and its exact twin.
-pub(super) fn constants(cx: &Context) -> TokenStream {
-    let [size_, orders_] = [size(cx), cx.tables].map(index);
-    let rows = |m: &Matrix, entry: &dyn Fn(&activeinf_exact::Rational) -> TokenStream| {
-        let rows = m.row_iter().map(|row| {
-            let entries = row.iter().map(entry);
-            quote!([#(#entries),*])
-        });
-        quote!([#(#rows),*])
-    };
-    let parts = |entry: &dyn Fn(&activeinf_exact::Rational) -> TokenStream| {
-        let orders = cx.d.flow_generators.iter().map(|g| {
-            let [base, perception, action] = [&g.base, &g.perception, &g.action].map(|m| rows(m, entry));
-            quote!([#base, #perception, #action])
-        });
+pub(super) fn constants(cx: &Cx) -> TokenStream {
+    let [size_, orders_] = [size(cx), cx.role.tables].map(index);
+    let parts = |entry: &dyn Fn(&Rational) -> TokenStream| {
+        let orders = cx.d.flow_generators.iter().map(|g| flow_parts(g, entry));
         quote!([#(#orders),*])
     };
     // `scalar: f32` runs forward Euler only (the spec refuses the exact flow), so these are f64.
     let floats = parts(&|q| float(q, ScalarType::F64));
-    let strings = parts(&|q| {
-        let text = format_rational(q);
-        quote!(#text)
-    });
+    let strings = parts(&exact_string);
     quote! {
         /// The generator `J = base + α_μ perception + α_u action` of the update of every order the
         /// agent runs at (those of [`Self::TABLE_ORDERS`])
@@ -72,9 +59,9 @@ pub(super) fn constants(cx: &Context) -> TokenStream {
 }
 
 /// `flows` and `update_exponential`.
-pub(super) fn items(cx: &Context) -> TokenStream {
+pub(super) fn items(cx: &Cx) -> TokenStream {
     let private = &cx.private;
-    let [n_, q_, l_, size_, double_, orders_] = [cx.n, cx.q, cx.l, size(cx), 2 * size(cx), cx.tables].map(index);
+    let [n_, q_, l_, size_, double_, orders_] = [cx.n, cx.q, cx.l, size(cx), 2 * size(cx), cx.role.tables].map(index);
     let p_ = index(cx.p);
     quote! {
         /// `Ψ = ∫₀ʰ e^{Jτ} dτ` of every order at `rates`, formed in f64 from

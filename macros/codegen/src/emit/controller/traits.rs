@@ -4,11 +4,11 @@
 use proc_macro2::TokenStream;
 use quote::quote;
 
-use super::tokens::index;
-use super::Context;
+use super::super::tokens::index;
+use super::Cx;
 
 /// `impl Controller for Name` and `impl Agent for Name`.
-pub(super) fn agent_impl(cx: &Context) -> TokenStream {
+pub(super) fn traits(cx: &Cx) -> TokenStream {
     let (private, ty, generic) = (&cx.private, &cx.ty, &cx.generic);
     let name = &cx.d.model.name;
     let [n_, q_, l_, p_, w_] = [cx.n, cx.q, cx.l, cx.p, cx.w].map(index);

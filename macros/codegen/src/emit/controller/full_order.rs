@@ -2,7 +2,8 @@
 //! action, unrolled into straight-line code in which products by exact zeros
 //! are absent and products by ±1 are plain additions. The action's half is
 //! the same in both update forms; perception is factored or runs one product
-//! with the transition matrix, whose run-time state this module also emits.
+//! with the transition matrix, whose run-time state ([`transition_plan`]) this
+//! module also emits.
 
 use std::collections::BTreeSet;
 
@@ -12,38 +13,19 @@ use num_traits::{One, Signed, Zero};
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-use super::tokens::{
+use super::super::plan::UpdatePlan;
+use super::super::tokens::{
     balanced_sum, column_terms, elements, index, let_sum, linear, row_terms, scalars, window_after_push,
 };
-use super::Context;
+use super::Cx;
 use crate::cost::{transition_entry, BeliefUpdate};
 
-/// The run-time state an update form adds to the agent, and how it is kept
-/// in step with the learning rates and the reference. Empty for the
-/// factored form.
-#[derive(Default)]
-pub(super) struct FormState {
-    /// Field declarations.
-    pub fields: TokenStream,
-    /// Field initialisers for the default learning rates.
-    pub init: TokenStream,
-    /// Statements run after `self.rates = rates`.
-    pub on_rates: TokenStream,
-    /// Statements run after `self.prior` is formed for a new reference.
-    pub on_reference: TokenStream,
-}
-
-/// The state the chosen update form adds.
-pub(super) fn form_state(cx: &Context) -> FormState {
-    if cx.exponential {
-        return super::exponential::form_state(cx);
-    }
-    if !matches!(cx.cost.update, BeliefUpdate::Transition { .. }) {
-        return FormState::default();
-    }
-    let [np_, full_] = [cx.np, cx.full_table].map(index);
+/// The transition form's run-time state: the transition matrix for the
+/// current perception rate and the prior's force for the current reference.
+pub(super) fn transition_plan(cx: &Cx) -> UpdatePlan {
+    let [np_, full_] = [cx.np, cx.role.full_table].map(index);
     let ty = &cx.ty;
-    FormState {
+    UpdatePlan {
         fields: quote! {
             /// `T = I + hD̃ − hα_μ K` for the current perception rate.
             transition: [[#ty; #np_]; #np_],
@@ -66,11 +48,11 @@ pub(super) fn form_state(cx: &Context) -> FormState {
 
 /// `transition_matrix` (transition form only), `differentiate_full` and
 /// `update_full`.
-pub(super) fn full_order(cx: &Context) -> TokenStream {
+pub(super) fn full_order(cx: &Cx) -> TokenStream {
     let (private, ty, generic) = (&cx.private, &cx.ty, &cx.generic);
     let [n_, np_] = [cx.n, cx.np].map(index);
     let formed_in = format!(" for the perception rate in `rates`, formed in {} from", cx.scalar.name());
-    let transition_matrix = match cx.cost.update {
+    let transition_matrix = match cx.role.cost.update {
         BeliefUpdate::Transition { .. } => quote! {
             /// The transition matrix `T = I + hD̃ − hα_μ K` of the perception update
             #[doc = #formed_in]
@@ -102,7 +84,7 @@ pub(super) fn full_order(cx: &Context) -> TokenStream {
 /// Either reads the window as it is after the push of the newest sample `y`
 /// from the samples `before` it and `y` itself (`tokens::window_after_push`):
 /// the full-order path forms ỹ before it stores `y`.
-fn differentiate(cx: &Context) -> TokenStream {
+fn differentiate(cx: &Cx) -> TokenStream {
     let (private, ty) = (&cx.private, &cx.ty);
     let [q_, qw_, qp_] = [cx.q, cx.qw, cx.qp].map(index);
     let difference = &cx.d.full().difference;
@@ -136,7 +118,7 @@ fn differentiate(cx: &Context) -> TokenStream {
 /// needs it), then each row as its weighted sum of one level's differences
 /// (the level whose rounding is least), summed pairwise: the evaluation
 /// order whose rounding the compile-time bound is for.
-fn recursive_differences(cx: &Context, form: &RecursiveDifferences) -> TokenStream {
+fn recursive_differences(cx: &Cx, form: &RecursiveDifferences) -> TokenStream {
     let (ty, q) = (&cx.ty, cx.q);
     let [q_, qw_, qp_] = [cx.q, cx.qw, cx.qp].map(index);
     let window = window_after_push("before", "y", cx.qw, cx.q);
@@ -213,20 +195,20 @@ struct Operands {
 }
 
 /// `update_full`: perception in the chosen form, then the action.
-fn update_full(cx: &Context) -> TokenStream {
+fn update_full(cx: &Cx) -> TokenStream {
     let ops = Operands {
         mu: elements("mu", cx.np),
         y: elements("y", cx.qp),
         eps_y: scalars("eps_y", cx.qp),
         pi_eps_y: scalars("pi_eps_y", cx.qp),
-        grad_u: scalars("grad_u", cx.lp),
+        grad_u: scalars("grad_u", cx.ld),
     };
     let action_half = action_half(cx, &ops);
-    let action_euler = (0..cx.lp).map(|r| {
+    let action_euler = (0..cx.ld).map(|r| {
         let (grad, ri) = (&ops.grad_u[r], index(r));
         quote!(self.action[#ri] -= dt_alpha_u * #grad;)
     });
-    let (belief_update, update_doc) = match &cx.cost.update {
+    let (belief_update, update_doc) = match &cx.role.cost.update {
         BeliefUpdate::Factored => (
             factored_perception(cx, &ops, action_half),
             "Full-order perception and action, unrolled: the prediction errors \
@@ -263,7 +245,7 @@ fn update_full(cx: &Context) -> TokenStream {
 
 /// The action's half of the step, the same in both forms: `eps_y = ỹ − C̃μ̃`,
 /// `pi_eps_y = Π_z eps_y`, `grad_u = G̃ᵀ pi_eps_y`.
-fn action_half(cx: &Context, ops: &Operands) -> TokenStream {
+fn action_half(cx: &Cx, ops: &Operands) -> TokenStream {
     let f = &cx.d.full().factors;
     let (one, minus_one) = (Rational::one(), -Rational::one());
     let output_errors = (0..cx.qp).map(|r| {
@@ -274,7 +256,7 @@ fn action_half(cx: &Context, ops: &Operands) -> TokenStream {
     let weighted_output_errors = (0..cx.qp)
         .map(|r| let_sum(&ops.pi_eps_y[r], row_terms(&f.observation_precision, r, &ops.eps_y, &one), cx.scalar));
     let action_gradient =
-        (0..cx.lp).map(|r| let_sum(&ops.grad_u[r], column_terms(&f.forward.matrix, r, &ops.pi_eps_y, &one), cx.scalar));
+        (0..cx.ld).map(|r| let_sum(&ops.grad_u[r], column_terms(&f.forward.matrix, r, &ops.pi_eps_y, &one), cx.scalar));
     quote! {
         #(#output_errors)*
         #(#weighted_output_errors)*
@@ -284,7 +266,7 @@ fn action_half(cx: &Context, ops: &Operands) -> TokenStream {
 
 /// Perception through the sparse factors in turn, with the action's half
 /// between the state errors and their weighting.
-fn factored_perception(cx: &Context, ops: &Operands, action_half: TokenStream) -> TokenStream {
+fn factored_perception(cx: &Cx, ops: &Operands, action_half: TokenStream) -> TokenStream {
     let f = &cx.d.full().factors;
     let (n, np) = (cx.n, cx.np);
     let (one, minus_one) = (Rational::one(), -Rational::one());
@@ -326,12 +308,7 @@ fn factored_perception(cx: &Context, ops: &Operands, action_half: TokenStream) -
 
 /// Perception as `μ̃ ← T μ̃ + hα_μ drive`, each row of `T μ̃` a balanced sum
 /// over the entries of T that can be non-zero.
-fn transition_perception(
-    cx: &Context,
-    ops: &Operands,
-    action_half: TokenStream,
-    belief_hessian: &Matrix,
-) -> TokenStream {
+fn transition_perception(cx: &Cx, ops: &Operands, action_half: TokenStream, belief_hessian: &Matrix) -> TokenStream {
     let f = &cx.d.full().factors;
     let (n, np) = (cx.n, cx.np);
     let one = Rational::one();
