@@ -227,7 +227,7 @@
 //!   twin) whenever the learning rates change (`transition_matrix(rates)`);
 //!   with `integrator: exponential`, `FLOW_PARTS` (and `_EXACT`) and
 //!   `flows(rates)` instead (see above);
-//! - `new(set_point)`, `with_reference(μ̃_ref)`, `with_initial_belief`,
+//! - `new(set_point)`, `from_reference(μ̃_ref)`, `with_initial_belief`,
 //!   `with_initial_action`, `with_learning_rates`;
 //! - `step(y) -> u`, or `observe(y)` then `update()`, as in the on-line
 //!   scenario of listing B.9 (`gp = 0`), including the embedding order that

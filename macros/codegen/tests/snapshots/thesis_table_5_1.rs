@@ -481,10 +481,10 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     /// An agent steering its belief to `set_point` (higher derivatives zero):
     /// `μ̃_ref = [set_point, 0, …]` and `ξ̃ = (D̃ − Ã) μ̃_ref`.
     pub fn new(set_point: [f64; 1]) -> Self {
-        Self::with_reference(::activeinf::__private::set_point_reference(set_point))
+        Self::from_reference(::activeinf::__private::set_point_reference(set_point))
     }
     /// An agent steering its belief to the generalised reference `μ̃_ref`.
-    pub fn with_reference(reference: [f64; 4]) -> Self {
+    pub fn from_reference(reference: [f64; 4]) -> Self {
         let mut agent = Self {
             window: ::activeinf::__private::SampleWindow::EMPTY,
             belief: [0.0; 4],

@@ -1,4 +1,4 @@
-//! The constructors (`new` from a set point, `with_reference` from a
+//! The constructors (`new` from a set point, `from_reference` from a
 //! generalised reference), `set_reference`, and the builders that change a
 //! fresh agent (`with_initial_belief`, `with_initial_action`,
 //! `with_learning_rates`).
@@ -10,7 +10,7 @@ use super::super::plan::UpdatePlan;
 use super::super::tokens::index;
 use super::Cx;
 
-/// `new`, `with_reference`, `set_reference` and the builders.
+/// `new`, `from_reference`, `set_reference` and the builders.
 pub(super) fn constructors(cx: &Cx, plan: &UpdatePlan) -> TokenStream {
     let (private, ty, generic) = (&cx.private, &cx.ty, &cx.generic);
     let [n_, l_, np_, qp_, ld_] = [cx.n, cx.l, cx.np, cx.qp, cx.ld].map(index);
@@ -20,11 +20,11 @@ pub(super) fn constructors(cx: &Cx, plan: &UpdatePlan) -> TokenStream {
         /// An agent steering its belief to `set_point` (higher derivatives zero):
         /// `μ̃_ref = [set_point, 0, …]` and `ξ̃ = (D̃ − Ã) μ̃_ref`.
         pub fn new(set_point: [#ty; #n_]) -> Self {
-            Self::with_reference(#private::set_point_reference(set_point))
+            Self::from_reference(#private::set_point_reference(set_point))
         }
 
         /// An agent steering its belief to the generalised reference `μ̃_ref`.
-        pub fn with_reference(reference: [#ty; #np_]) -> Self {
+        pub fn from_reference(reference: [#ty; #np_]) -> Self {
             let mut agent = Self {
                 window: #private::SampleWindow::EMPTY,
                 belief: [0.0; #np_],
