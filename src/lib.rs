@@ -370,8 +370,11 @@
 //! its `_EXACT` twin; `new()`, `with_initial_state`, `with_learning_rate`,
 //! `observe`, `observe_missing`, `try_observe`, `predicted_output`,
 //! `state()`, `generalised_state()`, `estimate()`, `generalised_output()`,
-//! `windows_full()`, the fault and bound methods of an agent, and an
-//! implementation of [`runtime::Observer`]. Bad samples are predicted and
+//! `windows_full()`, the fault and bound methods of an agent, and
+//! implementations of [`runtime::Observer`] and, by its input, of
+//! [`runtime::KnownInputObserver`] (`observe(y, u)`, `input: known`) or
+//! [`runtime::HiddenCauseObserver`] (`observe(y)` and `input()`, `input:
+//! unknown`). Bad samples are predicted and
 //! counted as an agent's are; an estimate that leaves the divergence bound
 //! is replaced by the last one that passed, and updates stop until
 //! `reset()`. No panic is reachable from `observe`, `observe_missing`,
@@ -418,7 +421,7 @@ pub use activeinf_runtime as runtime;
 pub mod __private {
     pub use activeinf_runtime::agent::{
         all_within, first_outside, step, step_missing, try_step, Agent, Controller, Dimensions, Fault, FaultMonitor,
-        LearningRates, Observer, Rejected,
+        HiddenCauseObserver, KnownInputObserver, LearningRates, Observer, Rejected,
     };
     pub use activeinf_runtime::exponential::flow_of_parts;
     pub use activeinf_runtime::generated::{

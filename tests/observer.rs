@@ -24,14 +24,15 @@
 #[path = "support/models.rs"]
 mod models;
 
-use activeinf::runtime::Observer;
+use activeinf::runtime::agent::Fault;
+use activeinf::runtime::{HiddenCauseObserver, KnownInputObserver, Observer};
 use activeinf_exact::agent_model::NoiseModel;
 use activeinf_exact::observer::{InputPrior, ObserverInput, ObserverModel};
 use activeinf_exact::spec::{Integrator, ObserverSpec, PlantIntegration};
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, to_f64, Matrix};
 use activeinf_sim::noise::ColouredNoise;
-use activeinf_sim::observer::RuntimeObserver;
+use activeinf_sim::observer::{RuntimeObserver, RuntimeObserverByInput};
 use activeinf_sim::plant::LtiPlant;
 use nalgebra::{DMatrix, DVector};
 
@@ -264,12 +265,69 @@ fn run_reference(params: Params, data: &[([f64; 4], f64)]) -> Vec<[f64; 2]> {
     data.iter().map(|&(y, u)| reference.observe(y, u)).collect()
 }
 
+/// An observer as the runtime's traits see it: the trait of its input.
+enum ByInput<'a> {
+    Known(&'a mut dyn KnownInputObserver),
+    HiddenCause(&'a mut dyn HiddenCauseObserver),
+}
+
+impl ByInput<'_> {
+    /// One sample period: the output sample `y` and, for a known input, `u`.
+    fn observe(&mut self, y: &[f64], u: f64) {
+        match self {
+            ByInput::Known(observer) => observer.observe(y, &[u]),
+            ByInput::HiddenCause(observer) => observer.observe(y),
+        }
+    }
+
+    /// A sample period whose output did not arrive; `u` for a known input.
+    fn observe_missing(&mut self, u: f64) {
+        match self {
+            ByInput::Known(observer) => observer.observe_missing(&[u]),
+            ByInput::HiddenCause(observer) => observer.observe_missing(),
+        }
+    }
+
+    /// The state estimate x̂, through [`Observer`].
+    fn state(&self) -> [f64; 2] {
+        let x = match self {
+            ByInput::Known(observer) => observer.state(),
+            ByInput::HiddenCause(observer) => observer.state(),
+        };
+        [x[0], x[1]]
+    }
+
+    /// [`Observer::missing_samples`].
+    fn missing_samples(&self) -> u64 {
+        match self {
+            ByInput::Known(observer) => observer.missing_samples(),
+            ByInput::HiddenCause(observer) => observer.missing_samples(),
+        }
+    }
+
+    /// [`Observer::fault`].
+    fn fault(&self) -> Option<Fault> {
+        match self {
+            ByInput::Known(observer) => observer.fault(),
+            ByInput::HiddenCause(observer) => observer.fault(),
+        }
+    }
+}
+
+/// The run-time observer as the trait of its input.
+fn by_input(typed: &mut RuntimeObserverByInput) -> ByInput<'_> {
+    match typed {
+        RuntimeObserverByInput::KnownInput(observer) => ByInput::Known(observer),
+        RuntimeObserverByInput::HiddenCause(observer) => ByInput::HiddenCause(observer),
+    }
+}
+
 /// A generated observer as the runtime's trait sees it.
-fn run_generated(observer: &mut dyn Observer, data: &[([f64; 4], f64)]) -> Vec<[f64; 2]> {
+fn run_generated(mut observer: ByInput, data: &[([f64; 4], f64)]) -> Vec<[f64; 2]> {
     data.iter()
         .map(|&(y, u)| {
-            observer.observe(&y, &[u]);
-            [observer.state()[0], observer.state()[1]]
+            observer.observe(&y, u);
+            observer.state()
         })
         .collect()
 }
@@ -286,17 +344,22 @@ const TOLERANCE: f64 = 1e-10;
 #[test]
 fn generated_observers_match_the_reference() {
     let data = data(600);
-    let cases: [(&str, Box<dyn Observer>, Params); 3] = [
-        ("Known", Box::new(Known::new()), Params { known: true, exponential: true, rate: 1.0, c_scale: 1.0 }),
-        ("Unknown", Box::new(Unknown::new()), Params { known: false, exponential: true, rate: 1.0, c_scale: 1.0 }),
+    let (mut known, mut unknown, mut known_euler) = (Known::new(), Unknown::new(), KnownEuler::new());
+    let cases: [(&str, ByInput, Params); 3] = [
+        ("Known", ByInput::Known(&mut known), Params { known: true, exponential: true, rate: 1.0, c_scale: 1.0 }),
+        (
+            "Unknown",
+            ByInput::HiddenCause(&mut unknown),
+            Params { known: false, exponential: true, rate: 1.0, c_scale: 1.0 },
+        ),
         (
             "KnownEuler",
-            Box::new(KnownEuler::new()),
+            ByInput::Known(&mut known_euler),
             Params { known: true, exponential: false, rate: 0.0005, c_scale: 1.0 },
         ),
     ];
-    for (name, mut observer, params) in cases {
-        let generated = run_generated(observer.as_mut(), &data);
+    for (name, observer, params) in cases {
+        let generated = run_generated(observer, &data);
         let reference = run_reference(params, &data);
         let difference = relative_difference(&generated, &reference);
         assert!(difference < TOLERANCE, "{name}: the generated observer differs from the reference by {difference:e}");
@@ -492,15 +555,15 @@ fn bad_data(samples: usize) -> Vec<Sample> {
         .collect()
 }
 
-/// Runs an observer through the runtime's trait; its state estimates.
-fn run_through_trait(observer: &mut dyn Observer, data: &[Sample]) -> Vec<[f64; 2]> {
+/// Runs an observer through the runtime's trait of its input; its state estimates.
+fn run_through_trait(observer: &mut ByInput, data: &[Sample]) -> Vec<[f64; 2]> {
     data.iter()
         .map(|sample| {
             match *sample {
-                Sample::Good(y, u) => observer.observe(&y, &[u]),
-                Sample::Dropped(u) => observer.observe_missing(&[u]),
+                Sample::Good(y, u) => observer.observe(&y, u),
+                Sample::Dropped(u) => observer.observe_missing(u),
             }
-            [observer.state()[0], observer.state()[1]]
+            observer.state()
         })
         .collect()
 }
@@ -519,20 +582,23 @@ fn run_through_trait(observer: &mut dyn Observer, data: &[Sample]) -> Vec<[f64; 
 /// control 1.0e-6 to 1.2e-6.
 /// A generated observer and the settings of its run-time twin: name,
 /// observer, known input, integrator, learning rate.
-type Case = (&'static str, Box<dyn Observer>, bool, Integrator, &'static str);
+type Case<'a> = (&'static str, ByInput<'a>, bool, Integrator, &'static str);
 
 #[test]
 fn generated_and_run_time_observers_agree() {
     let data = bad_data(600);
+    let (mut known, mut unknown, mut known_euler) = (Known::new(), Unknown::new(), KnownEuler::new());
     let cases: [Case; 3] = [
-        ("Known", Box::new(Known::new()), true, Integrator::Exponential, "1"),
-        ("Unknown", Box::new(Unknown::new()), false, Integrator::Exponential, "1"),
-        ("KnownEuler", Box::new(KnownEuler::new()), true, Integrator::Euler, "0.0005"),
+        ("Known", ByInput::Known(&mut known), true, Integrator::Exponential, "1"),
+        ("Unknown", ByInput::HiddenCause(&mut unknown), false, Integrator::Exponential, "1"),
+        ("KnownEuler", ByInput::Known(&mut known_euler), true, Integrator::Euler, "0.0005"),
     ];
     for (name, mut generated, known, integrator, rate) in cases {
-        let mut run_time = run_time_observer(known, integrator, rate, "1");
-        let a = run_through_trait(generated.as_mut(), &data);
-        let b = run_through_trait(&mut run_time, &data);
+        let run_time = run_time_observer(known, integrator, rate, "1");
+        let mut typed = run_time.clone().by_input();
+        let a = run_through_trait(&mut generated, &data);
+        let mut through_trait = by_input(&mut typed);
+        let b = run_through_trait(&mut through_trait, &data);
         let difference = relative_difference(&a, &b);
         println!("{name}: generated vs run-time observer, relative difference {difference:e}");
         assert!(
@@ -541,8 +607,8 @@ fn generated_and_run_time_observers_agree() {
         );
         let expected_missing = if known { 9 } else { 8 };
         assert_eq!(generated.missing_samples(), expected_missing, "{name}");
-        assert_eq!(run_time.missing_samples(), expected_missing, "{name}");
-        assert!(generated.fault().is_none() && run_time.fault().is_none(), "{name}");
+        assert_eq!(through_trait.missing_samples(), expected_missing, "{name}");
+        assert!(generated.fault().is_none() && through_trait.fault().is_none(), "{name}");
         // The record runner is the same update: a dropped sample is a row of NaN.
         let (count, mut y, mut u) = (data.len(), Vec::new(), Vec::new());
         for sample in &data {
@@ -558,8 +624,8 @@ fn generated_and_run_time_observers_agree() {
         assert_eq!(from_record, b, "{name}: the record runner and the per-sample update differ");
         assert_eq!(estimates.missing as u64, expected_missing, "{name}");
         // Negative control.
-        let mut perturbed = run_time_observer(known, integrator, rate, "1.000001");
-        let seen = relative_difference(&a, &run_through_trait(&mut perturbed, &data));
+        let mut perturbed = run_time_observer(known, integrator, rate, "1.000001").by_input();
+        let seen = relative_difference(&a, &run_through_trait(&mut by_input(&mut perturbed), &data));
         println!("{name}: with C off by 1e-6, {seen:e}");
         assert!(seen > 10.0 * TOLERANCE, "{name}: a 1e-6 change of C moved the estimate by only {seen:e}");
     }
@@ -574,7 +640,7 @@ fn generated_and_run_time_observers_agree() {
 fn the_missing_sample_policy_is_seen() {
     let data = bad_data(600);
     let mut generated = Known::new();
-    let a = run_through_trait(&mut generated, &data);
+    let a = run_through_trait(&mut ByInput::Known(&mut generated), &data);
     let mut held = Vec::new();
     let mut observer = run_time_observer(true, Integrator::Exponential, "1", "1");
     let mut last = ([0.0; 4], 0.0);

@@ -317,45 +317,68 @@ pub trait Agent<S: Scalar = f64>: Controller<S> {
 /// with `role: observer`; the run-time observer of `activeinf-sim`
 /// implements it too.
 ///
-/// Each [`observe`](Observer::observe) reads one output sample `y` and, for
-/// a measured input ([`known_input`](Observer::known_input)), the input `u`
-/// applied over the same period, and updates the estimate. A bad sample
-/// (NaN, ±∞ or beyond the observer's divergence bound) is treated as
-/// missing, as by [`observe_missing`](Observer::observe_missing): no
-/// non-finite value gets into the estimate. An observer whose estimate
-/// fails its check keeps the last estimate that passed and reports a
-/// [`Fault`] until [`reset`](Observer::reset).
+/// This trait holds what every observer has: its sizes, its estimate, the
+/// missing-sample count, the fault and the reset. How it is driven depends
+/// on its input, and so is a trait of its own: a [`KnownInputObserver`]
+/// reads the measured input `u` with every output sample (`input: known`),
+/// a [`HiddenCauseObserver`] estimates the input as a hidden cause ṽ with
+/// the state (`input: unknown`) and reads the outputs alone.
+///
+/// A bad sample (NaN, ±∞ or beyond the observer's divergence bound) is
+/// treated as missing, as by `observe_missing`: no non-finite value gets
+/// into the estimate. An observer whose estimate fails its check keeps the
+/// last estimate that passed and reports a [`Fault`] until
+/// [`reset`](Observer::reset).
 ///
 /// Slices are laid out derivative-major: entry `k·n + i` of the generalised
 /// state is `x_i^(k)`.
-pub trait Observer {
+pub trait Observer<S: Scalar = f64> {
     /// Number of outputs q it reads per sample.
     fn outputs(&self) -> usize;
     /// Number of inputs l of the plant.
     fn inputs(&self) -> usize;
-    /// Whether the input is measured and read by every step (`true`) or
-    /// estimated with the state (`false`, then `u` is ignored).
-    fn known_input(&self) -> bool;
-    /// One sample period: the output sample `y` (length q; absent
-    /// components count as missing) and the input `u` (length l) applied
-    /// over it.
-    fn observe(&mut self, y: &[f64], u: &[f64]);
-    /// One sample period whose output sample did not arrive.
-    fn observe_missing(&mut self, u: &[f64]);
     /// The state estimate x̂, length n.
-    fn state(&self) -> &[f64];
+    fn state(&self) -> &[S];
     /// The generalised state estimate x̃, length `n(p+1)`.
-    fn generalised_state(&self) -> &[f64];
-    /// The generalised input: the estimate ṽ (length `l(d+1)`) for an
-    /// unknown input, the ũ formed from the measured samples for a known one.
-    fn generalised_input(&self) -> &[f64];
+    fn generalised_state(&self) -> &[S];
     /// Samples that were missing or bad, since construction or the last
     /// [`reset`](Observer::reset).
     fn missing_samples(&self) -> u64;
     /// The fault, if the observer keeps its last estimate that passed.
-    fn fault(&self) -> Option<Fault>;
+    fn fault(&self) -> Option<Fault<S>>;
     /// Back to a freshly made observer with the same settings.
     fn reset(&mut self);
+}
+
+/// An [`Observer`] of a plant whose input is measured (`input: known`): every
+/// sample period brings the output sample and the input applied over it,
+/// embedded to order d by the same stencils as the output.
+pub trait KnownInputObserver<S: Scalar = f64>: Observer<S> {
+    /// One sample period: the output sample `y` (length q; absent
+    /// components count as missing) and the input `u` (length l) applied
+    /// over it.
+    fn observe(&mut self, y: &[S], u: &[S]);
+    /// One sample period whose output sample did not arrive; `u` is the
+    /// input applied over it.
+    fn observe_missing(&mut self, u: &[S]);
+    /// The generalised input ũ formed from the measured samples, length
+    /// `l(d+1)`.
+    fn generalised_input(&self) -> &[S];
+}
+
+/// An [`Observer`] of a plant whose input is not measured (`input:
+/// unknown`): the input is a hidden cause ṽ, estimated with the state under
+/// its prior, and every sample period brings the output sample alone.
+pub trait HiddenCauseObserver<S: Scalar = f64>: Observer<S> {
+    /// One sample period: the output sample `y` (length q; absent
+    /// components count as missing).
+    fn observe(&mut self, y: &[S]);
+    /// One sample period whose output sample did not arrive.
+    fn observe_missing(&mut self);
+    /// The input estimate v̂ = ṽ⁽⁰⁾, length l.
+    fn input(&self) -> &[S];
+    /// The generalised input estimate ṽ, length `l(d+1)`.
+    fn generalised_input(&self) -> &[S];
 }
 
 /// The [`Controller::step`] of an agent: [`observe`](Agent::observe) then

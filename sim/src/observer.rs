@@ -31,7 +31,8 @@
 //! update for a causal embedding: it keeps the windows of the last samples,
 //! forms ỹ (and ũ) from them and advances the state, like the observers
 //! `activeinf!` generates (`role: observer`), and implements the runtime's
-//! [`Observer`] trait. [`RuntimeObserver::run`] runs a record through that
+//! [`Observer`] trait; [`RuntimeObserver::by_input`] makes it the
+//! [`KnownInputObserver`] or [`HiddenCauseObserver`] of its input. [`RuntimeObserver::run`] runs a record through that
 //! same update; an off-line (central or forward) stencil forms ỹ from the
 //! whole record instead.
 //!
@@ -51,7 +52,9 @@ use activeinf_exact::observer::{input_difference_matrix, ObserverMatrices, Obser
 use activeinf_exact::spec::{Integrator, ObserverSpec};
 use activeinf_exact::stencil::{DifferenceMatrix, Embedding, Stencil};
 use activeinf_exact::{to_f64, Matrix, Rational};
-use activeinf_runtime::agent::{all_within, within, Fault, FaultMonitor, Observer};
+use activeinf_runtime::agent::{
+    all_within, within, Fault, FaultMonitor, HiddenCauseObserver, KnownInputObserver, Observer,
+};
 use activeinf_runtime::exponential::{flow_integral_into, flow_scratch_len};
 use activeinf_runtime::generated::{extrapolate, EXTRAPOLATION_DEGREE};
 use activeinf_runtime::sparse::push_sample;
@@ -556,27 +559,11 @@ impl Observer for RuntimeObserver {
     fn inputs(&self) -> usize {
         self.inputs
     }
-    fn known_input(&self) -> bool {
-        self.known_input
-    }
-    fn observe(&mut self, y: &[f64], u: &[f64]) {
-        RuntimeObserver::observe(self, y, u);
-    }
-    fn observe_missing(&mut self, u: &[f64]) {
-        RuntimeObserver::observe(self, &[], u);
-    }
     fn state(&self) -> &[f64] {
         &self.z[..self.states]
     }
     fn generalised_state(&self) -> &[f64] {
         &self.z[..self.states * (self.order + 1)]
-    }
-    fn generalised_input(&self) -> &[f64] {
-        if self.known_input {
-            &self.u_tilde
-        } else {
-            &self.z[self.states * (self.order + 1)..]
-        }
     }
     fn missing_samples(&self) -> u64 {
         self.monitor.missing_samples()
@@ -592,6 +579,104 @@ impl Observer for RuntimeObserver {
         self.u_tilde.fill(0.0);
         self.filled = 0;
         self.monitor.reset();
+    }
+}
+
+impl RuntimeObserver {
+    /// The observer as the trait of its input: a [`KnownInputObserver`] for a
+    /// measured input, a [`HiddenCauseObserver`] for an unknown one.
+    pub fn by_input(self) -> RuntimeObserverByInput {
+        if self.known_input {
+            RuntimeObserverByInput::KnownInput(KnownInputRuntimeObserver(self))
+        } else {
+            RuntimeObserverByInput::HiddenCause(HiddenCauseRuntimeObserver(self))
+        }
+    }
+}
+
+/// A [`RuntimeObserver`] by the kind of its input ([`RuntimeObserver::by_input`]).
+#[derive(Debug, Clone)]
+pub enum RuntimeObserverByInput {
+    /// `input: known`.
+    KnownInput(KnownInputRuntimeObserver),
+    /// `input: unknown`.
+    HiddenCause(HiddenCauseRuntimeObserver),
+}
+
+/// A [`RuntimeObserver`] with a measured input, as a [`KnownInputObserver`].
+#[derive(Debug, Clone)]
+pub struct KnownInputRuntimeObserver(RuntimeObserver);
+
+/// A [`RuntimeObserver`] of an unknown input (a hidden cause), as a
+/// [`HiddenCauseObserver`].
+#[derive(Debug, Clone)]
+pub struct HiddenCauseRuntimeObserver(RuntimeObserver);
+
+/// The [`Observer`] of a wrapper of [`RuntimeObserver`] by its input, and
+/// access to the observer it wraps.
+macro_rules! forward_observer {
+    ($wrapper:ty) => {
+        impl $wrapper {
+            /// The run-time observer it wraps.
+            pub fn observer(&self) -> &RuntimeObserver {
+                &self.0
+            }
+        }
+
+        impl Observer for $wrapper {
+            fn outputs(&self) -> usize {
+                self.0.outputs
+            }
+            fn inputs(&self) -> usize {
+                self.0.inputs
+            }
+            fn state(&self) -> &[f64] {
+                Observer::state(&self.0)
+            }
+            fn generalised_state(&self) -> &[f64] {
+                Observer::generalised_state(&self.0)
+            }
+            fn missing_samples(&self) -> u64 {
+                Observer::missing_samples(&self.0)
+            }
+            fn fault(&self) -> Option<Fault> {
+                Observer::fault(&self.0)
+            }
+            fn reset(&mut self) {
+                Observer::reset(&mut self.0);
+            }
+        }
+    };
+}
+
+forward_observer!(KnownInputRuntimeObserver);
+forward_observer!(HiddenCauseRuntimeObserver);
+
+impl KnownInputObserver for KnownInputRuntimeObserver {
+    fn observe(&mut self, y: &[f64], u: &[f64]) {
+        self.0.observe(y, u);
+    }
+    fn observe_missing(&mut self, u: &[f64]) {
+        self.0.observe(&[], u);
+    }
+    fn generalised_input(&self) -> &[f64] {
+        &self.0.u_tilde
+    }
+}
+
+impl HiddenCauseObserver for HiddenCauseRuntimeObserver {
+    fn observe(&mut self, y: &[f64]) {
+        self.0.observe(y, &[]);
+    }
+    fn observe_missing(&mut self) {
+        self.0.observe(&[], &[]);
+    }
+    fn input(&self) -> &[f64] {
+        let start = self.0.states * (self.0.order + 1);
+        &self.0.z[start..start + self.0.inputs]
+    }
+    fn generalised_input(&self) -> &[f64] {
+        &self.0.z[self.0.states * (self.0.order + 1)..]
     }
 }
 

@@ -1,4 +1,5 @@
 // Observers of both input kinds, with the defaults and with every key.
+use activeinf::runtime::{HiddenCauseObserver, KnownInputObserver, Scalar};
 activeinf::activeinf! {
     /// Known input, defaults (exponential flow, α = 1, input order 0).
     Measured {
@@ -42,4 +43,19 @@ fn main() {
     assert!(measured.windows_full() && estimated.windows_full());
     assert!(estimated.input()[0].is_finite() && measured.state().iter().all(|x| x.is_finite()));
     assert_eq!(Measured::WARM_UP, 4);
+    // Each implements the runtime trait of its input, generic over the scalar.
+    assert_eq!(through_known_input(&mut measured), measured.state()[0]);
+    assert_eq!(through_hidden_cause(&mut estimated), estimated.input()[0]);
+}
+
+fn through_known_input<S: Scalar, O: KnownInputObserver<S>>(observer: &mut O) -> S {
+    observer.observe(&[S::ZERO], &[S::ZERO]);
+    observer.observe_missing(&[S::ZERO]);
+    observer.state()[0]
+}
+
+fn through_hidden_cause<S: Scalar, O: HiddenCauseObserver<S>>(observer: &mut O) -> S {
+    observer.observe(&[S::ZERO]);
+    observer.observe_missing();
+    observer.input()[0]
 }
