@@ -7,7 +7,8 @@
 //! → [`cost`] (the update form and its multiply-adds) → [`emit`] (tokens,
 //! item by item). An observer (`role: observer`) takes its own path after
 //! validation: [`observer`] derives and verifies it, [`emit::observer`]
-//! emits it.
+//! emits it. An invocation with errors emits them and a stub of its type
+//! ([`emit::stub`]), so that its later uses add no errors of their own.
 
 pub mod cost;
 pub mod derive;
@@ -51,7 +52,13 @@ fn derive_and_verify(model: validate::Model) -> syn::Result<derive::Derived> {
     Ok(derived)
 }
 
-/// Like [`try_expand`], but errors become `compile_error!` invocations.
+/// Like [`try_expand`], but errors become `compile_error!` invocations,
+/// followed by a stub of the type ([`emit::stub`]) so that the crate's
+/// other uses of it report nothing more.
 pub fn expand(input: TokenStream) -> TokenStream {
-    try_expand(input).unwrap_or_else(syn::Error::into_compile_error)
+    try_expand(input.clone()).unwrap_or_else(|error| {
+        let mut tokens = error.into_compile_error();
+        tokens.extend(emit::stub::stub(input, None));
+        tokens
+    })
 }

@@ -10,7 +10,7 @@
 //! paths. What both share is here: the [`Context`] every item emitter reads,
 //! the [`plan`] of the run-time state an update form adds, the [`tokens`] of
 //! literals and unrolled products, and the matrix [`constants`] with their
-//! `_EXACT` twins.
+//! `_EXACT` twins. [`stub`] is what an invocation with errors still emits.
 //!
 //! Every float literal is `to_f64` (or, with `scalar: f32`, `to_f32`) of an
 //! exact rational, correctly rounded once. Generated code names every
@@ -23,6 +23,7 @@ pub mod controller;
 mod monitor;
 pub mod observer;
 mod plan;
+pub mod stub;
 mod tokens;
 
 use activeinf_exact::spec::ScalarType;
