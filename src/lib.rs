@@ -227,8 +227,9 @@
 //!   twin) whenever the learning rates change (`transition_matrix(rates)`);
 //!   with `integrator: exponential`, `FLOW_PARTS` (and `_EXACT`) and
 //!   `flows(rates)` instead (see above);
-//! - `new(set_point)`, `from_reference(μ̃_ref)`, `with_initial_belief`,
-//!   `with_initial_action`, `with_learning_rates`;
+//! - the constructors `new(set_point)` and `from_reference(μ̃_ref)`, and the
+//!   builders `with_initial_belief`, `with_initial_action`,
+//!   `with_learning_rates` and `with_divergence_bound`;
 //! - `step(y) -> u`, or `observe(y)` then `update()`, as in the on-line
 //!   scenario of listing B.9 (`gp = 0`), including the embedding order that
 //!   grows while the window fills (with `input_limits`, `update()` ends with
