@@ -7,14 +7,14 @@
 //! `constants`, `constructor` (constructors and builders), `step` (what runs
 //! once per sample), `update`, `accessors` and `traits` (the runtime traits
 //! it implements); the controller adds its full-order, warm-up and exact-flow
-//! paths. What both share is here: the [`Context`] every item emitter reads,
-//! the [`plan`] of the run-time state an update form adds, the [`tokens`] of
-//! literals and unrolled products, and the matrix [`constants`] with their
+//! paths. What both share is here: the `Context` every item emitter reads,
+//! the `plan` of the run-time state an update form adds, the `tokens` of
+//! literals and unrolled products, and the matrix `constants` with their
 //! `_EXACT` twins. [`stub`] is what an invocation with errors still emits.
 //!
 //! Every float literal is `to_f64` (or, with `scalar: f32`, `to_f32`) of an
 //! exact rational, correctly rounded once. Generated code names every
-//! runtime item through one path, [`Context::private`]:
+//! runtime item through one path, `Context::private`:
 //! `::activeinf::__private`, or `PATH::__private` for a facade found at
 //! `PATH` ([`RuntimePath`]).
 

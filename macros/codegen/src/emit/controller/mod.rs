@@ -1,12 +1,12 @@
 //! [`Derived`] → one agent type. The full-order update is straight-line code
 //! in which products by exact zeros are absent and products by ±1 are plain
 //! additions, with perception in the form the cost analysis chose
-//! ([`full_order`]); the warm-up orders (while the window fills) run from
-//! sparse tables, out of line ([`warm_up`]), or every order runs the exact
-//! flow ([`exponential`]). Every matrix constant has an `_EXACT` twin
-//! ([`constants`]). The struct ([`structure`]), its constructors
-//! ([`constructor`]), stepping ([`step`], [`update`]), [`accessors`] and the
-//! `Controller` and `Agent` implementations ([`traits`]) hand what does not
+//! (`full_order`); the warm-up orders (while the window fills) run from
+//! sparse tables, out of line (`warm_up`), or every order runs the exact
+//! flow (`exponential`). Every matrix constant has an `_EXACT` twin
+//! (`constants`). The struct (`structure`), its constructors
+//! (`constructor`), stepping (`step`, `update`), `accessors` and the
+//! `Controller` and `Agent` implementations (`traits`) hand what does not
 //! depend on the model to the runtime.
 
 mod accessors;

@@ -1,7 +1,7 @@
 //! `role: observer`: [`DerivedObserver`] → one self-contained observer type,
 //! in the same files as a controller's.
 //!
-//! What it shares with the controller's emitter: the [`Context`], the sample
+//! What it shares with the controller's emitter: the `Context`, the sample
 //! windows and the extrapolation that replaces a missing or bad sample (the
 //! runtime's `generated` module), the fault monitor, the correctly rounded
 //! constants with `_EXACT` twins, the unrolled straight-line products in
@@ -41,13 +41,6 @@ pub(crate) struct Role {
     input_window: usize,
 }
 
-impl Role {
-    /// Samples until both windows are full.
-    fn warm_up(&self, output_window: usize) -> usize {
-        output_window.max(self.input_window)
-    }
-}
-
 /// The context of an observer's item emitters.
 type Cx<'a> = Context<'a, DerivedObserver, Role>;
 
@@ -72,7 +65,7 @@ impl<'a> Cx<'a> {
 
     /// Samples until both windows are full.
     fn warm_up(&self) -> usize {
-        self.role.warm_up(self.w)
+        self.w.max(self.role.input_window)
     }
 }
 
