@@ -251,8 +251,9 @@
 //!   twin) whenever the learning rates change (`transition_matrix(rates)`);
 //!   with `integrator: exponential`, `FLOW_PARTS` (and `_EXACT`) and
 //!   `flows(rates)` instead (see above);
-//! - `new(set_point)`, `with_reference(μ̃_ref)`, `with_initial_belief`,
-//!   `with_initial_action`, `with_learning_rates`;
+//! - the constructors `new(set_point)` and `from_reference(μ̃_ref)`, and the
+//!   builders `with_initial_belief`, `with_initial_action`,
+//!   `with_learning_rates` and `with_divergence_bound`;
 //! - `step(y) -> u`, or `observe(y)` then `update()`, as in the on-line
 //!   scenario of listing B.9 (`gp = 0`), including the embedding order that
 //!   grows while the window fills (with `input_limits`, `update()` ends with
@@ -395,8 +396,11 @@
 //! its `_EXACT` twin; `new()`, `with_initial_state`, `with_learning_rate`,
 //! `observe`, `observe_missing`, `try_observe`, `predicted_output`,
 //! `state()`, `generalised_state()`, `estimate()`, `generalised_output()`,
-//! `windows_full()`, the fault and bound methods of an agent, and an
-//! implementation of [`runtime::Observer`]. Bad samples are predicted and
+//! `windows_full()`, the fault and bound methods of an agent, and
+//! implementations of [`runtime::Observer`] and, by its input, of
+//! [`runtime::KnownInputObserver`] (`observe(y, u)`, `input: known`) or
+//! [`runtime::HiddenCauseObserver`] (`observe(y)` and `input()`, `input:
+//! unknown`). Bad samples are predicted and
 //! counted as an agent's are; an estimate that leaves the divergence bound
 //! is replaced by the last one that passed, and updates stop until
 //! `reset()`. No panic is reachable from `observe`, `observe_missing`,
@@ -443,7 +447,7 @@ pub use activeinf_runtime as runtime;
 pub mod __private {
     pub use activeinf_runtime::agent::{
         all_within, first_outside, step, step_missing, try_step, Agent, Controller, Dimensions, Fault, FaultMonitor,
-        LearningRates, Observer, Quantity, Rejected,
+        HiddenCauseObserver, KnownInputObserver, LearningRates, Observer, Quantity, Rejected,
     };
     pub use activeinf_runtime::exponential::flow_of_parts;
     pub use activeinf_runtime::generated::{

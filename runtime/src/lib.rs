@@ -3,7 +3,8 @@
 //!
 //! `#![no_std]`, no allocator, no dependencies. Its public API is the
 //! interface of the loop: the [`Controller`], [`Agent`] and [`Observer`]
-//! traits, the [`Scalar`] an agent computes in (`f64` by default or
+//! traits (an observer's input makes it a [`KnownInputObserver`] or a
+//! [`HiddenCauseObserver`]), the [`Scalar`] an agent computes in (`f64` by default or
 //! `f32`), and what a step reports: a refused sample ([`agent::Rejected`])
 //! and a fault of the agent's own state ([`agent::Fault`]).
 //!
@@ -26,5 +27,5 @@ pub mod scalar;
 #[doc(hidden)]
 pub mod sparse;
 
-pub use agent::{Agent, Controller, Observer};
+pub use agent::{Agent, Controller, HiddenCauseObserver, KnownInputObserver, Observer};
 pub use scalar::Scalar;

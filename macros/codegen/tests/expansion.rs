@@ -84,7 +84,7 @@ fn every_float_literal_rounds_its_exact_twin() {
         for item in &file.items {
             if let syn::Item::Impl(block) = item {
                 constants.extend(block.items.iter().filter_map(|i| match i {
-                    syn::ImplItem::Const(c) => Some(c.clone()),
+                    syn::ImplItem::Const(c) => Some(c),
                     _ => None,
                 }));
             }
