@@ -208,6 +208,77 @@
 //!
 //! | key | value | macro | config | read by | roles | meaning |
 //! |---|---|---|---|---|---|---|
+//! | `scenario` | whole number | — | `0` | config | controller | the thesis's scenario: 0 on-line, 1 generalised plant with extra noise samples, 2 without, 3 as 2 with growing order |
+//! | `plant` | table | required | table 5.1's | macro, config | both | the plant x' = Ax + Bu + w, y = Cx + Du + z |
+//! | `plant.A` | matrix | required | `[[-1]]` | macro, config | both | the state matrix, n × n |
+//! | `plant.B` | matrix | required | `[[1]]` | macro, config | both | the input matrix, n × l |
+//! | `plant.C` | matrix | required | `[[1]]` | macro, config | both | the output matrix, q × n |
+//! | `plant.D` | matrix | optional | none | macro, config | controller | the feedthrough, q × l |
+//! | `set_point` | list of numbers | — | `[2]` | config | controller | the set point x_ref, one value per state |
+//! | `initial_state` | list of numbers | — | zeros | config | controller | the plant's state at t = 0 |
+//! | `initial_input` | list of numbers | — | zeros | config | controller | the agent's action ũ⁽⁰⁾ at t = 0 |
+//! | `embedding_order` | whole number | required | `3` | macro, config | both | the embedding order p, at most 12 |
+//! | `accuracy` | whole number | 1 | `1` | macro, config | both | the accuracy order o of the finite-difference stencil, 1 to 8 |
+//! | `stencil` | `backward` or `central` or `forward` or `least_squares` | `backward` | `"backward"` | macro, config | both | how ỹ is estimated: a finite-difference stencil or a least-squares fit |
+//! | `stride` | whole number | 1 | `1` | macro, config | both | the stencil reads every k-th sample, 1 to 64 |
+//! | `window` | whole number | optional | none | macro, config | both | the samples of a least-squares fit (required with `least_squares`) |
+//! | `degree` | whole number | the embedding order | the embedding order | macro, config | both | the degree of a least-squares fit |
+//! | `sample_time` | number | required | `0.001` | macro, config | both | the sample time h in seconds |
+//! | `duration` | number | — | `5` | config | controller | the simulated time in seconds |
+//! | `settling_time` | number | — | `1` | config | controller | the time after which errors are scored |
+//! | `divergence_bound` | number | — | `1e6` | config | controller | a run stops as diverged when a state leaves this bound |
+//! | `action_delivery` | `zero_order` or `taylor` | — | `"zero_order"` | config | controller | how the action reaches the plant over a period |
+//! | `process_noise` | table | required | table 5.1's | macro, config | both | the process noise w |
+//! | `process_noise.sigma` | list of numbers | required | `[0.05]` | macro, config | both | σ per state |
+//! | `process_noise.smoothness` | number | required | `0.1` | macro, config | both | the kernel width s in seconds |
+//! | `process_noise.agent_smoothness` | number | — | `smoothness` | config | both | the smoothness the agent assumes, if not the plant's |
+//! | `process_noise.agent_precision` | `ideal` or `estimator` | — | `"ideal"` | config | both | the temporal precision the agent gives ỹ |
+//! | `process_noise.seed` | whole number | — | `4` | config | controller | the seed of the simulated noise |
+//! | `process_noise.file` | file name | — | none | config | controller | a file of recorded noise samples, in place of a seed |
+//! | `observation_noise` | table | required | table 5.1's | macro, config | both | the observation noise z |
+//! | `observation_noise.sigma` | list of numbers | required | `[0.05]` | macro, config | both | σ per output |
+//! | `observation_noise.smoothness` | number | required | `0.1` | macro, config | both | the kernel width s in seconds |
+//! | `observation_noise.precision` | `ideal` or `estimator` | `ideal` | — | macro | controller | the temporal precision the agent gives ỹ |
+//! | `observation_noise.agent_smoothness` | number | — | `smoothness` | config | both | the smoothness the agent assumes, if not the plant's |
+//! | `observation_noise.agent_precision` | `ideal` or `estimator` | — | `"ideal"` | config | controller | the temporal precision the agent gives ỹ |
+//! | `observation_noise.seed` | whole number | — | `6` | config | controller | the seed of the simulated noise |
+//! | `observation_noise.file` | file name | — | none | config | controller | a file of recorded noise samples, in place of a seed |
+//! | `learning_rate` | table | required | table 5.1's | macro, config | both | the default learning rates (an observer's default α = 1) |
+//! | `learning_rate.perception` | number | required | `0.2`; `1` for an observer | macro, config | both | α_μ, the perception learning rate |
+//! | `learning_rate.action` | number | required | `0.1` | macro, config | controller | α_u, the action learning rate |
+//! | `update_form` | `factored` or `transition` | the generator's choice | — | macro | controller | how the full-order perception update is evaluated |
+//! | `forward_model` | `steady_state` or `markov` | `steady_state` | `"steady_state"` | macro, config | controller | the forward model G̃ of ỹ = G̃ũ |
+//! | `prior_dynamics` | matrix | optional | the plant's A | macro, config | controller | the prior's own dynamics x' = A_prior (x − x_ref), n × n and Hurwitz; needed by a plant with an integrator |
+//! | `integrator` | `euler` or `exponential` | `euler`; `exponential` for an observer | `"euler"`; `"exponential"` for an observer | macro, config | both | how the update is integrated over a sample |
+//! | `plant_integration` | `euler` or `zoh` | — | `"euler"` | config | controller | how the simulated plant is advanced over a sample |
+//! | `input_limits` | table | optional | none | macro, config | controller | bounds on the applied action ũ⁽⁰⁾ |
+//! | `input_limits.min` | list of numbers | required | none | macro, config | controller | the lower limit per input |
+//! | `input_limits.max` | list of numbers | required | none | macro, config | controller | the upper limit per input, above its `min` |
+//! | `set_point_schedule` | list of tables | — | none | config | controller | set points that take effect at given times |
+//! | `set_point_schedule.time` | number | — | none | config | controller | when the set point takes effect, in seconds |
+//! | `set_point_schedule.value` | list of numbers | — | none | config | controller | the set point, one value per state |
+//! | `faults` | table | — | none | config | controller | faults of the output samples the agent receives |
+//! | `faults.drop_rate` | number | — | `0` | config | controller | the probability that a sample is lost |
+//! | `faults.seed` | whole number | — | `0` | config | controller | the seed of the drops |
+//! | `faults.bursts` | list of tables | — | none | config | controller | runs of lost samples |
+//! | `faults.bursts.start` | number | — | none | config | controller | when a burst starts, in seconds |
+//! | `faults.bursts.length` | whole number | — | none | config | controller | how many samples a burst loses |
+//! | `faults.outliers` | list of tables | — | none | config | controller | samples replaced by a value |
+//! | `faults.outliers.time` | number | — | none | config | controller | when, in seconds |
+//! | `faults.outliers.value` | number | — | none | config | controller | the value the sample is replaced by |
+//! | `role` | `controller` or `observer` | `controller` | `"controller"` | macro, config | both | what the description defines |
+//! | `input` | `known` or `unknown` | required | `"known"` | macro, config | observer | whether an observer's input is measured or estimated |
+//! | `input_order` | whole number | 0 | `0` | macro, config | observer | the embedding order d of an observer's input |
+//! | `input_prior` | table | optional | none | macro, config | observer | the prior on an unknown input (required with `input: unknown`) |
+//! | `input_prior.mean` | list of numbers | required | none | macro, config | observer | the prior mean per input |
+//! | `input_prior.sigma` | list of numbers | required | none | macro, config | observer | the prior σ per input |
+//! | `input_prior.smoothness` | number | the process noise's | the process noise's | macro, config | observer | the prior's kernel width s |
+//! | `tuning_seed` | whole number | — | `1000` | config | observer | the seed of the record the Kalman filters are tuned on |
+//! | `scalar` | `f64` or `f32` | `f64` | — | macro | controller | the floating-point type the generated agent computes in |
+//! | `output_range` | table | optional | — | macro | controller | the range of every output (required with `scalar: f32`) |
+//! | `output_range.min` | list of numbers | required | — | macro | controller | the lower bound per output |
+//! | `output_range.max` | list of numbers | required | — | macro | controller | the upper bound per output, above its `min` |
+//! | `crate` | path | `::activeinf` | — | macro | both | the path of the facade crate that generated code names, for a renamed dependency |
 //!
 //! ## The generated type
 //!

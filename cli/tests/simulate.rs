@@ -351,15 +351,20 @@ fn the_markov_forward_model_is_simulated_from_the_configuration() {
     let summary = json_ignoring_status(&o);
     assert_eq!(summary["diverged"], Value::Bool(true));
     assert_eq!(summary["embedding_order"], 3);
-    // A double integrator runs with it.
-    let integrator = scratch.write(
-        "integrator.toml",
-        "forward_model = \"markov\"\nset_point = [1, 0]\n[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\n\
-         C = [[1, 0]]\n[process_noise]\nsigma = [0.05, 0.05]\n",
-    );
+    // A double integrator runs with it and a prior of its own; with the
+    // thesis's prior it is refused at A, with the fix named.
+    let plant = "forward_model = \"markov\"\nset_point = [1, 0]\n[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\n\
+                 C = [[1, 0]]\n[process_noise]\nsigma = [0.05, 0.05]\n";
+    // (the rates of examples/configs/double_integrator.toml: table 5.1's diverge).
+    let rates = "[learning_rate]\nperception = 0.01\naction = 1000\n";
+    let integrator = scratch.write("integrator.toml", &format!("prior_dynamics = [[0, 1], [-4, -4]]\n{plant}{rates}"));
     let o = activeinf(&["simulate", "--json", &integrator]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(json(&o)["dimensions"]["states"], 2);
+    let thesis_prior = scratch.write("thesis_prior.toml", plant);
+    let needles =
+        ["thesis_prior.toml:4: key 'plant.A': A is singular", "`prior_dynamics = [[..]]`", "examples/position.rs"];
+    assert_usage_error(&["simulate", "--json", &thesis_prior], &needles);
 }
 
 #[test]

@@ -193,7 +193,8 @@ fn the_markov_forward_model_is_analysed_from_the_configuration() {
     // A singular A is analysed with it and refused without it.
     let plant = "set_point = [1, 0]\n[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\nC = [[1, 0]]\n\
                  [process_noise]\nsigma = [0.05, 0.05]\n";
-    let integrator = scratch.write("integrator.toml", &format!("forward_model = \"markov\"\n{plant}"));
+    let integrator = scratch
+        .write("integrator.toml", &format!("forward_model = \"markov\"\nprior_dynamics = [[0, 1], [-4, -4]]\n{plant}"));
     assert_eq!(json(&activeinf(&["stability", "--json", &integrator]))["dimension"], 2 + 3 + 8 + 4);
     let refused = scratch.write("refused.toml", plant);
     assert_usage_error(&["stability", &refused], &["refused.toml:3: key 'plant.A': A is singular", "\"markov\""]);

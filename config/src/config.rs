@@ -69,6 +69,7 @@ use std::path::{Path, PathBuf};
 
 use activeinf_exact::agent_model::{AgentModel, NoiseModel, ObservationPrecision};
 use activeinf_exact::observer::{InputPrior, ObserverInput, ObserverModel};
+use activeinf_exact::spec::keys::{self, FrontEnd, Key, ValueKind, KEYS};
 use activeinf_exact::spec::{
     self, AgentSpec, ForwardModelKind, InputKind, InputLimits, Integrator, ObserverSpec, PlantIntegration, Role,
     ScalarType, SpecError, StencilName,
@@ -374,29 +375,7 @@ impl Config {
         let duration = self.positive("duration", &self.duration, "the duration")?;
         let settling = self.non_negative("settling_time", &self.settling_time, "the settling time")?;
         let bound = self.positive("divergence_bound", &self.divergence_bound, "the divergence bound")?;
-        if self.action_delivery.value != ActionDelivery::ZeroOrder && gp != 0 {
-            self.error(
-                "action_delivery",
-                &self.action_delivery.origin,
-                format_args!(
-                    "\"{}\" is for the on-line scenario 0; the generalised plant of scenario {gp} takes every \
-                     order of ũ anyway",
-                    self.action_delivery.value.name()
-                ),
-            )?;
-        }
-        self.check_plant_integration()?;
-
-        if !self.faults.value.is_empty() && gp != 0 {
-            self.error(
-                "faults",
-                &self.faults.origin,
-                format_args!(
-                    "sample faults apply to the measured output of the on-line scenario 0; scenario {gp}'s \
-                     generalised plant delivers ỹ directly"
-                ),
-            )?;
-        }
+        self.check_scenario_keys(gp)?;
 
         // Listing B.9's `0:dt:T`, counted exactly: samples at 0, h, …, ≤ T.
         let intervals = (&self.duration.value / &self.sample_time.value).floor().to_integer();
@@ -441,22 +420,7 @@ impl Config {
             Some(s) => self.finite_vector("initial_input", s)?,
             None => vec![0.0; l],
         };
-        let rows = |key: &str, m: &Setting<Matrix>| -> Result<Vec<Vec<f64>>, Failure> {
-            let rows = m.value.to_f64_rows();
-            if rows.iter().flatten().any(|v| !v.is_finite()) {
-                return self.error(key, &m.origin, "an entry is too large for a 64-bit float");
-            }
-            Ok(rows)
-        };
-        let plant = LtiPlant::new(
-            rows("plant.A", &self.a)?,
-            rows("plant.B", &self.b)?,
-            rows("plant.C", &self.c)?,
-            self.d.as_ref().map(|d| rows("plant.D", d)).transpose()?,
-            initial_state.clone(),
-        )
-        .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))?
-        .with_integration(self.plant_integration.value);
+        let plant = self.checked_plant(&initial_state)?;
 
         if agent_config.input_limits.is_some() && gp != 0 {
             let (key, origin) = self.setting_of("input_limits.min");
@@ -498,6 +462,56 @@ impl Config {
             duration,
             sample_time: h,
         })
+    }
+
+    /// The keys that only the on-line scenario 0 reads (a delivery other
+    /// than the zero-order hold, the plant's integration, sample faults),
+    /// refused with another scenario `gp`.
+    fn check_scenario_keys(&self, gp: u8) -> Result<(), Failure> {
+        if self.action_delivery.value != ActionDelivery::ZeroOrder && gp != 0 {
+            self.error(
+                "action_delivery",
+                &self.action_delivery.origin,
+                format_args!(
+                    "\"{}\" is for the on-line scenario 0; the generalised plant of scenario {gp} takes every \
+                     order of ũ anyway",
+                    self.action_delivery.value.name()
+                ),
+            )?;
+        }
+        self.check_plant_integration()?;
+
+        if !self.faults.value.is_empty() && gp != 0 {
+            self.error(
+                "faults",
+                &self.faults.origin,
+                format_args!(
+                    "sample faults apply to the measured output of the on-line scenario 0; scenario {gp}'s \
+                     generalised plant delivers ỹ directly"
+                ),
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The simulated plant from A, B, C, D, starting at `initial_state`.
+    fn checked_plant(&self, initial_state: &[f64]) -> Result<LtiPlant, Failure> {
+        let rows = |key: &str, m: &Setting<Matrix>| -> Result<Vec<Vec<f64>>, Failure> {
+            let rows = m.value.to_f64_rows();
+            if rows.iter().flatten().any(|v| !v.is_finite()) {
+                return self.error(key, &m.origin, "an entry is too large for a 64-bit float");
+            }
+            Ok(rows)
+        };
+        LtiPlant::new(
+            rows("plant.A", &self.a)?,
+            rows("plant.B", &self.b)?,
+            rows("plant.C", &self.c)?,
+            self.d.as_ref().map(|d| rows("plant.D", d)).transpose()?,
+            initial_state.to_vec(),
+        )
+        .map(|plant| plant.with_integration(self.plant_integration.value))
+        .map_err(|e| usage(format!("{}: {e}", self.place("plant.A", &self.a.origin))))
     }
 
     /// The zero-order-hold plant is for scenario 0 with ũ⁽⁰⁾ held: the
@@ -1167,49 +1181,11 @@ pub struct NoisePlan {
     pub taps: usize,
 }
 
-/// The keys a table may hold.
-const TOP_KEYS: &[&str] = &[
-    "scenario",
-    "plant",
-    "set_point",
-    "initial_state",
-    "initial_input",
-    "process_noise",
-    "observation_noise",
-    "stencil",
-    "accuracy",
-    "stride",
-    "window",
-    "degree",
-    "embedding_order",
-    "forward_model",
-    "prior_dynamics",
-    "integrator",
-    "plant_integration",
-    "learning_rate",
-    "sample_time",
-    "duration",
-    "settling_time",
-    "divergence_bound",
-    "action_delivery",
-    "input_limits",
-    "set_point_schedule",
-    "faults",
-    "role",
-    "input",
-    "input_order",
-    "input_prior",
-    "tuning_seed",
-];
-const INPUT_PRIOR_KEYS: &[&str] = &["mean", "sigma", "smoothness"];
-const LIMIT_KEYS: &[&str] = &["min", "max"];
-const SCHEDULE_KEYS: &[&str] = &["time", "value"];
-const FAULT_KEYS: &[&str] = &["drop_rate", "seed", "bursts", "outliers"];
-const BURST_KEYS: &[&str] = &["start", "length"];
-const OUTLIER_KEYS: &[&str] = &["time", "value"];
-const PLANT_KEYS: &[&str] = &["A", "B", "C", "D"];
-const NOISE_KEYS: &[&str] = &["sigma", "smoothness", "agent_smoothness", "agent_precision", "seed", "file"];
-const RATE_KEYS: &[&str] = &["perception", "action"];
+/// The keys a configuration file reads directly in `table` (`""` at the
+/// top level), from the one key table.
+fn known(table: &str) -> Vec<&'static str> {
+    keys::known(FrontEnd::Config, table)
+}
 
 /// Listing B.8's names and their keys here.
 const LISTING_NAMES: &[(&str, &str)] = &[
@@ -1232,28 +1208,15 @@ const LISTING_NAMES: &[(&str, &str)] = &[
     ("T", "duration"),
 ];
 
-/// Every full key path, for suggestions across tables.
-fn all_paths() -> Vec<String> {
-    let mut paths = Vec::new();
-    for top in TOP_KEYS {
-        let nested: &[&str] = match *top {
-            "plant" => PLANT_KEYS,
-            "process_noise" | "observation_noise" => NOISE_KEYS,
-            "learning_rate" => RATE_KEYS,
-            "input_limits" => LIMIT_KEYS,
-            "set_point_schedule" => SCHEDULE_KEYS,
-            "faults" => FAULT_KEYS,
-            "input_prior" => INPUT_PRIOR_KEYS,
-            _ => &[],
-        };
-        if nested.is_empty() {
-            paths.push(top.to_string());
-        }
-        for key in nested {
-            paths.push(format!("{top}.{key}"));
-        }
-    }
-    paths
+/// Every full key path down to the entries of a table (not those of a
+/// list of tables' entries), for suggestions across tables.
+fn all_paths() -> Vec<&'static str> {
+    let entry = |k: &&Key| match k.path.matches('.').count() {
+        0 => !matches!(k.value, ValueKind::Table | ValueKind::Tables),
+        1 => true,
+        _ => false,
+    };
+    KEYS.iter().filter(|k| k.read_by(FrontEnd::Config)).filter(entry).map(|k| k.path).collect()
 }
 
 /// The known key `word` most likely means in table `table` ("" at the top).
@@ -1267,12 +1230,14 @@ fn suggest(table: &str, word: &str, known: &[&str]) -> Option<String> {
     }
     // A key of another table: `sigma` at the top means a noise's sigma.
     let paths = all_paths();
-    let matches: Vec<&String> =
-        paths.iter().filter(|p| p.rsplit('.').next().is_some_and(|last| last.eq_ignore_ascii_case(word))).collect();
+    let matches: Vec<&str> = paths
+        .into_iter()
+        .filter(|p| p.rsplit('.').next().is_some_and(|last| last.eq_ignore_ascii_case(word)))
+        .collect();
     match matches.as_slice() {
         [] => None,
         [one] => Some(one.to_string()),
-        many => Some(many.iter().map(|s| s.as_str()).collect::<Vec<_>>().join("' or '")),
+        many => Some(many.join("' or '")),
     }
 }
 
@@ -1329,39 +1294,8 @@ impl<'t> Reader<'t> {
             let line = self.line(value.span().start);
             let at = Origin::File(line);
             match name {
-                "scenario" => {
-                    let gp = self.integer(name, value)?;
-                    let gp = u8::try_from(gp).ok().filter(|gp| *gp <= 3).map_or_else(
-                        || {
-                            self.fail(
-                                line,
-                                name,
-                                format_args!(
-                                    "{gp} is not a scenario: 0 (on-line), 1 (generalised plant, extra noise samples), \
-                                     2 (no extra samples) or 3 (as 2, growing order)"
-                                ),
-                            )
-                        },
-                        Ok,
-                    )?;
-                    config.scenario = Setting { value: gp, origin: at };
-                }
-                "plant" => {
-                    for (key, value) in self.table("plant", key, value, PLANT_KEYS)? {
-                        let sub = key.get_ref().as_ref();
-                        let path = format!("plant.{sub}");
-                        let matrix = Setting {
-                            value: self.matrix(&path, value)?,
-                            origin: Origin::File(self.line(value.span().start)),
-                        };
-                        match sub {
-                            "A" => config.a = matrix,
-                            "B" => config.b = matrix,
-                            "C" => config.c = matrix,
-                            _ => config.d = Some(matrix),
-                        }
-                    }
-                }
+                "scenario" => self.read_scenario(name, value, line, config)?,
+                "plant" => self.read_plant(key, value, config)?,
                 "set_point" => config.set_point = Setting { value: self.vector(name, value)?, origin: at },
                 "initial_state" => {
                     config.initial_state = Some(Setting { value: self.vector(name, value)?, origin: at })
@@ -1401,51 +1335,15 @@ impl<'t> Reader<'t> {
                     let plant = self.named(line, name, value, PlantIntegration::from_name)?;
                     config.plant_integration = Setting { value: plant, origin: at };
                 }
-                "learning_rate" => {
-                    for (key, value) in self.table("learning_rate", key, value, RATE_KEYS)? {
-                        let sub = key.get_ref().as_ref();
-                        let path = format!("learning_rate.{sub}");
-                        let rate = Setting {
-                            value: self.number(&path, value)?,
-                            origin: Origin::File(self.line(value.span().start)),
-                        };
-                        match sub {
-                            "perception" => config.perception_rate = rate,
-                            _ => config.action_rate = rate,
-                        }
-                    }
-                }
+                "learning_rate" => self.read_rates(key, value, config)?,
                 "sample_time" => config.sample_time = Setting { value: self.number(name, value)?, origin: at },
                 "duration" => config.duration = Setting { value: self.number(name, value)?, origin: at },
                 "settling_time" => config.settling_time = Setting { value: self.number(name, value)?, origin: at },
                 "divergence_bound" => {
                     config.divergence_bound = Setting { value: self.number(name, value)?, origin: at }
                 }
-                "action_delivery" => {
-                    let Some(delivery) = value.get_ref().as_str().and_then(ActionDelivery::from_name) else {
-                        return self.fail(
-                            line,
-                            name,
-                            "expected \"zero_order\" (ũ⁽⁰⁾ held over the period, as in the thesis) or \"taylor\" \
-                             (the Taylor expansion of ũ over the period)",
-                        );
-                    };
-                    config.action_delivery = Setting { value: delivery, origin: at };
-                }
-                "input_limits" => {
-                    for (key, value) in self.table("input_limits", key, value, LIMIT_KEYS)? {
-                        let sub = key.get_ref().as_ref();
-                        let path = format!("input_limits.{sub}");
-                        let bounds = Some(Setting {
-                            value: self.vector(&path, value)?,
-                            origin: Origin::File(self.line(value.span().start)),
-                        });
-                        match sub {
-                            "min" => config.input_min = bounds,
-                            _ => config.input_max = bounds,
-                        }
-                    }
-                }
+                "action_delivery" => self.read_action_delivery(name, value, line, config)?,
+                "input_limits" => self.read_input_limits(key, value, config)?,
                 "set_point_schedule" => config.set_point_schedule = self.schedule(key, value)?,
                 "faults" => {
                     config.faults = Setting { value: self.faults(key, value)?, origin: at };
@@ -1457,28 +1355,138 @@ impl<'t> Reader<'t> {
                 }
                 "input_order" => config.input_order = Some(Setting { value: self.count(name, value)?, origin: at }),
                 "tuning_seed" => config.tuning_seed = Setting { value: self.integer(name, value)?, origin: at },
-                "input_prior" => {
-                    for (key, value) in self.table("input_prior", key, value, INPUT_PRIOR_KEYS)? {
-                        let sub = key.get_ref().as_ref();
-                        let path = format!("input_prior.{sub}");
-                        let at = Origin::File(self.line(value.span().start));
-                        match sub {
-                            "mean" => {
-                                config.input_prior_mean =
-                                    Some(Setting { value: self.vector(&path, value)?, origin: at })
-                            }
-                            "sigma" => {
-                                config.input_prior_sigma =
-                                    Some(Setting { value: self.vector(&path, value)?, origin: at })
-                            }
-                            _ => {
-                                config.input_prior_smoothness =
-                                    Some(Setting { value: self.number(&path, value)?, origin: at })
-                            }
-                        }
-                    }
-                }
-                _ => return Err(self.unknown("", key, TOP_KEYS)),
+                "input_prior" => self.read_input_prior(key, value, config)?,
+                _ => return Err(self.unknown("", key, &known(""))),
+            }
+        }
+        Ok(())
+    }
+
+    /// `scenario`: 0 to 3.
+    fn read_scenario(
+        &self,
+        name: &str,
+        value: &Spanned<DeValue<'_>>,
+        line: usize,
+        config: &mut Config,
+    ) -> Result<(), Failure> {
+        let gp = self.integer(name, value)?;
+        let gp = u8::try_from(gp).ok().filter(|gp| *gp <= 3).map_or_else(
+            || {
+                self.fail(
+                    line,
+                    name,
+                    format_args!(
+                        "{gp} is not a scenario: 0 (on-line), 1 (generalised plant, extra noise samples), \
+                         2 (no extra samples) or 3 (as 2, growing order)"
+                    ),
+                )
+            },
+            Ok,
+        )?;
+        config.scenario = Setting { value: gp, origin: Origin::File(line) };
+        Ok(())
+    }
+
+    /// `[plant]`: the matrices A, B, C and D.
+    fn read_plant(
+        &self,
+        key: &Spanned<std::borrow::Cow<'_, str>>,
+        value: &Spanned<DeValue<'_>>,
+        config: &mut Config,
+    ) -> Result<(), Failure> {
+        for (key, value) in self.table("plant", key, value, &known("plant"))? {
+            let sub = key.get_ref().as_ref();
+            let path = format!("plant.{sub}");
+            let matrix =
+                Setting { value: self.matrix(&path, value)?, origin: Origin::File(self.line(value.span().start)) };
+            match sub {
+                "A" => config.a = matrix,
+                "B" => config.b = matrix,
+                "C" => config.c = matrix,
+                _ => config.d = Some(matrix),
+            }
+        }
+        Ok(())
+    }
+
+    /// `[learning_rate]`: perception and action.
+    fn read_rates(
+        &self,
+        key: &Spanned<std::borrow::Cow<'_, str>>,
+        value: &Spanned<DeValue<'_>>,
+        config: &mut Config,
+    ) -> Result<(), Failure> {
+        for (key, value) in self.table("learning_rate", key, value, &known("learning_rate"))? {
+            let sub = key.get_ref().as_ref();
+            let path = format!("learning_rate.{sub}");
+            let rate =
+                Setting { value: self.number(&path, value)?, origin: Origin::File(self.line(value.span().start)) };
+            match sub {
+                "perception" => config.perception_rate = rate,
+                _ => config.action_rate = rate,
+            }
+        }
+        Ok(())
+    }
+
+    /// `action_delivery`: `"zero_order"` or `"taylor"`.
+    fn read_action_delivery(
+        &self,
+        name: &str,
+        value: &Spanned<DeValue<'_>>,
+        line: usize,
+        config: &mut Config,
+    ) -> Result<(), Failure> {
+        let Some(delivery) = value.get_ref().as_str().and_then(ActionDelivery::from_name) else {
+            return self.fail(
+                line,
+                name,
+                "expected \"zero_order\" (ũ⁽⁰⁾ held over the period, as in the thesis) or \"taylor\" \
+                 (the Taylor expansion of ũ over the period)",
+            );
+        };
+        config.action_delivery = Setting { value: delivery, origin: Origin::File(line) };
+        Ok(())
+    }
+
+    /// `[input_limits]`: min and max per input.
+    fn read_input_limits(
+        &self,
+        key: &Spanned<std::borrow::Cow<'_, str>>,
+        value: &Spanned<DeValue<'_>>,
+        config: &mut Config,
+    ) -> Result<(), Failure> {
+        for (key, value) in self.table("input_limits", key, value, &known("input_limits"))? {
+            let sub = key.get_ref().as_ref();
+            let path = format!("input_limits.{sub}");
+            let bounds = Some(Setting {
+                value: self.vector(&path, value)?,
+                origin: Origin::File(self.line(value.span().start)),
+            });
+            match sub {
+                "min" => config.input_min = bounds,
+                _ => config.input_max = bounds,
+            }
+        }
+        Ok(())
+    }
+
+    /// `[input_prior]`: mean, sigma and smoothness of an unknown input.
+    fn read_input_prior(
+        &self,
+        key: &Spanned<std::borrow::Cow<'_, str>>,
+        value: &Spanned<DeValue<'_>>,
+        config: &mut Config,
+    ) -> Result<(), Failure> {
+        for (key, value) in self.table("input_prior", key, value, &known("input_prior"))? {
+            let sub = key.get_ref().as_ref();
+            let path = format!("input_prior.{sub}");
+            let at = Origin::File(self.line(value.span().start));
+            match sub {
+                "mean" => config.input_prior_mean = Some(Setting { value: self.vector(&path, value)?, origin: at }),
+                "sigma" => config.input_prior_sigma = Some(Setting { value: self.vector(&path, value)?, origin: at }),
+                _ => config.input_prior_smoothness = Some(Setting { value: self.number(&path, value)?, origin: at }),
             }
         }
         Ok(())
@@ -1492,7 +1500,7 @@ impl<'t> Reader<'t> {
         value: &Spanned<DeValue<'_>>,
     ) -> Result<SampleFaults, Failure> {
         let mut faults = SampleFaults::default();
-        for (key, value) in self.table("faults", key, value, FAULT_KEYS)? {
+        for (key, value) in self.table("faults", key, value, &known("faults"))? {
             let sub = key.get_ref().as_ref();
             let path = format!("faults.{sub}");
             let line = self.line(value.span().start);
@@ -1510,7 +1518,8 @@ impl<'t> Reader<'t> {
                 }
                 "seed" => faults.seed = self.integer(&path, value)?,
                 "bursts" => {
-                    for (i, item) in self.list_of_tables(&path, value, BURST_KEYS)?.into_iter().enumerate() {
+                    for (i, item) in self.list_of_tables(&path, value, &known("faults.bursts"))?.into_iter().enumerate()
+                    {
                         let at = format!("{path}[{i}]");
                         let start = self.time_in(line, &at, &item, "start")?;
                         let length = match item.iter().find(|(k, _)| k.get_ref().as_ref() == "length") {
@@ -1523,7 +1532,9 @@ impl<'t> Reader<'t> {
                     }
                 }
                 _ => {
-                    for (i, item) in self.list_of_tables(&path, value, OUTLIER_KEYS)?.into_iter().enumerate() {
+                    for (i, item) in
+                        self.list_of_tables(&path, value, &known("faults.outliers"))?.into_iter().enumerate()
+                    {
                         let at = format!("{path}[{i}]");
                         let time = self.time_in(line, &at, &item, "time")?;
                         let value = match item.iter().find(|(k, _)| k.get_ref().as_ref() == "value") {
@@ -1653,7 +1664,7 @@ impl<'t> Reader<'t> {
         for (i, item) in items.iter().enumerate() {
             let mut time = None;
             let mut set_point = None;
-            for (sub, value) in self.table(name, key, item, SCHEDULE_KEYS)? {
+            for (sub, value) in self.table(name, key, item, &known("set_point_schedule"))? {
                 let at = Origin::File(self.line(value.span().start));
                 let path = format!("{name}[{i}].{}", sub.get_ref());
                 match sub.get_ref().as_ref() {
@@ -1681,7 +1692,7 @@ impl<'t> Reader<'t> {
         value: &Spanned<DeValue<'_>>,
         noise: &mut Noise,
     ) -> Result<(), Failure> {
-        let entries = self.table(name, key, value, NOISE_KEYS)?;
+        let entries = self.table(name, key, value, &known(name))?;
         let mut seed_line = None;
         let mut file_line = None;
         for (key, value) in entries {
@@ -1871,7 +1882,7 @@ mod tests {
         assert!(e.contains("did you mean 'sample_time'"), "{e}");
         let e = read("sigma = [1]\n").unwrap_err();
         assert!(e.contains("'process_noise.sigma' or 'observation_noise.sigma'"), "{e}");
-        assert_eq!(suggest("", "zzzz", TOP_KEYS), None);
+        assert_eq!(suggest("", "zzzz", &known("")), None);
     }
 
     #[test]
@@ -1939,8 +1950,14 @@ mod tests {
     fn forward_model_is_read_and_checked() {
         let singular =
             "[plant]\nA = [[0, 1], [0, 0]]\nB = [[0], [1]]\nC = [[1, 0]]\n[process_noise]\nsigma = [0.05, 0.05]\n";
-        let c = read(&format!("forward_model = \"markov\"\nset_point = [1, 0]\n{singular}")).unwrap();
+        let prior = "prior_dynamics = [[0, 1], [-4, -4]]\n";
+        let c = read(&format!("forward_model = \"markov\"\n{prior}set_point = [1, 0]\n{singular}")).unwrap();
         assert_eq!(c.agent_config().unwrap().model.forward_model, ForwardModelKind::Markov);
+        // The Markov model alone leaves the thesis's prior blind to a position set point.
+        let c = read(&format!("forward_model = \"markov\"\nset_point = [1, 0]\n{singular}")).unwrap();
+        let e = c.agent_config().unwrap_err().to_string();
+        assert!(e.contains("c.toml:4: key 'plant.A': A is singular (the plant has an integrator)"), "{e}");
+        assert!(e.contains("`prior_dynamics = [[..]]`"), "{e}");
         assert_eq!(read("").unwrap().agent_config().unwrap().model.forward_model, ForwardModelKind::SteadyState);
         let e = read(&format!("set_point = [1, 0]\n{singular}")).unwrap().agent_config().unwrap_err().to_string();
         assert!(

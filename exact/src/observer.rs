@@ -199,7 +199,7 @@ impl ObserverModel {
     }
 
     /// The observer's matrices, exactly. Fails only if a σ or a smoothness
-    /// is zero (check the model with `spec::check_observer` first).
+    /// is zero (check the model with `spec::check_observer_input` first).
     pub fn derive(&self) -> Result<ObserverMatrices, SingularMatrix> {
         self.derive_with(temporal_precision(self.order, &self.observation.smoothness)?)
     }
