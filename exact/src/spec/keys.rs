@@ -135,10 +135,10 @@ pub struct Key {
 impl Key {
     /// Whether `front_end` reads this key.
     pub fn read_by(&self, front_end: FrontEnd) -> bool {
-        match (self.front_ends, front_end) {
-            (FrontEnds::Both, _) | (FrontEnds::Macro, FrontEnd::Macro) | (FrontEnds::Config, FrontEnd::Config) => true,
-            _ => false,
-        }
+        matches!(
+            (self.front_ends, front_end),
+            (FrontEnds::Both, _) | (FrontEnds::Macro, FrontEnd::Macro) | (FrontEnds::Config, FrontEnd::Config)
+        )
     }
 
     /// The table the key is in (`""` at the top level) and its own name.
