@@ -18,7 +18,7 @@ fn row(key: &Key) -> String {
     };
     let roles = match key.roles {
         Roles::Both => "both",
-        Roles::Controller(_) => "controller",
+        Roles::Controller(_) | Roles::Loop(_) => "controller",
         Roles::Observer => "observer",
     };
     let config_default = if key.front_ends == FrontEnds::Macro { "—" } else { key.config_default.unwrap_or("none") };

@@ -789,25 +789,7 @@ impl Config {
         if let Some(error) = spec::not_an_observer_key_named(spec_key, key) {
             return self.error(key, origin, error);
         }
-        let why = match key {
-            "set_point" | "set_point_schedule" => {
-                "an observer has no set point: it estimates the state, it does not steer it"
-            }
-            "initial_state" | "initial_input" => {
-                "the plant's start is in the recorded data; the estimate starts from x̂ = 0"
-            }
-            "duration" => "the record's length is that of DATA.csv",
-            "settling_time" => "`observe` scores every sample of the record",
-            "action_delivery" => "an observer does not act",
-            "divergence_bound" => "`observe` stops where the estimate leaves the runtime's bound 1e12",
-            "plant_integration" => {
-                "the data come from their own plant, and the tuning record is simulated by the exact zero-order hold"
-            }
-            "process_noise.seed" | "observation_noise.seed" | "process_noise.file" | "observation_noise.file" => {
-                "the data carry their own noise; the seed of the Kalman filters' tuning record is `tuning_seed`"
-            }
-            _ => "applies to a controller's loop",
-        };
+        let why = keys::find(key).and_then(Key::loop_reason).unwrap_or("applies to a controller's loop");
         self.error(
             key,
             origin,

@@ -90,6 +90,10 @@ pub enum Roles {
     Controller(&'static str),
     /// Observers only.
     Observer,
+    /// A key of a configuration file's closed loop (the simulated plant,
+    /// its noise, the run): an observer run on recorded data refuses it
+    /// for this reason.
+    Loop(&'static str),
 }
 
 /// Which front ends read a key.
@@ -146,6 +150,15 @@ impl Key {
         self.path.rsplit_once('.').unwrap_or(("", self.path))
     }
 
+    /// Why an observer run on recorded data refuses this key of a
+    /// configuration file's closed loop, if it is one.
+    pub fn loop_reason(&self) -> Option<&'static str> {
+        match self.roles {
+            Roles::Loop(why) => Some(why),
+            _ => None,
+        }
+    }
+
     /// Why an observer refuses the key, if it does.
     pub fn not_for_observer(&self) -> Option<&'static str> {
         match self.roles {
@@ -175,14 +188,19 @@ impl Key {
 
 use FrontEnds::{Both as Each, Config, Macro};
 use Presence::{Default, Optional, Required};
-use Roles::{Both, Controller, Observer};
+use Roles::{Both, Controller, Loop, Observer};
 use ValueKind::*;
 
+const LOOP: &str = "applies to a controller's loop";
+const NO_SET_POINT: &str = "an observer has no set point: it estimates the state, it does not steer it";
+const START: &str = "the plant's start is in the recorded data; the estimate starts from x̂ = 0";
+const OWN_NOISE: &str =
+    "the data carry their own noise; the seed of the Kalman filters' tuning record is `tuning_seed`";
 const F64_OBSERVER: &str = "a generated observer computes in f64 only";
 
 /// Every key, the macro's in the order its messages list them.
 pub const KEYS: &[Key] = &[
-    key("scenario", WholeNumber, Default("0"), Controller(""), Config,
+    key("scenario", WholeNumber, Default("0"), Loop(LOOP), Config,
         "the thesis's scenario: 0 on-line, 1 generalised plant with extra noise samples, 2 without, 3 as 2 with growing order").or_in_config("`0`"),
     key("plant", Table, Required, Both, Each, "the plant x' = Ax + Bu + w, y = Cx + Du + z").or_in_config("table 5.1's"),
     key("plant.A", Matrix, Required, Both, Each, "the state matrix, n × n").or_in_config("`[[-1]]`"),
@@ -190,9 +208,9 @@ pub const KEYS: &[Key] = &[
     key("plant.C", Matrix, Required, Both, Each, "the output matrix, q × n").or_in_config("`[[1]]`"),
     key("plant.D", Matrix, Optional, Controller("an observer of a plant with feedthrough is not supported"), Each,
         "the feedthrough, q × l"),
-    key("set_point", Numbers, Required, Controller(""), Config, "the set point x_ref, one value per state").or_in_config("`[2]`"),
-    key("initial_state", Numbers, Default("zero"), Controller(""), Config, "the plant's state at t = 0").or_in_config("zeros"),
-    key("initial_input", Numbers, Default("zero"), Controller(""), Config, "the agent's action ũ⁽⁰⁾ at t = 0").or_in_config("zeros"),
+    key("set_point", Numbers, Required, Loop(NO_SET_POINT), Config, "the set point x_ref, one value per state").or_in_config("`[2]`"),
+    key("initial_state", Numbers, Default("zero"), Loop(START), Config, "the plant's state at t = 0").or_in_config("zeros"),
+    key("initial_input", Numbers, Default("zero"), Loop(START), Config, "the agent's action ũ⁽⁰⁾ at t = 0").or_in_config("zeros"),
     key("embedding_order", WholeNumber, Required, Both, Each, "the embedding order p, at most 12").or_in_config("`3`"),
     key("accuracy", WholeNumber, Default("1"), Both, Each, "the accuracy order o of the finite-difference stencil, 1 to 8").or_in_config("`1`"),
     key("stencil", Keyword(&STENCIL_NAMES), Default("`backward`"), Both, Each,
@@ -201,11 +219,11 @@ pub const KEYS: &[Key] = &[
     key("window", WholeNumber, Optional, Both, Each, "the samples of a least-squares fit (required with `least_squares`)"),
     key("degree", WholeNumber, Default("the embedding order"), Both, Each, "the degree of a least-squares fit").or_in_config("the embedding order"),
     key("sample_time", Number, Required, Both, Each, "the sample time h in seconds").or_in_config("`0.001`"),
-    key("duration", Number, Required, Controller(""), Config, "the simulated time in seconds").or_in_config("`5`"),
-    key("settling_time", Number, Default("0"), Controller(""), Config, "the time after which errors are scored").or_in_config("`1`"),
-    key("divergence_bound", Number, Default("1e6"), Controller(""), Config,
+    key("duration", Number, Required, Loop("the record's length is that of DATA.csv"), Config, "the simulated time in seconds").or_in_config("`5`"),
+    key("settling_time", Number, Default("0"), Loop("`observe` scores every sample of the record"), Config, "the time after which errors are scored").or_in_config("`1`"),
+    key("divergence_bound", Number, Default("1e6"), Loop("`observe` stops where the estimate leaves the runtime's bound 1e12"), Config,
         "a run stops as diverged when a state leaves this bound").or_in_config("`1e6`"),
-    key("action_delivery", Keyword(&["zero_order", "taylor"]), Default("`zero_order`"), Controller(""), Config,
+    key("action_delivery", Keyword(&["zero_order", "taylor"]), Default("`zero_order`"), Loop("an observer does not act"), Config,
         "how the action reaches the plant over a period").or_in_config("`\"zero_order\"`"),
     key("process_noise", Table, Required, Both, Each, "the process noise w").or_in_config("table 5.1's"),
     key("process_noise.sigma", Numbers, Required, Both, Each, "σ per state").or_in_config("`[0.05]`"),
@@ -214,9 +232,9 @@ pub const KEYS: &[Key] = &[
         "the smoothness the agent assumes, if not the plant's").or_in_config("`smoothness`"),
     key("process_noise.agent_precision", Keyword(&["ideal", "estimator"]), Default("`ideal`"), Both, Config,
         "the temporal precision the agent gives ỹ").or_in_config("`\"ideal\"`"),
-    key("process_noise.seed", WholeNumber, Default("a fixed seed"), Controller(""), Config,
+    key("process_noise.seed", WholeNumber, Default("a fixed seed"), Loop(OWN_NOISE), Config,
         "the seed of the simulated noise").or_in_config("`4`"),
-    key("process_noise.file", File, Optional, Controller(""), Config, "a file of recorded noise samples, in place of a seed"),
+    key("process_noise.file", File, Optional, Loop(OWN_NOISE), Config, "a file of recorded noise samples, in place of a seed"),
     key("observation_noise", Table, Required, Both, Each, "the observation noise z").or_in_config("table 5.1's"),
     key("observation_noise.sigma", Numbers, Required, Both, Each, "σ per output").or_in_config("`[0.05]`"),
     key("observation_noise.smoothness", Number, Required, Both, Each, "the kernel width s in seconds").or_in_config("`0.1`"),
@@ -228,9 +246,9 @@ pub const KEYS: &[Key] = &[
     key("observation_noise.agent_precision", Keyword(&["ideal", "estimator"]), Default("`ideal`"),
         Controller("an observer weighs ỹ with the ideal precision S(s_z²)⁻¹ ⊗ Σ_z⁻¹ of its generative model"), Config,
         "the temporal precision the agent gives ỹ").or_in_config("`\"ideal\"`"),
-    key("observation_noise.seed", WholeNumber, Default("a fixed seed"), Controller(""), Config,
+    key("observation_noise.seed", WholeNumber, Default("a fixed seed"), Loop(OWN_NOISE), Config,
         "the seed of the simulated noise").or_in_config("`6`"),
-    key("observation_noise.file", File, Optional, Controller(""), Config,
+    key("observation_noise.file", File, Optional, Loop(OWN_NOISE), Config,
         "a file of recorded noise samples, in place of a seed"),
     key("learning_rate", Table, Required, Both, Each, "the default learning rates (an observer's default α = 1)").or_in_config("table 5.1's"),
     key("learning_rate.perception", Number, Required, Both, Each, "α_μ, the perception learning rate").or_in_config("`0.2`; `1` for an observer"),
@@ -248,17 +266,17 @@ pub const KEYS: &[Key] = &[
         "the prior's own dynamics x' = A_prior (x − x_ref), n × n and Hurwitz; needed by a plant with an integrator").or_in_config("the plant's A"),
     key("integrator", Keyword(&INTEGRATOR_NAMES), Default("`euler`; `exponential` for an observer"), Both, Each,
         "how the update is integrated over a sample").or_in_config("`\"euler\"`; `\"exponential\"` for an observer"),
-    key("plant_integration", Keyword(&PLANT_INTEGRATION_NAMES), Default("`euler`"), Controller(""), Config,
+    key("plant_integration", Keyword(&PLANT_INTEGRATION_NAMES), Default("`euler`"), Loop("the data come from their own plant, and the tuning record is simulated by the exact zero-order hold"), Config,
         "how the simulated plant is advanced over a sample").or_in_config("`\"euler\"`"),
     key("input_limits", Table, Optional,
         Controller("an observer does not act, so there is no action to limit"), Each,
         "bounds on the applied action ũ⁽⁰⁾"),
     key("input_limits.min", Numbers, Required, Controller(""), Each, "the lower limit per input"),
     key("input_limits.max", Numbers, Required, Controller(""), Each, "the upper limit per input, above its `min`"),
-    key("set_point_schedule", Tables, Optional, Controller(""), Config, "set points that take effect at given times"),
+    key("set_point_schedule", Tables, Optional, Loop(NO_SET_POINT), Config, "set points that take effect at given times"),
     key("set_point_schedule.time", Number, Required, Controller(""), Config, "when the set point takes effect, in seconds"),
     key("set_point_schedule.value", Numbers, Required, Controller(""), Config, "the set point, one value per state"),
-    key("faults", Table, Optional, Controller(""), Config, "faults of the output samples the agent receives"),
+    key("faults", Table, Optional, Loop(LOOP), Config, "faults of the output samples the agent receives"),
     key("faults.drop_rate", Number, Default("0"), Controller(""), Config, "the probability that a sample is lost").or_in_config("`0`"),
     key("faults.seed", WholeNumber, Default("a fixed seed"), Controller(""), Config, "the seed of the drops").or_in_config("`0`"),
     key("faults.bursts", Tables, Optional, Controller(""), Config, "runs of lost samples"),
