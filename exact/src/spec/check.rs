@@ -156,7 +156,7 @@ pub fn steady_state_input(a: &Matrix, b: &Matrix, set_point: &[Rational]) -> Opt
     Some((u, exact))
 }
 
-/// The parts of an [`AgentSpec`] a reader could make sense of: `None` for
+/// The parts of an [`AgentSpec`](super::AgentSpec) a reader could make sense of: `None` for
 /// a part that is missing, or whose problem the reader has reported
 /// already. [`check_parts`] checks every rule whose parts are all there.
 #[derive(Debug, Clone, Copy, Default)]
