@@ -31,12 +31,18 @@ pub fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
 /// `runtime_path::__private` instead of `::activeinf::__private` (see
 /// [`emit::RuntimePath`]).
 pub fn try_expand_with(input: TokenStream, runtime_path: Option<&syn::Path>) -> syn::Result<TokenStream> {
+    // The argument overrides the invocation's own `crate: path`.
     match validate::validate_invocation(parse::parse(input)?)? {
-        validate::Invocation::Controller(model) => Ok(emit::controller::emit(&derive_and_verify(model)?, runtime_path)),
-        validate::Invocation::Observer(invocation) => {
+        validate::Invocation::Controller(mut model) => {
+            let declared = model.runtime_path.take();
+            let derived = derive_and_verify(model)?;
+            Ok(emit::controller::emit(&derived, runtime_path.or(declared.as_ref())))
+        }
+        validate::Invocation::Observer(mut invocation) => {
+            let declared = invocation.runtime_path.take();
             let derived = observer::derive(invocation)?;
             observer::verify(&derived)?;
-            Ok(emit::observer::emit(&derived, runtime_path))
+            Ok(emit::observer::emit(&derived, runtime_path.or(declared.as_ref())))
         }
     }
 }
@@ -58,7 +64,18 @@ fn derive_and_verify(model: validate::Model) -> syn::Result<derive::Derived> {
 pub fn expand(input: TokenStream) -> TokenStream {
     try_expand(input.clone()).unwrap_or_else(|error| {
         let mut tokens = error.into_compile_error();
-        tokens.extend(emit::stub::stub(input, None));
+        let declared = declared_runtime_path(&input);
+        tokens.extend(emit::stub::stub(input, declared.as_ref()));
         tokens
+    })
+}
+
+/// The `crate: path` of an invocation that parses, for the stub after an
+/// error elsewhere in it.
+fn declared_runtime_path(input: &TokenStream) -> Option<syn::Path> {
+    let spec = parse::parse(input.clone()).ok()?;
+    spec.fields.into_iter().find(|field| field.key == "crate").and_then(|field| match field.value {
+        parse::Value::Path(path) => Some(path),
+        _ => None,
     })
 }

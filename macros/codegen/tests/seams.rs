@@ -48,6 +48,25 @@ fn a_facade_path_replaces_every_runtime_path() {
     }
 }
 
+/// The invocation's own `crate: path` (as a path or as serde's string)
+/// names the facade as the argument does, in the stub after an error too.
+#[test]
+fn the_crate_key_names_the_facade() {
+    let facade: syn::Path = syn::parse_str("::vendored::activeinf").unwrap();
+    for input in [CONTROLLER, OBSERVER] {
+        let by_argument = try_expand_with(tokens(input), Some(&facade)).unwrap().to_string();
+        for value in ["::vendored::activeinf", "\"::vendored::activeinf\""] {
+            let keyed = input.replacen("plant:", &format!("crate: {value}, plant:"), 1);
+            assert_eq!(try_expand(tokens(&keyed)).unwrap().to_string(), by_argument, "crate: {value}");
+        }
+    }
+    let broken =
+        CONTROLLER.replacen("plant:", "crate: ::vendored::activeinf, plant:", 1).replace("sample_time", "sample_tme");
+    let stub = expand(tokens(&broken)).to_string();
+    assert!(stub.contains("impl :: vendored :: activeinf :: __private :: Agent for T"), "{stub}");
+    assert!(!stub.replace(":: vendored :: activeinf", "").contains(":: activeinf"), "{stub}");
+}
+
 /// An invocation with an error expands to the error and a stub of its type,
 /// whose signatures take the plant's sizes where they can be read.
 #[test]
