@@ -649,7 +649,7 @@ fn factorial(k: usize) -> f64 {
 fn window_len(stencil: Nodes, d: usize, o: usize) -> usize {
     match (d, stencil) {
         (0, _) => 1,
-        (_, Nodes::Central) if (d + o) % 2 == 0 => d + o + 1,
+        (_, Nodes::Central) if (d + o).is_multiple_of(2) => d + o + 1,
         _ => d + o,
     }
 }
@@ -707,7 +707,7 @@ fn rho(order: usize, s: f64) -> f64 {
     }
     let k = order / 2;
     let double_factorial: f64 = (1..=k).map(|i| (2 * i - 1) as f64).product();
-    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+    let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
     sign * double_factorial / (2.0 * s * s).powi(k as i32)
 }
 

@@ -106,6 +106,8 @@ fn differentiate(cx: &Cx) -> TokenStream {
     quote! {
         /// ỹ = DIFFERENCE · window after the push of `y`, unrolled.
         #[inline]
+        // The rows hold negated terms `(-(w * d))`, which this lint mistakes for a lost comma.
+        #[allow(clippy::possible_missing_comma)]
         fn differentiate_full(before: &[#ty; #qw_], y: &[#ty; #q_]) -> [#ty; #qp_] {
             [#(#rows),*]
         }
