@@ -17,8 +17,10 @@
 //! copy length checks `*_fail`). A generic runtime routine that keeps a
 //! bounds check (`copy_within`, `split_at_mut`, `chunks_exact(m)` with an
 //! `m` the optimiser cannot prove non-zero) shows up there as a reference to
-//! `slice_index_fail` or `panic_fmt`.
+//! `slice_index_fail` or `panic_fmt`. The same check runs on the
+//! Cortex-M4F build where its target and `llvm-nm` are installed.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -45,17 +47,50 @@ fn no_panic_is_reachable_from_a_step() {
     );
 }
 
-/// The symbols of the rlibs a build without LTO leaves undefined that name
-/// a panic: `core::panicking::*` and the length and index checks.
+/// The symbols of the rlibs a host build without LTO leaves undefined that
+/// name a panic: `core::panicking::*` and the length and index checks.
 #[test]
 fn no_panic_path_in_a_release_build_without_lto() {
-    let rlibs = no_std_check_rlibs_without_lto();
+    let nm = std::env::var_os("NM").unwrap_or_else(|| "nm".into());
+    assert_no_panic_symbols(&no_std_check_rlibs_without_lto(None), &nm);
+}
+
+/// The same for the Cortex-M4F (`thumbv7em-none-eabihf`), read with
+/// `llvm-nm`; skipped, and says so, where the target or `llvm-nm` is missing.
+#[test]
+fn no_panic_path_in_a_cortex_m4f_build_without_lto() {
+    const TARGET: &str = "thumbv7em-none-eabihf";
+    let nm = std::env::var_os("LLVM_NM").unwrap_or_else(|| "llvm-nm".into());
+    let missing = if !Command::new(&nm).arg("--version").output().is_ok_and(|o| o.status.success()) {
+        Some(format!("{} cannot be run (apt-get install llvm, or set LLVM_NM)", nm.to_string_lossy()))
+    } else if !target_installed(TARGET) {
+        Some(format!("the target {TARGET} is not installed (rustup target add {TARGET})"))
+    } else {
+        None
+    };
+    if let Some(missing) = missing {
+        // Written to the terminal directly: the test harness would swallow a print of a passing test.
+        let _ = writeln!(std::io::stderr(), "SKIPPED no_panic_path_in_a_cortex_m4f_build_without_lto: {missing}");
+        return;
+    }
+    assert_no_panic_symbols(&no_std_check_rlibs_without_lto(Some(TARGET)), &nm);
+}
+
+/// Whether the standard library for `target` is installed.
+fn target_installed(target: &str) -> bool {
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let Ok(sysroot) = Command::new(rustc).args(["--print", "sysroot"]).output() else { return false };
+    let sysroot = PathBuf::from(String::from_utf8_lossy(&sysroot.stdout).trim());
+    sysroot.join("lib/rustlib").join(target).join("lib").is_dir()
+}
+
+fn assert_no_panic_symbols(rlibs: &[PathBuf], nm: &std::ffi::OsStr) {
     let names: Vec<_> = rlibs.iter().filter_map(|p| p.file_name()?.to_str()).collect();
     assert!(
         ["libactiveinf_no_std_check", "libactiveinf_runtime"].iter().all(|n| names.iter().any(|f| f.starts_with(n))),
         "the build did not report the check crate's and the runtime's rlibs: {names:?}"
     );
-    let panics: Vec<String> = rlibs.iter().flat_map(|rlib| panic_symbols(rlib)).collect();
+    let panics: Vec<String> = rlibs.iter().flat_map(|rlib| panic_symbols(rlib, nm)).collect();
     assert!(
         panics.is_empty(),
         "a release build without LTO of tests/no-std keeps a panic path, in calls to:\n{}",
@@ -63,19 +98,21 @@ fn no_panic_path_in_a_release_build_without_lto() {
     );
 }
 
-/// Builds `tests/no-std` in release with `lto = false` into its own target
-/// directory and returns the rlibs cargo reports for the crates that run on
-/// the target (optimised: the build dependencies of the macro are not).
-fn no_std_check_rlibs_without_lto() -> Vec<PathBuf> {
+/// Builds `tests/no-std` in release with `lto = false` (for `target`, or
+/// the host) into its own target directory and returns the rlibs cargo
+/// reports for the crates that run on the target (optimised: the build
+/// dependencies of the macro are not).
+fn no_std_check_rlibs_without_lto(target: Option<&str>) -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let target = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), Into::into);
+    let target_dir = std::env::var_os("CARGO_TARGET_DIR").map_or_else(|| root.join("target"), Into::into);
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let output = Command::new(cargo)
         .args(["build", "--release", "--locked", "-p", "activeinf-no-std-check", "--message-format=json"])
+        .args(target.map(|t| ["--target", t]).into_iter().flatten())
         .args(["--config", "profile.release.lto=false", "--manifest-path"])
         .arg(root.join("Cargo.toml"))
         .arg("--target-dir")
-        .arg(Path::new(&target).join("no-lto"))
+        .arg(Path::new(&target_dir).join("no-lto"))
         .env_remove("RUSTFLAGS")
         .env_remove("CARGO_ENCODED_RUSTFLAGS")
         .output()
@@ -92,9 +129,8 @@ fn no_std_check_rlibs_without_lto() -> Vec<PathBuf> {
 }
 
 /// The undefined symbols of `rlib` (by `nm`) that name a panic.
-fn panic_symbols(rlib: &Path) -> Vec<String> {
-    let nm = std::env::var_os("NM").unwrap_or_else(|| "nm".into());
-    let output = Command::new(&nm)
+fn panic_symbols(rlib: &Path, nm: &std::ffi::OsStr) -> Vec<String> {
+    let output = Command::new(nm)
         .arg("--undefined-only")
         .arg(rlib)
         .output()
