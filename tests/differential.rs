@@ -603,7 +603,7 @@ fn rho(order: usize, s: f64) -> f64 {
     }
     let k = order / 2;
     let double_factorial: f64 = (1..=k).map(|i| (2 * i - 1) as f64).product();
-    let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+    let sign = if k.is_multiple_of(2) { 1.0 } else { -1.0 };
     sign * double_factorial / (2.0 * s * s).powi(k as i32)
 }
 

@@ -604,7 +604,7 @@ impl Config {
                     set_point: set_point.iter().map(to_f64).collect(),
                     needed_input: steady.as_ref().map(|(u, _)| u.iter().map(to_f64).collect()),
                     equilibrium: steady.as_ref().is_some_and(|(_, exact)| *exact),
-                    reachable: steady.map(|(u, _)| limits.map_or(true, |limits| limits.contain(&u))),
+                    reachable: steady.map(|(u, _)| limits.is_none_or(|limits| limits.contain(&u))),
                 }
             })
             .collect()

@@ -316,7 +316,7 @@ impl<'a> Progress<'a> {
 
     fn tick(&mut self) {
         self.done += 1;
-        if self.done % CLOCK_EVERY == 0 {
+        if self.done.is_multiple_of(CLOCK_EVERY) {
             self.bar.update(self.done);
         }
     }

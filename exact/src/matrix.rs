@@ -370,7 +370,7 @@ mod tests {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
-            if zeros && seed % 3 == 0 {
+            if zeros && seed.is_multiple_of(3) {
                 return Rational::zero();
             }
             Rational::new(BigInt::from((seed >> 8) % 2001) - 1000, BigInt::from(1 + (seed >> 32) % 97))

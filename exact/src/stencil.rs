@@ -47,7 +47,7 @@ impl Stencil {
         }
         match self {
             Stencil::Backward | Stencil::Forward => d + o,
-            Stencil::Central if (d + o) % 2 == 0 => d + o + 1,
+            Stencil::Central if (d + o).is_multiple_of(2) => d + o + 1,
             Stencil::Central => d + o,
         }
     }
@@ -544,7 +544,7 @@ mod tests {
             // weight of y_{k-m} is (-1)^m C(d, m)
             for (idx, wj) in w.iter().enumerate() {
                 let m = d - idx as u64;
-                let sign = if m % 2 == 0 { 1 } else { -1 };
+                let sign = if m.is_multiple_of(2) { 1 } else { -1 };
                 assert_eq!(*wj, r(sign * binomial(d, m), 1), "d={d} m={m}");
             }
         }

@@ -235,7 +235,7 @@ pub fn tune(mut cost: impl FnMut(f64) -> Option<f64>) -> Option<(f64, f64)> {
     let mut best: Option<(f64, f64)> = None;
     for scale in tuning_grid() {
         if let Some(c) = cost(scale).filter(|c| c.is_finite()) {
-            if best.map_or(true, |(_, b)| c < b) {
+            if best.is_none_or(|(_, b)| c < b) {
                 best = Some((scale, c));
             }
         }

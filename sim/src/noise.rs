@@ -445,7 +445,7 @@ impl NoiseSignal {
         if channels == 0 {
             return Err(NoiseError::NoChannels);
         }
-        if data.len() % channels != 0 {
+        if !data.len().is_multiple_of(channels) {
             return Err(NoiseError::Ragged { channels, values: data.len() });
         }
         Ok(NoiseSignal { channels, samples: data.len() / channels, data })

@@ -343,7 +343,7 @@ impl RuntimeObserver {
 
     /// Whether every estimate reads only samples up to its own time.
     pub fn is_causal(&self) -> bool {
-        self.output_embedding.is_causal() && self.input_embedding.as_ref().map_or(true, RecordEmbedding::is_causal)
+        self.output_embedding.is_causal() && self.input_embedding.as_ref().is_none_or(RecordEmbedding::is_causal)
     }
 
     /// Whether the observer reads a recorded input.

@@ -189,7 +189,7 @@ impl DenseDifference {
     /// `None` unless `m` is `E ⊗ I_q` with no zero entry in `E` and
     /// `E` has at least [`Self::MIN_WINDOW`] columns.
     fn new(m: &OwnedSparse, q: usize) -> Option<Self> {
-        if q == 0 || m.rows % q != 0 || m.cols % q != 0 || m.cols / q < Self::MIN_WINDOW {
+        if q == 0 || !m.rows.is_multiple_of(q) || !m.cols.is_multiple_of(q) || m.cols / q < Self::MIN_WINDOW {
             return None;
         }
         let (rows, samples) = (m.rows / q, m.cols / q);
