@@ -4,8 +4,6 @@
 #![no_std]
 #![no_main]
 
-// Linked for its critical section, which semihosting's output takes.
-use cortex_m as _;
 use cortex_m_rt::entry;
 use cortex_m_semihosting::{debug, hprintln};
 
@@ -20,11 +18,19 @@ fn main() -> ! {
     closed_loop::run(|bits| hprintln!("{:08x}", bits));
     hprintln!("done");
     debug::exit(debug::EXIT_SUCCESS);
-    loop {}
+    halt()
 }
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
     debug::exit(debug::EXIT_FAILURE);
-    loop {}
+    halt()
+}
+
+/// Sleeps for good, should the exit call return (it does not under QEMU).
+/// `cortex_m` is also what links the critical section semihosting's output takes.
+fn halt() -> ! {
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
