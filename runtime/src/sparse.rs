@@ -10,8 +10,6 @@
 //! generator and the run-time agent write them); an entry out of range would
 //! read as zero and a scratch too short would leave the update undone.
 
-use core::cell::Cell;
-
 use crate::scalar::Scalar;
 
 /// A constant matrix in compressed-row form holding only the entries that
@@ -315,19 +313,20 @@ where
 /// writes `sample` as the newest; a window shorter than `sample` is left as
 /// it is.
 ///
-/// Element by element over iterators of cells rather than with
-/// `copy_within` and `copy_from_slice`, whose length checks stay in the
-/// code (as calls to `slice_index_fail` and `panic_fmt`) in a release build
-/// without LTO: this form has no index to check.
+/// Element by element rather than with `copy_within` and
+/// `copy_from_slice`, whose length checks stay in the code (as calls to
+/// `slice_index_fail` and `panic_fmt`) in a release build without LTO:
+/// here every index is one the optimiser proves in bounds, and the loop is
+/// as fast as `copy_within` (benches/step.rs, within noise).
 #[inline(always)]
 pub fn push_sample<S: Copy>(window: &mut [S], sample: &[S]) {
     let q = sample.len();
     let Some(kept) = window.len().checked_sub(q) else { return };
-    let cells = Cell::from_mut(window).as_slice_of_cells();
-    for (older, newer) in cells.iter().zip(cells.iter().skip(q)) {
-        older.set(newer.get());
+    // i < len and i − q < i: the optimiser proves both indices in bounds.
+    for i in q..window.len() {
+        window[i - q] = window[i];
     }
-    for (slot, &value) in cells.iter().skip(kept).zip(sample) {
-        slot.set(value);
+    for (slot, &value) in window.iter_mut().skip(kept).zip(sample) {
+        *slot = value;
     }
 }
