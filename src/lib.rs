@@ -274,7 +274,8 @@
 //! per entry of μ̃ and ũ on exit; the fault paths are out of line and cold.
 //! No panic is reachable from `step`, `step_missing`, `try_step`, `reset` or
 //! `set_learning_rates` (`tests/no_panic.rs` builds a crate that links only
-//! if so).
+//! if so), and a release build without LTO of a `no_std` crate that uses
+//! the macro refers to no panic symbol at all (checked by the same test).
 //!
 //! ```
 //! activeinf::activeinf! {
