@@ -802,6 +802,7 @@ Each entry is the correctly rounded f64 of the exact rational in [`Self::BELIEF_
     }
     /// ỹ = DIFFERENCE · window after the push of `y`, unrolled.
     #[inline]
+    #[allow(clippy::possible_missing_comma)]
     fn differentiate_full(before: &[f64; 4], y: &[f64; 1]) -> [f64; 4] {
         [
             y[0],
