@@ -36,6 +36,7 @@ use activeinf_config::config::Config;
 use activeinf_config::data::{write_data, Data};
 use activeinf_exact::spec::ObserverSpec;
 use activeinf_exact::stencil::{Embedding, Stencil};
+use activeinf_exact::observer::ObserverInput;
 use activeinf_exact::Rational;
 use activeinf_sim::observer::{compare, simulate_record, slowest_mode, Comparison};
 
@@ -60,12 +61,19 @@ fn config(known: bool) -> ObserverSpec {
 
 /// The shipped configuration with `setting`'s smoothness (of both noises, in
 /// the plant and in the observer), order and stencil.
+///
+/// A known input keeps its order d only up to p: the orders of ũ above p do
+/// not enter the prior `B̃Pũ`, so the configuration check refuses them, and
+/// the sweep over p estimates ũ to order min(d, p).
 fn spec(setting: Setting) -> ObserverSpec {
     let mut spec = config(setting.known);
     let s = Rational::from_float(setting.smoothness).expect("a finite smoothness");
     spec.observer.process.smoothness = s.clone();
     spec.observer.observation.smoothness = s;
     spec.observer.order = setting.order;
+    if let ObserverInput::Known { order } = &mut spec.observer.input {
+        *order = (*order).min(setting.order);
+    }
     if let Embedding::Stencil { stencil, .. } = &mut spec.embedding {
         *stencil = setting.stencil;
     }
