@@ -86,3 +86,12 @@ fn main() {
         (input_error / count).sqrt()
     );
 }
+
+#[cfg(test)]
+mod tests {
+    /// The example runs to its end.
+    #[test]
+    fn runs_to_its_end() {
+        super::main();
+    }
+}

@@ -36,3 +36,12 @@ fn main() {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    /// The example runs to its end.
+    #[test]
+    fn runs_to_its_end() {
+        super::main();
+    }
+}

@@ -76,3 +76,12 @@ fn main() {
         println!("diverged at step {}", d.step);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    /// The example runs to its end.
+    #[test]
+    fn runs_to_its_end() {
+        super::main();
+    }
+}

@@ -116,3 +116,12 @@ fn main() {
     println!("thesis table 5.1 (stride 1, f64 only: refused in f32): RMSE {m:.4} ± {s:.4} over {} runs", thesis.len());
     println!("bounds on the f32 rounding of ỹ (y, y′, y″, y‴), stride 10: {:?}", Stride10F32::ROUNDING_BOUNDS);
 }
+
+#[cfg(test)]
+mod tests {
+    /// The example runs to its end.
+    #[test]
+    fn runs_to_its_end() {
+        super::main();
+    }
+}

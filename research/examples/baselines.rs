@@ -31,6 +31,7 @@ use activeinf_exact::agent_model::ObservationPrecision;
 use activeinf_exact::spec::PlantIntegration;
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{format_rational, parse_rational, to_f64, Rational};
+use activeinf_research::Length;
 use activeinf_sim::baselines::{
     run_metrics, EulerModel, Lqg, LqrWeights, Pid, PidGains, RunMetrics, WhiteNoiseModel, Windowed,
 };
@@ -262,9 +263,11 @@ struct Noise {
 }
 
 impl Noise {
-    fn new() -> Self {
+    /// Every seed pair in full; two of each in the short mode.
+    fn new(length: Length) -> Self {
         let table = table_5_1();
-        let pairs = |seeds: &[(u64, u64)]| seeds.iter().map(|&pair| table.noise_signals(pair)).collect();
+        let pairs =
+            |seeds: &[(u64, u64)]| length.subset(seeds, 2).into_iter().map(|pair| table.noise_signals(pair)).collect();
         Noise { table: pairs(&TABLE_SEEDS), tuning: pairs(&TUNING_SEEDS) }
     }
 }
@@ -709,9 +712,9 @@ fn evaluate(name: &str, settings: String, controller: &Controller, noise: &Noise
     Row { name: name.to_string(), settings, outcomes }
 }
 
-fn print_tables(rows: &[Row]) {
+fn print_tables(rows: &[Row], seeds: usize) {
     for (title, settled) in [("t ≥ 1 s", true), ("whole run, 0–5 s", false)] {
-        println!("\n### {title} (mean ± std over {} seeds)\n", TABLE_SEEDS.len());
+        println!("\n### {title} (mean ± std over {seeds} seeds)\n");
         println!("| controller | RMSE x − r | RMSE estimate − x | RMS u | total variation of u | peak abs(u) |");
         println!("|---|---|---|---|---|---|");
         for row in rows {
@@ -838,8 +841,15 @@ fn lqg_settings(weights: LqrWeights, noise_model: WhiteNoiseModel, kalman: &str)
 }
 
 fn main() {
-    let noise = Noise::new();
-    let settings = if std::env::args().any(|a| a == "--tune") {
+    reproduce(Length::from_env(), std::env::args().any(|a| a == "--tune"));
+}
+
+/// The tables from the recorded settings, or with `search` from what the
+/// searches find; the short mode scores two seed pairs and the agents up to
+/// p = 2.
+fn reproduce(length: Length, search: bool) {
+    let noise = Noise::new(length);
+    let settings = if search {
         let found = tune(&noise);
         if found == recorded() {
             println!("\nThe searches reproduce the recorded settings.");
@@ -873,12 +883,15 @@ fn main() {
         &Controller::Lqg(limited, white),
         &noise,
     ));
-    for p in 0..=8 {
+    // The short mode's agents stop at p = 2: the exact analysis of the higher
+    // orders' long windows takes minutes without optimisation.
+    let max_order = if length.is_short() { 2 } else { 8 };
+    for p in 0..=max_order {
         let o = AiOptions::table_5_1(p);
         let text = format!("{} (table 5.1), ρ = {:.7}", o.describe(), o.spectral_radius());
         rows.push(evaluate(&format!("AI p = {p}, table 5.1"), text, &Controller::Ai(o), &noise));
     }
-    for (p, best) in settings.ai.iter().enumerate() {
+    for (p, best) in settings.ai.iter().enumerate().take(max_order + 1) {
         match best {
             Some(o) => {
                 let rho = o.spectral_radius();
@@ -904,7 +917,7 @@ fn main() {
             }),
         }
     }
-    print_tables(&rows);
+    print_tables(&rows, noise.table.len());
 }
 
 #[cfg(test)]
@@ -963,5 +976,11 @@ mod tests {
         let (one, several) = (search(1), search(4));
         assert!(one.1.contains("AI p = 1: 16 grid points"), "{}", one.1);
         assert_eq!(one, several);
+    }
+
+    /// The example prints its tables to their end (short: two table seeds).
+    #[test]
+    fn runs_to_its_end() {
+        reproduce(Length::Short, false);
     }
 }

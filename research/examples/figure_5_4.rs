@@ -17,6 +17,7 @@
 mod thesis;
 
 use std::error::Error;
+use std::path::Path;
 
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, Series as Curve, PALETTE};
 use activeinf_sim::simulation::Scenario;
@@ -29,7 +30,11 @@ table_5_1! {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let dir = thesis::output_dir("out/figure_5_4")?;
+    reproduce(&thesis::output_dir("out/figure_5_4")?)
+}
+
+/// Prints the tables and writes the figures into `dir`.
+fn reproduce(dir: &Path) -> Result<(), Box<dyn Error>> {
     let noise: Noise = thesis::table_5_1_noise();
     let t = thesis::simulate(&mut Table51::new([thesis::SET_POINT]), Scenario::Online, noise)?;
     let dt = t.dt;
@@ -86,16 +91,16 @@ fn main() -> Result<(), Box<dyn Error>> {
     // Above the panel: inside it, it would hide the curves' extremes.
     .with_legend(legend);
     noise_figure.panel_size = (760, 320);
-    thesis::write(&dir, "figure_5_3_noise", &noise_figure)?;
+    thesis::write(dir, "figure_5_3_noise", &noise_figure)?;
     let simulation = thesis::tracking_figure("Figure 5.4a: on-line control, table 5.1 (p = 3)", &t, true, true);
-    thesis::write(&dir, "figure_5_4a_simulation", &simulation)?;
+    thesis::write(dir, "figure_5_4a_simulation", &simulation)?;
     let output = thesis::orders_figure(
         "Figure 5.4b: generalised output ỹ from backward differences",
         &t,
         &[(&t.output, "y", LineStyle::solid(PALETTE[2]))],
         &thesis::velocity_unit,
     );
-    thesis::write(&dir, "figure_5_4b_generalised_output", &output)?;
+    thesis::write(dir, "figure_5_4b_generalised_output", &output)?;
 
     // §5.4.1: "For every embedding order added, there is a larger peak,
     // rendering the simulation unstable."
@@ -123,7 +128,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         );
     }
     let divergence = divergence_figure(&t4);
-    thesis::write(&dir, "online_p4_divergence", &divergence)?;
+    thesis::write(dir, "online_p4_divergence", &divergence)?;
     Ok(())
 }
 
@@ -164,4 +169,21 @@ fn divergence_figure(t: &activeinf_sim::simulation::Trajectory) -> Figure {
     .with_legend(legend);
     figure.panel_size = (760, 360);
     figure
+}
+
+#[cfg(test)]
+mod tests {
+    /// The example runs to its end and writes every figure.
+    #[test]
+    fn runs_to_its_end() {
+        let dir = activeinf_research::scratch_dir("figure_5_4");
+        std::fs::create_dir_all(&dir).expect("a scratch folder");
+        super::reproduce(&dir).expect("the example runs");
+        for stem in
+            ["figure_5_3_noise", "figure_5_4a_simulation", "figure_5_4b_generalised_output", "online_p4_divergence"]
+        {
+            assert!(dir.join(format!("{stem}.svg")).is_file(), "{stem}.svg is written");
+        }
+        std::fs::remove_dir_all(&dir).expect("the scratch folder is removed");
+    }
 }

@@ -25,6 +25,7 @@
 mod thesis;
 
 use std::error::Error;
+use std::path::Path;
 
 use activeinf::runtime::agent::Agent;
 use activeinf_sim::simulation::Scenario;
@@ -74,7 +75,11 @@ struct Row {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let dir = thesis::output_dir("out/figures_5_5_5_6")?;
+    reproduce(&thesis::output_dir("out/figures_5_5_5_6")?)
+}
+
+/// Prints table 5.2 and writes the figures into `dir`.
+fn reproduce(dir: &Path) -> Result<(), Box<dyn Error>> {
     let set_point = [thesis::SET_POINT];
     let larger = Noise { sigma: 0.3, smoothness: 0.1 };
     let rougher = Noise { sigma: 0.05, smoothness: 0.05 };
@@ -128,7 +133,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         let m = thesis::metrics(&t);
         thesis::print_metrics(&m);
         if !row.stem.is_empty() {
-            thesis::write(&dir, row.stem, &thesis::tracking_figure(row.title, &t, true, true))?;
+            thesis::write(dir, row.stem, &thesis::tracking_figure(row.title, &t, true, true))?;
         }
         table.push((row.stem, m));
     }
@@ -152,4 +157,24 @@ fn main() -> Result<(), Box<dyn Error>> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    /// The example runs to its end and writes every figure.
+    #[test]
+    fn runs_to_its_end() {
+        let dir = activeinf_research::scratch_dir("figures_5_5_5_6");
+        std::fs::create_dir_all(&dir).expect("a scratch folder");
+        super::reproduce(&dir).expect("the example runs");
+        for stem in [
+            "figure_5_5a_larger_sigma",
+            "figure_5_5b_larger_sigma_rates",
+            "figure_5_6a_smaller_s",
+            "figure_5_6b_smaller_s_rates",
+        ] {
+            assert!(dir.join(format!("{stem}.svg")).is_file(), "{stem}.svg is written");
+        }
+        std::fs::remove_dir_all(&dir).expect("the scratch folder is removed");
+    }
 }

@@ -18,6 +18,12 @@ use activeinf_sim::finite_difference_study::{mse_table, DURATION, STUDY_MAX_ORDE
 
 fn main() {
     let dir = std::env::args().nth(1).unwrap_or_else(|| "out/finite_differences".into());
+    print_tables();
+    write_figures(std::path::Path::new(&dir));
+}
+
+/// Tables 4.2–4.4 with the two estimates beside each MSE.
+fn print_tables() {
     let cases = [("4.2", "0.01", 1), ("4.3", "0.01", 2), ("4.4", "0.001", 1)];
     for (name, h, accuracy) in cases {
         let h_exact = parse_rational(h).expect("a decimal sampling time");
@@ -42,7 +48,6 @@ fn main() {
         }
         println!("  * round-off dominated\n");
     }
-    write_figures(std::path::Path::new(&dir));
 }
 
 fn write_figures(dir: &std::path::Path) {
@@ -55,4 +60,20 @@ fn write_figures(dir: &std::path::Path) {
         }
     }
     println!("figures 4.1–4.5 written to {}", dir.display());
+}
+
+#[cfg(test)]
+mod tests {
+    /// The example runs to its end and writes figures 4.1–4.5.
+    #[test]
+    fn runs_to_its_end() {
+        let dir = activeinf_research::scratch_dir("finite_differences");
+        super::print_tables();
+        super::write_figures(&dir);
+        let entries = std::fs::read_dir(&dir).expect("the figures' folder");
+        let svgs = entries.filter(|e| e.as_ref().is_ok_and(|e| e.path().extension().is_some_and(|x| x == "svg")));
+        let figures = svgs.count();
+        assert!(figures >= 5, "{figures} SVG files for figures 4.1–4.5");
+        std::fs::remove_dir_all(&dir).expect("the scratch folder is removed");
+    }
 }

@@ -23,6 +23,7 @@
 mod thesis;
 
 use std::error::Error;
+use std::path::Path;
 
 use activeinf_exact::stencil::Stencil;
 use activeinf_plot::{Dash, Figure, LineStyle, Panel, PALETTE};
@@ -37,7 +38,11 @@ table_5_1! {
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let dir = thesis::output_dir("out/generalised_plant")?;
+    reproduce(&thesis::output_dir("out/generalised_plant")?)
+}
+
+/// Prints the tables and writes the figures into `dir`.
+fn reproduce(dir: &Path) -> Result<(), Box<dyn Error>> {
     let set_point = [thesis::SET_POINT];
     let scenarios = [
         Scenario::GeneralisedPlant(Stencil::Backward),
@@ -128,18 +133,18 @@ fn main() -> Result<(), Box<dyn Error>> {
         ],
         &thesis::velocity_unit,
     );
-    thesis::write(&dir, "figure_5_7a_generalised_noise", &noise)?;
+    thesis::write(dir, "figure_5_7a_generalised_noise", &noise)?;
     let output = thesis::orders_figure(
         "Figure 5.7b: generalised output ỹ of the generalised plant (gp = 3)",
         t3,
         &[(&t3.output, "y", LineStyle::solid(PALETTE[2]))],
         &thesis::velocity_unit,
     );
-    thesis::write(&dir, "figure_5_7b_generalised_output", &output)?;
+    thesis::write(dir, "figure_5_7b_generalised_output", &output)?;
     let simulation =
         thesis::tracking_figure("Figure 5.8: generalised plant, table 5.3 (gp = 3, p = 5)", t3, false, false);
-    thesis::write(&dir, "figure_5_8_simulation", &simulation)?;
-    thesis::write(&dir, "generalised_plant_vs_online", &comparison(&runs, &online))?;
+    thesis::write(dir, "figure_5_8_simulation", &simulation)?;
+    thesis::write(dir, "generalised_plant_vs_online", &comparison(&runs, &online))?;
     Ok(())
 }
 
@@ -178,4 +183,24 @@ fn comparison(runs: &[(String, Trajectory, Metrics)], online: &Trajectory) -> Fi
     .with_legend(legend);
     figure.panel_size = (900, 300);
     figure
+}
+
+#[cfg(test)]
+mod tests {
+    /// The example runs to its end and writes every figure.
+    #[test]
+    fn runs_to_its_end() {
+        let dir = activeinf_research::scratch_dir("generalised_plant");
+        std::fs::create_dir_all(&dir).expect("a scratch folder");
+        super::reproduce(&dir).expect("the example runs");
+        for stem in [
+            "figure_5_7a_generalised_noise",
+            "figure_5_7b_generalised_output",
+            "figure_5_8_simulation",
+            "generalised_plant_vs_online",
+        ] {
+            assert!(dir.join(format!("{stem}.svg")).is_file(), "{stem}.svg is written");
+        }
+        std::fs::remove_dir_all(&dir).expect("the scratch folder is removed");
+    }
 }

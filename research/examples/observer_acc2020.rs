@@ -34,10 +34,11 @@ use std::path::Path;
 
 use activeinf_config::config::Config;
 use activeinf_config::data::{write_data, Data};
+use activeinf_exact::observer::ObserverInput;
 use activeinf_exact::spec::ObserverSpec;
 use activeinf_exact::stencil::{Embedding, Stencil};
-use activeinf_exact::observer::ObserverInput;
 use activeinf_exact::Rational;
+use activeinf_research::Length;
 use activeinf_sim::observer::{compare, simulate_record, slowest_mode, Comparison};
 
 /// One benchmark setting: a change of the shipped configuration.
@@ -198,23 +199,38 @@ fn kalman_covariances(seeds: u64) -> [f64; 4] {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     if let Some(at) = args.iter().position(|a| a == "--write-data") {
-        let dir = Path::new(args.get(at + 1).map(String::as_str).unwrap_or("."));
-        let spec = config(true);
-        let record = simulate_record(&spec, &input_signal(), SAMPLES, 1).expect("the benchmark plant simulates");
-        let data = Data {
-            t: (0..SAMPLES).map(|k| k as f64 / 10.0).collect(),
-            u: record.inputs,
-            y: record.outputs,
-            x: record.states,
-        };
-        std::fs::create_dir_all(dir).expect("the folder can be created");
-        let mut file = std::io::BufWriter::new(std::fs::File::create(dir.join("DATA.csv")).expect("DATA.csv"));
-        write_data(&mut file, &data, (2, 1, 4)).expect("DATA.csv is written");
-        println!("wrote {} (seed 1)", dir.join("DATA.csv").display());
+        write_data_file(Path::new(args.get(at + 1).map(String::as_str).unwrap_or(".")));
         return;
     }
     let quick = args.iter().any(|a| a == "--quick");
-    let seeds = if quick { 5 } else { 20 };
+    let seeds = if Length::from_env().is_short() {
+        1
+    } else if quick {
+        5
+    } else {
+        20
+    };
+    print_tables(seeds);
+}
+
+/// `dir/DATA.csv`: the record of seed 1 with its true states.
+fn write_data_file(dir: &Path) {
+    let spec = config(true);
+    let record = simulate_record(&spec, &input_signal(), SAMPLES, 1).expect("the benchmark plant simulates");
+    let data = Data {
+        t: (0..SAMPLES).map(|k| k as f64 / 10.0).collect(),
+        u: record.inputs,
+        y: record.outputs,
+        x: record.states,
+    };
+    std::fs::create_dir_all(dir).expect("the folder can be created");
+    let mut file = std::io::BufWriter::new(std::fs::File::create(dir.join("DATA.csv")).expect("DATA.csv"));
+    write_data(&mut file, &data, (2, 1, 4)).expect("DATA.csv is written");
+    println!("wrote {} (seed 1)", dir.join("DATA.csv").display());
+}
+
+/// The benchmark's tables, each row a mean over `seeds` seeds.
+fn print_tables(seeds: u64) {
     println!("Meera & Wisse (ACC 2020) benchmark, {seeds} seeds, state RMSE ‖rmse(x)‖ (mean over seeds)\n");
     println!("| observer | stencil | DEM | KF (σ given) | KF (tuned) | DEM / KF | DEM / KF tuned |");
     println!("|---|---|---|---|---|---|---|");
@@ -285,4 +301,25 @@ fn main() {
     println!("| DEM | KF, Q = ΓΣ_wΓᵀ (hold model) | KF, Q = Σ_w per sample | KF, published covariances |");
     println!("|---|---|---|---|");
     println!("| {dem:.5} | {held:.5} | {per_sample:.5} | {published:.5} |");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The example prints every table to its end (short: one seed).
+    #[test]
+    fn runs_to_its_end() {
+        print_tables(1);
+    }
+
+    /// `--write-data` writes the header and one line per sample.
+    #[test]
+    fn writes_the_data_of_seed_1() {
+        let dir = activeinf_research::scratch_dir("observer_acc2020");
+        write_data_file(&dir);
+        let text = std::fs::read_to_string(dir.join("DATA.csv")).expect("DATA.csv is written");
+        assert_eq!(text.lines().count(), 1 + SAMPLES);
+        std::fs::remove_dir_all(&dir).expect("the scratch folder is removed");
+    }
 }

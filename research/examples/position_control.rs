@@ -37,6 +37,7 @@ use std::thread;
 use activeinf::runtime::agent::Controller;
 use activeinf_config::config::{Config, NoisePlan};
 use activeinf_exact::{to_f64, Matrix};
+use activeinf_research::Length;
 use activeinf_sim::baselines::{Pid, PidGains};
 use activeinf_sim::noise::{ColouredNoise, NoiseSignal};
 use activeinf_sim::plant::LtiPlant;
@@ -296,7 +297,7 @@ fn table(case: &Case, rows: &[(String, Vec<Score>)]) {
     println!(
         "\n### {} (mean ± sd over {} seed pairs; position metrics on C x, band ±{} %)\n",
         case.name,
-        TABLE_SEEDS.len(),
+        rows.first().map_or(0, |(_, scores)| scores.len()),
         BAND * 100.0
     );
     println!(
@@ -344,6 +345,14 @@ fn noise_free_table(rows: &[(String, Score)]) {
 }
 
 fn main() {
+    reproduce(Length::from_env());
+}
+
+/// The tables of every configuration; the short mode searches eight
+/// settings of each grid and scores two seed pairs.
+fn reproduce(length: Length) {
+    let (pid_grid, lqg_grid) = (length.subset(&pid_grid(), 8), length.subset(&lqg_grid(), 8));
+    let table_seeds = length.subset(&TABLE_SEEDS, 2);
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/configs");
     for file in CONFIGS {
         let path = dir.join(file);
@@ -359,18 +368,18 @@ fn main() {
             }
         };
         let tuning = case.noise(TUNING_SEED);
-        let pid = best(&pid_grid(), |g| case.criterion(&case.run(&mut case.pid(*g), &tuning)));
-        let lqg = best(&lqg_grid(), |w| case.criterion(&case.run(&mut case.lqg(*w)?, &tuning)));
+        let pid = best(&pid_grid, |g| case.criterion(&case.run(&mut case.pid(*g), &tuning)));
+        let lqg = best(&lqg_grid, |w| case.criterion(&case.run(&mut case.lqg(*w)?, &tuning)));
         // The agent's effort on the tuning seed, as a budget for an LQG.
         let budget = case.score(&case.run_agent(&agent, &tuning)).effort.unwrap_or(f64::INFINITY);
-        let lqg_budget = best(&lqg_grid(), |w| {
+        let lqg_budget = best(&lqg_grid, |w| {
             let t = case.run(&mut case.lqg(*w)?, &tuning);
             case.score(&t).effort.filter(|&rms| rms <= budget)?;
             case.criterion(&t)
         });
         let unit = TrackingWeights { output: 1.0, integral: 1.0, input: 1.0 };
 
-        let noises = parallel(&TABLE_SEEDS, |s| case.noise(*s));
+        let noises = parallel(&table_seeds, |s| case.noise(*s));
         let over_seeds = |make: &(dyn Fn() -> Box<dyn Controller> + Sync)| {
             parallel(&noises, |noise| case.score(&case.run(make().as_mut(), noise)))
         };
@@ -408,7 +417,7 @@ fn main() {
                 g.integral,
                 g.derivative,
                 g.filter_time,
-                pid_grid().len()
+                pid_grid.len()
             ),
             None => println!("- PID: every setting of the grid diverged on the tuning seed"),
         }
@@ -417,7 +426,7 @@ fn main() {
                 "- LQG: q_y = {:.4e}, q_ξ = {:.4e}, q_u = 1 (tuning RMSE {c:.4}, of {} settings)",
                 w.output,
                 w.integral,
-                lqg_grid().len()
+                lqg_grid.len()
             ),
             None => println!("- LQG: no weights of the grid gave a stable run on the tuning seed"),
         }
@@ -429,5 +438,15 @@ fn main() {
             ),
             None => println!("- LQG: no weights of the grid stay within the agent's RMS u = {budget:.3}"),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The example prints the tables of every configuration to their end
+    /// (short mode).
+    #[test]
+    fn runs_to_its_end() {
+        super::reproduce(activeinf_research::Length::Short);
     }
 }

@@ -31,6 +31,7 @@ use activeinf::runtime::agent::Agent;
 use activeinf_exact::agent_model::ObservationPrecision;
 use activeinf_exact::parse_rational;
 use activeinf_exact::stencil::{Embedding, Stencil};
+use activeinf_research::Length;
 use activeinf_sim::runtime_agent::AgentConfig;
 use activeinf_sim::simulation::{run, summarise, ActionDelivery, RunSettings};
 use activeinf_sim::stability::{analyse, transition};
@@ -94,16 +95,17 @@ activeinf::activeinf! {
 
 /// Builds a fresh agent for one run.
 type MakeAgent = dyn Fn() -> Box<dyn Agent + Send> + Sync;
+/// Noise seed pairs of the RMSE table in full (two in the short mode).
 const SEEDS: u64 = 20;
 
 /// The runs go on every core (rayon); the statistics are taken in seed
 /// order, so they are those of a serial loop.
-fn rmse_over_seeds(make: &MakeAgent, action_delivery: ActionDelivery) -> (f64, f64, usize) {
+fn rmse_over_seeds(make: &MakeAgent, action_delivery: ActionDelivery, seeds: &[u64]) -> (f64, f64, usize) {
     let table = table_5_1();
     let settings = RunSettings { action_delivery, ..table.settings.clone() };
-    let outcomes: Vec<Option<f64>> = (0..SEEDS)
-        .into_par_iter()
-        .map(|seed| {
+    let outcomes: Vec<Option<f64>> = seeds
+        .par_iter()
+        .map(|&seed| {
             let (w, z) = table.noise_signals((1000 + 2 * seed, 1001 + 2 * seed));
             let mut agent = make();
             let t = run(agent.as_mut(), &table.plant, &w, &z, &settings).expect("consistent dimensions");
@@ -130,13 +132,20 @@ fn spectral_radius(order: usize, observation_smoothness: &str, stride: usize, pr
 }
 
 fn main() {
+    reproduce(Length::from_env());
+}
+
+/// The spectral radii, then the RMSE table; the short mode analyses one
+/// strided case and runs two seeds.
+fn reproduce(length: Length) {
     use ObservationPrecision::{Estimator, Ideal};
     println!("spectral radius of the on-line loop:");
     println!("  thesis p = 3:                {:.7}", spectral_radius(3, "0.1", 1, Ideal));
     println!("  thesis parameters at p = 5:  {:.3}", spectral_radius(5, "0.1", 1, Ideal));
     println!("  p = 5, stride 40, s_z 0.01:  {:.7}", spectral_radius(5, "0.01", 40, Ideal));
     println!("  true s_z = 0.1, by observation precision (ideal S⁻¹ | estimator):");
-    let cases: Vec<(usize, usize)> = (4..=8).flat_map(|p| [(p, 40), (p, 60)]).collect();
+    let all_cases: Vec<(usize, usize)> = (4..=8).flat_map(|p| [(p, 40), (p, 60)]).collect();
+    let cases = length.subset(&all_cases, 1);
     let radii: Vec<(f64, f64)> = cases
         .par_iter()
         .map(|&(p, stride)| (spectral_radius(p, "0.1", stride, Ideal), spectral_radius(p, "0.1", stride, Estimator)))
@@ -152,14 +161,15 @@ fn main() {
         ("p = 6, least squares 400, estimator", &|| Box::new(StableP6::new([2.0]))),
         ("p = 8, least squares 512, estimator", &|| Box::new(StableP8::new([2.0]))),
     ];
-    println!("RMSE of x against 2 m/s over t in [1, 5] s, {SEEDS} noise seeds (σ = 0.05, s = 0.1):");
+    let seeds = length.subset(&(0..SEEDS).collect::<Vec<u64>>(), 2);
+    println!("RMSE of x against 2 m/s over t in [1, 5] s, {} noise seeds (σ = 0.05, s = 0.1):", seeds.len());
     for (name, make) in agents {
-        let (mean, sd, diverged) = rmse_over_seeds(make, held);
+        let (mean, sd, diverged) = rmse_over_seeds(make, held, &seeds);
         println!("  {name:38} {mean:.4} ± {sd:.4}  (diverged: {diverged})");
     }
     println!("  with ũ delivered as its Taylor expansion over each period:");
     for (name, make) in [agents[0], agents[2]] {
-        let (mean, sd, diverged) = rmse_over_seeds(make, ActionDelivery::Taylor);
+        let (mean, sd, diverged) = rmse_over_seeds(make, ActionDelivery::Taylor, &seeds);
         println!("  {name:38} {mean:.4} ± {sd:.4}  (diverged: {diverged})");
     }
     for (name, window, mads) in [
@@ -168,5 +178,14 @@ fn main() {
         ("p = 8", StableP8::WINDOW_LEN, StableP8::MULTIPLY_ADDS),
     ] {
         println!("window of the {name} least-squares fit: {window} samples; {mads} multiply-adds per step");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The example prints every line to its end (short mode).
+    #[test]
+    fn runs_to_its_end() {
+        super::reproduce(activeinf_research::Length::Short);
     }
 }
