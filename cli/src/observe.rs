@@ -94,7 +94,7 @@ pub fn run(args: &ObserveArgs, out: &mut dyn Write) -> Result<(), Failure> {
             let u = data.u.clone().unwrap_or_else(|| vec![0.0; count * observer.inputs()]);
             let tuning = simulate_record(&spec, &u, count, config.tuning_seed.value)
                 .map_err(|e| Failure::Failed(format!("the tuning record cannot be simulated: {e}")))?;
-            Some(compare(&spec, &record, &tuning).map_err(Failure::Failed)?)
+            Some(compare(&spec, &record, &tuning).map_err(|e| Failure::Failed(e.to_string()))?)
         }
         None => None,
     };

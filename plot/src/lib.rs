@@ -301,20 +301,30 @@ pub struct Figure {
     pub panels: Vec<Panel>,
 }
 
-/// Drawing or writing a figure failed.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct PlotError(pub String);
-
-impl std::fmt::Display for PlotError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
+/// Drawing or writing a figure failed: plotters' error, whose type depends
+/// on the backend (SVG or bitmap), kept as its message.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct PlotError {
+    message: String,
 }
 
-impl std::error::Error for PlotError {}
-
 fn plot_error(e: impl std::fmt::Display) -> PlotError {
-    PlotError(e.to_string())
+    PlotError { message: e.to_string() }
+}
+
+/// Why [`find_font`] found no font.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum FontError {
+    /// None of the places looked at has a file.
+    #[error(
+        "no TrueType font found (looked at {}; set {FONT_ENV} to a .ttf file)",
+        .0.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+    )]
+    NotFound(Vec<PathBuf>),
+    /// The file is not a TrueType font plotters can register.
+    #[error("{} is not a usable TrueType font", .0.display())]
+    NotTrueType(PathBuf),
 }
 
 const TITLE_HEIGHT: u32 = 44;
@@ -470,8 +480,8 @@ const FONT_CANDIDATES: &[&str] = &[
 /// Finds a TrueType font ([`FONT_ENV`] if set, else the first of the
 /// standard locations that exists) and registers it once per process as the
 /// `sans-serif` family. The error says where it looked.
-pub fn find_font() -> Result<&'static Font, String> {
-    static FONT: OnceLock<Result<Font, String>> = OnceLock::new();
+pub fn find_font() -> Result<&'static Font, FontError> {
+    static FONT: OnceLock<Result<Font, FontError>> = OnceLock::new();
     FONT.get_or_init(|| {
         let candidates: Vec<PathBuf> = match std::env::var_os(FONT_ENV) {
             Some(path) => vec![PathBuf::from(path)],
@@ -484,11 +494,10 @@ pub fn find_font() -> Result<&'static Font, String> {
             let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
             return match plotters::style::register_font(FAMILY, BackendFontStyle::Normal, bytes) {
                 Ok(()) => Ok(Font { _registered: () }),
-                Err(_) => Err(format!("{} is not a usable TrueType font", path.display())),
+                Err(_) => Err(FontError::NotTrueType(path.clone())),
             };
         }
-        let places: Vec<String> = candidates.iter().map(|p| p.display().to_string()).collect();
-        Err(format!("no TrueType font found (looked at {}; set {FONT_ENV} to a .ttf file)", places.join(", ")))
+        Err(FontError::NotFound(candidates))
     })
     .as_ref()
     .map_err(Clone::clone)

@@ -57,7 +57,7 @@ use activeinf_runtime::generated::{extrapolate, EXTRAPOLATION_DEGREE};
 use activeinf_runtime::sparse::push_sample;
 use num_traits::{One, Zero};
 
-use crate::runtime_agent::ConfigError;
+use crate::runtime_agent::{ConfigError, Derived};
 
 /// How the generalised coordinates of a recorded signal are estimated at
 /// every sample: the exact difference matrix of the embedding, rounded
@@ -277,9 +277,7 @@ impl RuntimeObserver {
             return Err(ConfigError::from(error));
         }
         let model: &ObserverModel = &spec.observer;
-        let exact: ObserverMatrices = model
-            .derive()
-            .map_err(|e| ConfigError(alloc::format!("the observer's matrices cannot be derived: {e}")))?;
+        let exact: ObserverMatrices = model.derive().map_err(|e| ConfigError::Derivation(Derived::Observer, e))?;
         let rate = &spec.rate;
         let rounded = |m: &Matrix| m.row_iter().flat_map(|row| row.iter().map(to_f64)).collect::<Vec<f64>>();
         let size = exact.state_len();
@@ -291,10 +289,7 @@ impl RuntimeObserver {
             let mut scratch = vec![0.0; flow_scratch_len(size)];
             flow_integral_into(&generator, size, sample_time, &mut flow, &mut scratch);
             if flow.iter().any(|v| !v.is_finite()) {
-                return Err(ConfigError(
-                    "the observer's flow matrix Ψ is not finite: its precisions are beyond f64; rescale the model"
-                        .into(),
-                ));
+                return Err(ConfigError::FlowNotFinite);
             }
         }
         let known_input = model.input.is_known();
@@ -670,38 +665,76 @@ pub fn zoh_plant(spec: &ObserverSpec) -> Result<crate::plant::LtiPlant, crate::p
     .with_integration(activeinf_exact::spec::PlantIntegration::Zoh))
 }
 
+/// Why [`simulate_record`] cannot simulate a record.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RecordError {
+    /// The input has not `count × l` values.
+    #[error("{given} input values for {count} samples of {inputs} inputs")]
+    InputLength {
+        /// The number of input values given.
+        given: usize,
+        /// The number of samples asked for.
+        count: usize,
+        /// The plant's number of inputs l.
+        inputs: usize,
+    },
+    /// The coloured noise cannot be generated.
+    #[error("{0}")]
+    Noise(#[from] crate::noise::NoiseError),
+    /// The plant cannot be built or advanced.
+    #[error("{0}")]
+    Plant(#[from] crate::plant::PlantError),
+}
+
+/// Why [`compare`] cannot compare the estimators.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum CompareError {
+    /// The observer cannot be made from the specification.
+    #[error("{0}")]
+    Observer(#[from] ConfigError),
+    /// The record lacks the true states.
+    #[error("the record has no states to compare with")]
+    NoStates,
+    /// The observer does not run on the record.
+    #[error("{0}")]
+    Run(#[from] ObserverError),
+    /// The Kalman filter of the specification's σ cannot be designed.
+    #[error("the Kalman filter cannot be designed: {0}")]
+    Kalman(crate::baselines::RiccatiError),
+    /// Every Q scale of the tuning grid gives a filter that is not finite.
+    #[error("no Kalman filter of the tuning grid is finite")]
+    NoFiniteTuning,
+    /// The Kalman filter of the tuned Q scale cannot be designed.
+    #[error("{0}")]
+    TunedKalman(crate::baselines::RiccatiError),
+}
+
 /// The plant of an observer specification, simulated: `x' = Ax + Bu + w`
 /// advanced by the exact zero-order hold (u and w held over a sample),
 /// `y_k = C x_k + z_k`, from x = 0, with coloured w and z of the
 /// specification's σ and smoothness (seeds `2·seed` and `2·seed + 1`), for
 /// the input `u` (`count × l`).
-pub fn simulate_record(
-    spec: &ObserverSpec,
-    u: &[f64],
-    count: usize,
-    seed: u64,
-) -> Result<Record, alloc::string::String> {
+pub fn simulate_record(spec: &ObserverSpec, u: &[f64], count: usize, seed: u64) -> Result<Record, RecordError> {
     use crate::noise::ColouredNoise;
     let o = &spec.observer;
     let (n, q, l) = (o.states(), o.outputs(), o.inputs());
     if u.len() != count * l {
-        return Err(alloc::format!("{} input values for {count} samples of {l} inputs", u.len()));
+        return Err(RecordError::InputLength { given: u.len(), count, inputs: l });
     }
     let h = to_f64(&spec.sample_time);
     let noise = |model: &activeinf_exact::agent_model::NoiseModel, seed: u64| {
         ColouredNoise { sigma: model.sigma.iter().map(to_f64).collect(), smoothness: to_f64(&model.smoothness), seed }
             .generate(h, count)
-            .map_err(|e| alloc::format!("{e}"))
     };
     let w = noise(&o.process, seed.wrapping_mul(2))?;
     let z = noise(&o.observation, seed.wrapping_mul(2).wrapping_add(1))?;
-    let mut plant = zoh_plant(spec).map_err(|e| alloc::format!("{e}"))?;
+    let mut plant = zoh_plant(spec)?;
     let (mut states, mut outputs) = (Vec::with_capacity(count * n), Vec::with_capacity(count * q));
     for k in 0..count {
         let uk = &u[k * l..(k + 1) * l];
         states.extend_from_slice(plant.state());
-        outputs.extend(plant.output(uk, z.sample(k)).map_err(|e| alloc::format!("{e}"))?);
-        plant.advance(uk, w.sample(k), h).map_err(|e| alloc::format!("{e}"))?;
+        outputs.extend(plant.output(uk, z.sample(k))?);
+        plant.advance(uk, w.sample(k), h)?;
     }
     Ok(Record { count, sample_time: h, inputs: Some(u.to_vec()), outputs, states: Some(states) })
 }
@@ -739,14 +772,16 @@ pub struct Comparison {
 /// Runs the observer of `spec` and the Kalman filters on `record` (which
 /// must have its states), the filters tuned on `tuning` (a record of the
 /// same plant on another seed).
-pub fn compare(spec: &ObserverSpec, record: &Record, tuning: &Record) -> Result<Comparison, alloc::string::String> {
-    let observer = RuntimeObserver::new(spec).map_err(|e| e.0)?;
+pub fn compare(spec: &ObserverSpec, record: &Record, tuning: &Record) -> Result<Comparison, CompareError> {
+    let observer = RuntimeObserver::new(spec)?;
     let o = &spec.observer;
     let (n, l) = (o.states(), o.inputs());
-    let truth = record.states.as_ref().ok_or("the record has no states to compare with")?;
-    let estimates = observer
-        .run(record.count, &record.outputs, if observer.known_input() { record.inputs.as_deref() } else { None })
-        .map_err(|e| alloc::format!("{e}"))?;
+    let truth = record.states.as_ref().ok_or(CompareError::NoStates)?;
+    let estimates = observer.run(
+        record.count,
+        &record.outputs,
+        if observer.known_input() { record.inputs.as_deref() } else { None },
+    )?;
     let observer_rmse = crate::kalman::rmse(&estimates.states, truth, n, 0);
     let observer_input = match (&record.inputs, observer.known_input()) {
         (Some(u), false) => Some(crate::kalman::rmse(&estimates.inputs, u, l, 0)),
@@ -766,10 +801,10 @@ pub fn compare(spec: &ObserverSpec, record: &Record, tuning: &Record) -> Result<
         let states: Vec<f64> = x.chunks(filter.states()).flat_map(|row| row[..n].to_vec()).collect();
         crate::kalman::rmse(&states, truth, n, 0)
     };
-    let plain = filters.plain(1.0).map_err(|e| alloc::format!("the Kalman filter cannot be designed: {e}"))?;
+    let plain = filters.plain(1.0).map_err(CompareError::Kalman)?;
     let (scale, _) = crate::kalman::tune(|s| filters.plain(s).ok().and_then(|f| score(&f, tuning)))
-        .ok_or("no Kalman filter of the tuning grid is finite")?;
-    let tuned = filters.plain(scale).map_err(|e| alloc::format!("{e}"))?;
+        .ok_or(CompareError::NoFiniteTuning)?;
+    let tuned = filters.plain(scale).map_err(CompareError::TunedKalman)?;
     let (mut augmented, mut augmented_tuned, mut augmented_tuned_scale) = (None, None, None);
     let mut augmented_unavailable = None;
     if !observer.known_input() {

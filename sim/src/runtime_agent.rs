@@ -24,16 +24,14 @@
 //! whose agents the simulator runs through
 //! [`Widened`](crate::single_precision::Widened).
 
-use alloc::string::String;
 use alloc::vec;
 use alloc::vec::Vec;
-use core::fmt;
 
 use activeinf_exact::agent_model::{AgentModel, FlowGenerator};
 use activeinf_exact::orders::{derive_orders, ExactOrder};
 use activeinf_exact::spec::{check_agent, check_input_limits, AgentSpec, InputLimits, Integrator, SpecError};
 use activeinf_exact::stencil::Embedding;
-use activeinf_exact::{to_f64, Matrix, Rational};
+use activeinf_exact::{to_f64, Matrix, Rational, SingularMatrix};
 use activeinf_runtime::agent::{
     self, all_within, Agent, Controller, Dimensions, Fault, FaultMonitor, LearningRates, Rejected,
 };
@@ -102,22 +100,39 @@ impl AgentConfig {
     }
 }
 
-/// Why an [`AgentConfig`] cannot make an agent.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ConfigError(pub String);
-
-impl fmt::Display for ConfigError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+/// Why an [`AgentConfig`] (or an observer's specification) cannot make an
+/// agent (or an observer).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ConfigError {
+    /// The specification breaks a rule of the one checker; shown after its
+    /// key, as `key: problem; expected …`.
+    #[error("{key}: {0}", key = .0.key)]
+    Spec(#[from] SpecError),
+    /// The set point has not one value per state.
+    #[error("the set point needs {states} values (one per state), got {found}")]
+    SetPoint {
+        /// The plant's number of states n.
+        states: usize,
+        /// The number of values given.
+        found: usize,
+    },
+    /// A matrix the exact derivation inverts is singular.
+    #[error("the {0} matrices cannot be derived: {1}")]
+    Derivation(Derived, SingularMatrix),
+    /// The observer's flow matrix Ψ overflows f64.
+    #[error("the observer's flow matrix Ψ is not finite: its precisions are beyond f64; rescale the model")]
+    FlowNotFinite,
 }
 
-impl std::error::Error for ConfigError {}
-
-impl From<SpecError> for ConfigError {
-    fn from(error: SpecError) -> Self {
-        ConfigError(alloc::format!("{}: {error}", error.key))
-    }
+/// Whose matrices a [`ConfigError::Derivation`] could not derive.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum Derived {
+    /// The agent's ([`RuntimeAgent`]).
+    #[error("agent's")]
+    Agent,
+    /// The observer's (`RuntimeObserver`).
+    #[error("observer's")]
+    Observer,
 }
 
 /// A sparse matrix that owns its storage.
@@ -395,13 +410,10 @@ impl RuntimeAgent {
             }
         }
         if set_point.len() != n {
-            return Err(ConfigError(alloc::format!(
-                "the set point needs {n} values (one per state), got {}",
-                set_point.len()
-            )));
+            return Err(ConfigError::SetPoint { states: n, found: set_point.len() });
         }
         let exact = derive_orders(model, &config.embedding, &config.sample_time)
-            .map_err(|e| ConfigError(alloc::format!("the agent's matrices cannot be derived: {e}")))?;
+            .map_err(|e| ConfigError::Derivation(Derived::Agent, e))?;
         let orders: Vec<OwnedTables> = exact.iter().map(|order| OwnedTables::from_exact(order, q)).collect();
         let window_lens: Vec<usize> = (0..=p).map(|k| config.embedding.window_len(k)).collect();
         let w = window_lens[p];

@@ -27,7 +27,6 @@
 //! are the f64 matrices the agent and the plant use, taken exactly, and M
 //! is then no longer affine in the rates (no split).
 
-use std::string::String;
 use std::vec::Vec;
 
 use nalgebra::{Complex, DMatrix, DVector};
@@ -93,16 +92,22 @@ pub struct Stability {
 }
 
 /// Why the analysis could not run.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct AnalysisError(pub String);
-
-impl core::fmt::Display for AnalysisError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.write_str(&self.0)
-    }
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum AnalysisError {
+    /// The zero-order-hold plant was asked for an action delivery other
+    /// than the held ũ⁽⁰⁾.
+    #[error(
+        "the zero-order-hold plant holds ũ⁽⁰⁾ over the sample; action delivery `{}` needs the Euler plant",
+        .0.name()
+    )]
+    DeliveryNeedsEuler(ActionDelivery),
+    /// A matrix the exact derivation inverts is singular.
+    #[error("a matrix of the model is singular: A with the steady-state forward model, or a covariance with a zero σ")]
+    Singular,
+    /// The bounded QR iteration for the eigenvalues did not converge.
+    #[error("the eigenvalue iteration did not converge")]
+    NoConvergence,
 }
-
-impl std::error::Error for AnalysisError {}
 
 /// Builds the exact transition matrix for `config` with learning rates
 /// given exactly, the plant holding `ũ⁽⁰⁾` over each period.
@@ -141,19 +146,11 @@ pub fn transition_of_loop(
     plant: PlantIntegration,
 ) -> Result<Transition, AnalysisError> {
     if plant == PlantIntegration::Zoh && delivery != ActionDelivery::ZeroOrder {
-        return Err(AnalysisError(std::format!(
-            "the zero-order-hold plant holds ũ⁽⁰⁾ over the sample; action delivery `{}` needs the Euler plant",
-            delivery.name()
-        )));
+        return Err(AnalysisError::DeliveryNeedsEuler(delivery));
     }
     let model = &config.model;
     let (n, q, l, p) = (model.states(), model.outputs(), model.inputs(), model.order);
-    let full = derive_order(model, &config.embedding, &config.sample_time, p).map_err(|_| {
-        AnalysisError(
-            "a matrix of the model is singular: A with the steady-state forward model, or a covariance with a zero σ"
-                .into(),
-        )
-    })?;
+    let full = derive_order(model, &config.embedding, &config.sample_time, p).map_err(|_| AnalysisError::Singular)?;
     let f = full.fold(model);
     let h = &config.sample_time;
     let w = full.stencil.window_len();
@@ -476,7 +473,7 @@ fn eigenvalues(t: &Transition) -> Result<Eigenvalues, AnalysisError> {
     // and report failure instead of hanging. Balancing first keeps it from
     // stalling on the loop's mix of 1/h^d gains and small couplings.
     let schur = nalgebra::linalg::Schur::try_new(balanced(&reduced), f64::EPSILON, 100_000 + 1000 * k)
-        .ok_or_else(|| AnalysisError("the eigenvalue iteration did not converge".into()))?;
+        .ok_or(AnalysisError::NoConvergence)?;
     let eigenvalues = schur.complex_eigenvalues().iter().copied().collect();
     Ok((keep, reduced, eigenvalues))
 }
@@ -571,12 +568,8 @@ pub fn right_half_plane_roots(c: &[Rational]) -> Option<usize> {
 /// rate can make the loop converge: the belief's own dynamics diverge.
 pub fn perception_unstable_modes(config: &AgentConfig, perception: &Rational) -> Result<Option<usize>, AnalysisError> {
     let model = &config.model;
-    let full = derive_order(model, &config.embedding, &config.sample_time, model.order).map_err(|_| {
-        AnalysisError(
-            "a matrix of the model is singular: A with the steady-state forward model, or a covariance with a zero σ"
-                .into(),
-        )
-    })?;
+    let full = derive_order(model, &config.embedding, &config.sample_time, model.order)
+        .map_err(|_| AnalysisError::Singular)?;
     let folded = full.fold(model);
     let flow = folded.factors.shift.sub(&folded.belief_hessian.scale(perception));
     Ok(right_half_plane_roots(&characteristic_polynomial(&flow)))
@@ -774,7 +767,7 @@ mod tests {
             "Ψ is not affine in the rates"
         );
         let taylor = transition_of_loop(&config, &a_mu, &a_u, ActionDelivery::Taylor, PlantIntegration::Zoh);
-        assert!(taylor.unwrap_err().0.contains("needs the Euler plant"));
+        assert!(taylor.unwrap_err().to_string().contains("needs the Euler plant"));
     }
 
     /// With learning rates zero the agent is inert: the plant's own pole

@@ -151,6 +151,31 @@ fn active(n: usize, l: usize, p: usize, k: usize) -> Vec<usize> {
     (0..n * (k + 1)).chain(np..np + l * (k + 1)).collect()
 }
 
+/// The f64 Ψ of one embedding order is too far from the exact series.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FlowMismatch {
+    /// The embedding order whose Ψ failed.
+    pub order: usize,
+    /// The largest difference from the exact series, relative to the
+    /// series' largest entry (NaN or ∞ when Ψ is not finite).
+    pub relative: f64,
+}
+
+impl std::fmt::Display for FlowMismatch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the exponential update's flow matrix Ψ at embedding order {}, formed in f64 for the default learning \
+             rates, differs from the exact series by {:.3e} of its largest entry (the tolerance is {TOLERANCE:e}); \
+             its generator is too ill-conditioned for f64: lower the learning rates, raise the noise σ or use \
+             `integrator: euler`",
+            self.order, self.relative
+        )
+    }
+}
+
+impl std::error::Error for FlowMismatch {}
+
 /// Checks each order's f64 Ψ at the default rates; the error says at which
 /// order and by how much it failed.
 pub fn check(
@@ -158,7 +183,7 @@ pub fn check(
     (n, l, p): (usize, usize, usize),
     h: &Rational,
     (perception, action): (&Rational, &Rational),
-) -> Result<(), String> {
+) -> Result<(), FlowMismatch> {
     let rates = LearningRates { perception: to_f64(perception), action: to_f64(action) };
     for (k, g) in generators.iter().enumerate() {
         let size = g.base.rows();
@@ -180,13 +205,7 @@ pub fn check(
             }
         }
         if worst > TOLERANCE * largest || largest.is_nan() {
-            return Err(format!(
-                "the exponential update's flow matrix Ψ at embedding order {k}, formed in f64 for the default \
-                 learning rates, differs from the exact series by {:.3e} of its largest entry (the tolerance is \
-                 {TOLERANCE:e}); its generator is too ill-conditioned for f64: lower the learning rates, raise the \
-                 noise σ or use `integrator: euler`",
-                worst / largest
-            ));
+            return Err(FlowMismatch { order: k, relative: worst / largest });
         }
     }
     Ok(())

@@ -8,7 +8,9 @@ use std::error::Error;
 use std::path::{Path, PathBuf};
 
 use activeinf::runtime::agent::Agent;
-use activeinf_plot::{find_font, thin, Dash, Figure, Font, LineStyle, Panel, Series as Curve, BLACK_RGB, PALETTE};
+use activeinf_plot::{
+    find_font, thin, Dash, Figure, Font, FontError, LineStyle, Panel, Series as Curve, BLACK_RGB, PALETTE,
+};
 use activeinf_sim::noise::ColouredNoise;
 use activeinf_sim::simulation::{run, summarise, RunSettings, Scenario, Series, Trajectory};
 use activeinf_sim::thesis::table_5_1;
@@ -310,7 +312,7 @@ pub fn output_dir(default: &str) -> Result<PathBuf, Box<dyn Error>> {
 pub fn write(dir: &Path, stem: &str, figure: &Figure) -> Result<(), Box<dyn Error>> {
     let svg = dir.join(format!("{stem}.svg"));
     std::fs::write(&svg, figure.to_svg()?)?;
-    let font: Result<&Font, String> = find_font();
+    let font: Result<&Font, FontError> = find_font();
     match font {
         Ok(font) => {
             let png = dir.join(format!("{stem}.png"));
