@@ -1322,6 +1322,18 @@ fn draw_colour_bar<DB: DrawingBackend>(
 mod tests {
     use super::*;
 
+    /// The font errors name the places looked at, or the unusable file.
+    #[test]
+    fn font_errors_say_where_and_what() {
+        let missing = FontError::NotFound(vec![PathBuf::from("/a.ttf"), PathBuf::from("/b.ttf")]);
+        assert_eq!(
+            missing.to_string(),
+            "no TrueType font found (looked at /a.ttf, /b.ttf; set ACTIVEINF_FONT to a .ttf file)"
+        );
+        let unusable = FontError::NotTrueType(PathBuf::from("/c.txt"));
+        assert_eq!(unusable.to_string(), "/c.txt is not a usable TrueType font");
+    }
+
     fn frame() -> Frame {
         Frame { width: 100.0, height: 50.0, x: (0.0, 10.0), y: (-1.0, 1.0), y_scale: Scale::Linear }
     }

@@ -719,6 +719,25 @@ mod tests {
         AgentConfig { integrator: Integrator::Exponential, ..AgentConfig::table_5_1(p) }
     }
 
+    /// A refused configuration carries the checker's `SpecError`, shown
+    /// after its key as before; a short set point says both lengths.
+    #[test]
+    fn errors_carry_their_cause() {
+        let mut config = AgentConfig::table_5_1(3);
+        config.model.process.smoothness = Rational::zero();
+        let spec = match RuntimeAgent::new(&config, &[2.0]) {
+            Err(ConfigError::Spec(spec)) => spec,
+            Err(other) => panic!("not a spec error: {other}"),
+            Ok(_) => panic!("a zero smoothness is refused"),
+        };
+        assert_eq!(spec.key.to_string(), "process_noise.smoothness");
+        let shown = ConfigError::Spec(spec.clone()).to_string();
+        assert_eq!(shown, format!("process_noise.smoothness: {}; expected {}", spec.problem, spec.expected));
+        let short = RuntimeAgent::new(&AgentConfig::table_5_1(3), &[2.0, 0.0]).err();
+        assert_eq!(short, Some(ConfigError::SetPoint { states: 1, found: 2 }));
+        assert_eq!(short.unwrap().to_string(), "the set point needs 1 values (one per state), got 2");
+    }
+
     /// `[μ̃; ũ]`.
     fn state(agent: &RuntimeAgent) -> DMatrix<f64> {
         let z: Vec<f64> = agent.belief.iter().chain(&agent.action).copied().collect();
