@@ -679,10 +679,10 @@ pub enum RecordError {
         inputs: usize,
     },
     /// The coloured noise cannot be generated.
-    #[error("{0}")]
+    #[error(transparent)]
     Noise(#[from] crate::noise::NoiseError),
     /// The plant cannot be built or advanced.
-    #[error("{0}")]
+    #[error(transparent)]
     Plant(#[from] crate::plant::PlantError),
 }
 
@@ -690,13 +690,13 @@ pub enum RecordError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CompareError {
     /// The observer cannot be made from the specification.
-    #[error("{0}")]
+    #[error(transparent)]
     Observer(#[from] ConfigError),
     /// The record lacks the true states.
     #[error("the record has no states to compare with")]
     NoStates,
     /// The observer does not run on the record.
-    #[error("{0}")]
+    #[error(transparent)]
     Run(#[from] ObserverError),
     /// The Kalman filter of the specification's σ cannot be designed.
     #[error("the Kalman filter cannot be designed: {0}")]

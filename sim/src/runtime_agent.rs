@@ -105,9 +105,10 @@ impl AgentConfig {
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum ConfigError {
     /// The specification breaks a rule of the one checker; shown after its
-    /// key, as `key: problem; expected …`.
+    /// key, as `key: problem; expected …` (the message is the whole error, so
+    /// it is not also a `source`).
     #[error("{key}: {0}", key = .0.key)]
-    Spec(#[from] SpecError),
+    Spec(SpecError),
     /// The set point has not one value per state.
     #[error("the set point needs {states} values (one per state), got {found}")]
     SetPoint {
@@ -122,6 +123,12 @@ pub enum ConfigError {
     /// The observer's flow matrix Ψ overflows f64.
     #[error("the observer's flow matrix Ψ is not finite: its precisions are beyond f64; rescale the model")]
     FlowNotFinite,
+}
+
+impl From<SpecError> for ConfigError {
+    fn from(error: SpecError) -> Self {
+        ConfigError::Spec(error)
+    }
 }
 
 /// Whose matrices a [`ConfigError::Derivation`] could not derive.
