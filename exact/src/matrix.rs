@@ -32,6 +32,8 @@ impl fmt::Display for SingularMatrix {
     }
 }
 
+impl std::error::Error for SingularMatrix {}
+
 impl Matrix {
     /// The `rows × cols` zero matrix.
     pub fn zeros(rows: usize, cols: usize) -> Self {
@@ -326,6 +328,9 @@ mod tests {
         assert_eq!(m.inverse().unwrap(), expected);
         let singular = Matrix::from_rows(alloc::vec![alloc::vec![q(1), q(2)], alloc::vec![q(2), q(4)]]);
         assert_eq!(singular.inverse(), Err(SingularMatrix));
+        // It is an error like the others, for `?` into a boxed error.
+        let boxed: Box<dyn std::error::Error> = singular.inverse().unwrap_err().into();
+        assert_eq!(boxed.to_string(), "the matrix is singular");
     }
 
     /// The textbook algorithms on reduced rationals, term by term: the
