@@ -232,7 +232,7 @@
 //! | `process_noise.sigma` | list of numbers | required | `[0.05]` | macro, config | both | σ per state |
 //! | `process_noise.smoothness` | number | required | `0.1` | macro, config | both | the kernel width s in seconds |
 //! | `process_noise.agent_smoothness` | number | — | `smoothness` | config | both | the smoothness the agent assumes, if not the plant's |
-//! | `process_noise.agent_precision` | `ideal` or `estimator` | — | `"ideal"` | config | both | the temporal precision the agent gives ỹ |
+//! | `process_noise.agent_precision` | `ideal` or `estimator` | — | none | config | both | refused with the fix: only the observation noise has an estimated precision |
 //! | `process_noise.seed` | whole number | — | `4` | config | controller | the seed of the simulated noise |
 //! | `process_noise.file` | file name | — | none | config | controller | a file of recorded noise samples, in place of a seed |
 //! | `observation_noise` | table | required | table 5.1's | macro, config | both | the observation noise z |

@@ -313,12 +313,11 @@ pub const KEYS: &[Key] = &[
     key(
         "process_noise.agent_precision",
         Keyword(&["ideal", "estimator"]),
-        Default("`ideal`"),
+        Optional,
         Both,
         Config,
-        "the temporal precision the agent gives ỹ",
-    )
-    .or_in_config("`\"ideal\"`"),
+        "refused with the fix: only the observation noise has an estimated precision",
+    ),
     key(
         "process_noise.seed",
         WholeNumber,
@@ -327,7 +326,7 @@ pub const KEYS: &[Key] = &[
         Config,
         "the seed of the simulated noise",
     )
-    .or_in_config("`4`"),
+    .or_in_config("`3`"),
     key(
         "process_noise.file",
         File,
