@@ -10,7 +10,8 @@
 # $COMPARE_CACHE, default /tmp/activeinf-compare); the working tree is built
 # with `cargo build --release -p activeinf-cli` (CARGO_TARGET_DIR respected).
 # Prints one line per differing output and exits 1 if any differs; the outputs
-# are left in $COMPARE_CACHE/out/{base,new} to read with diff.
+# are left in $COMPARE_OUT/{base,new} (default: a new temporary folder, so
+# that two runs at once do not mix) to read with diff.
 #
 # A file that moved between the two trees is found by its name. Renames that a
 # change makes on purpose are applied to the base's expansions before the
@@ -49,6 +50,7 @@ exec 9>"$cache/lock"
 flock 9
 base_bin=$(build_base)
 flock -u 9
+out=${COMPARE_OUT:-$(mktemp -d /tmp/activeinf-compare-out.XXXXXX)}
 new_bin=$(build_new)
 base_src="$cache/src-$base"
 
@@ -104,8 +106,8 @@ run_all() {
     )
 }
 
-run_all "$base_src" "$base_bin" "$cache/out/base"
-run_all "$top" "$new_bin" "$cache/out/new"
+run_all "$base_src" "$base_bin" "$out/base"
+run_all "$top" "$new_bin" "$out/new"
 
 # Expansions: every .rs file of the base tree that invokes the macro, found in
 # the new tree at the same path or, if it moved, by its name.
@@ -114,11 +116,11 @@ expand_one() { # expand_one BIN SRC FILE OUT
     (cd "$2" && "$1" expand "$3") >"$4.out" 2>"$4.err" || status=$?
     echo "$status" >"$4.status"
 }
-mkdir -p "$cache/out/base/expand" "$cache/out/new/expand"
+mkdir -p "$out/base/expand" "$out/new/expand"
 missing=0
 while IFS= read -r file; do
     name=$(echo "$file" | tr '/' '_')
-    expand_one "$base_bin" "$base_src" "$file" "$cache/out/base/expand/$name"
+    expand_one "$base_bin" "$base_src" "$file" "$out/base/expand/$name"
     new_file=$file
     if [ ! -f "$top/$file" ]; then
         new_file=$(cd "$top" && git ls-files | grep -E "(^|/)$(basename "$file")\$" | head -n 1 || true)
@@ -128,33 +130,33 @@ while IFS= read -r file; do
         missing=1
         continue
     fi
-    expand_one "$new_bin" "$top" "$new_file" "$cache/out/new/expand/$name"
+    expand_one "$new_bin" "$top" "$new_file" "$out/new/expand/$name"
 done < <(cd "$base_src" && grep -rl --include='*.rs' 'activeinf!' examples tests src benches 2>/dev/null | sort)
 
 if [ -n "${RENAMES:-}" ]; then
     for pair in $RENAMES; do
         old=${pair%%=*}
         new=${pair#*=}
-        find "$cache/out/base/expand" -name '*.out' -exec sed -i "s/\\b$old\\b/$new/g" {} +
+        find "$out/base/expand" -name '*.out' -exec sed -i "s/\\b$old\\b/$new/g" {} +
     done
 fi
 
 differ=0
 while IFS= read -r f; do
-    rel=${f#"$cache/out/base/"}
-    if [ ! -f "$cache/out/new/$rel" ]; then
+    rel=${f#"$out/base/"}
+    if [ ! -f "$out/new/$rel" ]; then
         echo "only in base: $rel"
         differ=1
-    elif ! cmp -s "$f" "$cache/out/new/$rel"; then
+    elif ! cmp -s "$f" "$out/new/$rel"; then
         echo "differs: $rel"
         differ=1
     fi
-done < <(find "$cache/out/base" -type f | sort)
+done < <(find "$out/base" -type f | sort)
 
-count=$(find "$cache/out/base" -type f | wc -l)
+count=$(find "$out/base" -type f | wc -l)
 if [ "$differ" -eq 0 ] && [ "$missing" -eq 0 ]; then
     echo "identical: $count outputs of $(git rev-parse --short "$base") and the working tree"
 else
-    echo "outputs differ (or could not be compared); read: diff -r $cache/out/base $cache/out/new"
+    echo "outputs differ (or could not be compared); read: diff -r $out/base $out/new"
     exit 1
 fi
