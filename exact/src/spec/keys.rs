@@ -326,7 +326,7 @@ pub const KEYS: &[Key] = &[
         Config,
         "the seed of the simulated noise",
     )
-    .or_in_config("`3`"),
+    .or_in_config("`4`"),
     key(
         "process_noise.file",
         File,
