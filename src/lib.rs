@@ -243,8 +243,8 @@
 //! | `observation_noise.agent_precision` | `ideal` or `estimator` | — | `"ideal"` | config | controller | the temporal precision the agent gives ỹ |
 //! | `observation_noise.seed` | whole number | — | `6` | config | controller | the seed of the simulated noise |
 //! | `observation_noise.file` | file name | — | none | config | controller | a file of recorded noise samples, in place of a seed |
-//! | `learning_rate` | table | required | table 5.1's | macro, config | both | the default learning rates (an observer's default α = 1) |
-//! | `learning_rate.perception` | number | required | `0.2`; `1` for an observer | macro, config | both | α_μ, the perception learning rate |
+//! | `learning_rate` | table | required | table 5.1's | macro, config | both | the default learning rates (a macro observer's default α = 1) |
+//! | `learning_rate.perception` | number | required | `0.2` | macro, config | both | α_μ, the perception learning rate |
 //! | `learning_rate.action` | number | required | `0.1` | macro, config | controller | α_u, the action learning rate |
 //! | `update_form` | `factored` or `transition` | the generator's choice | — | macro | controller | how the full-order perception update is evaluated |
 //! | `forward_model` | `steady_state` or `markov` | `steady_state` | `"steady_state"` | macro, config | controller | the forward model G̃ of ỹ = G̃ũ |

@@ -382,10 +382,10 @@ pub const KEYS: &[Key] = &[
         Config,
         "a file of recorded noise samples, in place of a seed",
     ),
-    key("learning_rate", Table, Required, Both, Each, "the default learning rates (an observer's default α = 1)")
+    key("learning_rate", Table, Required, Both, Each, "the default learning rates (a macro observer's default α = 1)")
         .or_in_config("table 5.1's"),
     key("learning_rate.perception", Number, Required, Both, Each, "α_μ, the perception learning rate")
-        .or_in_config("`0.2`; `1` for an observer"),
+        .or_in_config("`0.2`"),
     key(
         "learning_rate.action",
         Number,
