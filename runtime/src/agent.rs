@@ -164,9 +164,11 @@ impl<S: Scalar> core::fmt::Display for Fault<S> {
             FaultKind::NonFinite => "the state stopped being finite",
             FaultKind::Diverged => "the state left the divergence bound",
         };
+        // A controller holds its action; an observer, whose state is all it has, its estimate.
+        let held = if self.quantity == Quantity::State { "estimate" } else { "action" };
         write!(
             f,
-            "{what} at sample {} ({} = {}); the last finite action is held until reset",
+            "{what} at sample {} ({} = {}); the last finite {held} is held until reset",
             self.sample, self.quantity, self.value
         )
     }
@@ -519,6 +521,11 @@ mod tests {
         monitor.trip(&[(Quantity::State, &[f64::NAN])]);
         let fault = monitor.fault().unwrap();
         assert_eq!((fault.kind, fault.quantity.name()), (FaultKind::NonFinite, "state"));
+        assert!(
+            describe(&fault).ends_with("(state = NaN); the last finite estimate is held until reset"),
+            "{}",
+            describe(&fault)
+        );
         assert_eq!(Quantity::Belief.to_string(), "belief");
     }
 

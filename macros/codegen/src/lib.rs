@@ -29,7 +29,8 @@ pub fn try_expand(input: TokenStream) -> syn::Result<TokenStream> {
 
 /// [`try_expand`] with the generated code's runtime items under
 /// `runtime_path::__private` instead of `::activeinf::__private` (see
-/// [`emit::RuntimePath`]).
+/// [`emit::RuntimePath`]); the argument overrides the invocation's own
+/// `crate: path`, and `None` leaves it in force.
 pub fn try_expand_with(input: TokenStream, runtime_path: Option<&syn::Path>) -> syn::Result<TokenStream> {
     // The argument overrides the invocation's own `crate: path`.
     match validate::validate_invocation(parse::parse(input)?)? {

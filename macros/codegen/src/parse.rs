@@ -167,14 +167,22 @@ impl Parse for Field {
         let key: Ident =
             Ident::parse_any(input).map_err(|e| syn::Error::new(e.span(), "expected a key such as `sample_time`"))?;
         input.parse::<Token![:]>().map_err(|e| syn::Error::new(e.span(), format!("expected `:` after `{key}`")))?;
-        let value = if key == "crate" { parse_path(input).map(Value::Path)? } else { parse_value(input)? };
+        // A path only where one is written; anything else is a value, which
+        // validation then reports with the invocation's other errors (a
+        // `crate` inside a table is an unknown key there).
+        let path_like = input.peek(syn::LitStr) || input.peek(Token![::]) || input.peek(Ident::peek_any);
+        let value = if key == "crate" && path_like { parse_path(input).map(Value::Path)? } else { parse_value(input)? };
         Ok(Field { key, value })
     }
 }
 
+/// What the value of `crate` must be.
+pub const CRATE_EXPECTED: &str =
+    "expected the path of the `activeinf` crate, e.g. `crate: ::activeinf` or `crate: my_activeinf`";
+
 /// A path, `::activeinf`, or a string holding one, `"::activeinf"`.
 fn parse_path(input: ParseStream) -> syn::Result<syn::Path> {
-    let expected = "expected the path of the `activeinf` crate, e.g. `crate: ::activeinf` or `crate: my_activeinf`";
+    let expected = CRATE_EXPECTED;
     if input.peek(syn::LitStr) {
         let lit: syn::LitStr = input.parse()?;
         return lit.parse_with(syn::Path::parse_mod_style).map_err(|_| syn::Error::new(lit.span(), expected));

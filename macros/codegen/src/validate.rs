@@ -14,7 +14,7 @@ use activeinf_exact::spec::{
 use activeinf_exact::stencil::{Embedding, Stencil};
 use activeinf_exact::{parse_rational, Matrix, Rational};
 use num_traits::{One, Signed};
-use proc_macro2::{Span, TokenStream};
+use proc_macro2::Span;
 use quote::ToTokens;
 use syn::parse::Parser;
 use syn::{Attribute, Ident, Visibility};
@@ -53,27 +53,6 @@ pub struct Model {
     pub runtime_path: Option<syn::Path>,
 }
 
-impl Model {
-    /// The path of the facade crate whose `__private` module generated code
-    /// names, as given by `crate: path`; `None`: the default `::activeinf`.
-    pub fn runtime_path(&self) -> Option<&syn::Path> {
-        self.runtime_path.as_ref()
-    }
-
-    /// The path of the facade crate as tokens, `::activeinf` when not given.
-    pub fn runtime_tokens(&self) -> TokenStream {
-        runtime_tokens(self.runtime_path())
-    }
-}
-
-/// `path`, or `::activeinf` when none is given.
-pub fn runtime_tokens(path: Option<&syn::Path>) -> TokenStream {
-    match path {
-        Some(path) => path.to_token_stream(),
-        None => quote::quote!(::activeinf),
-    }
-}
-
 /// A validated observer (`role: observer`), ready for exact derivation:
 /// the specification of the observer and the Rust item it becomes.
 pub struct ObserverInvocation {
@@ -89,19 +68,6 @@ pub struct ObserverInvocation {
     pub span: Span,
     /// The path of the facade crate (`crate: path`), if given.
     pub runtime_path: Option<syn::Path>,
-}
-
-impl ObserverInvocation {
-    /// The path of the facade crate whose `__private` module generated code
-    /// names, as given by `crate: path`; `None`: the default `::activeinf`.
-    pub fn runtime_path(&self) -> Option<&syn::Path> {
-        self.runtime_path.as_ref()
-    }
-
-    /// The path of the facade crate as tokens, `::activeinf` when not given.
-    pub fn runtime_tokens(&self) -> TokenStream {
-        runtime_tokens(self.runtime_path())
-    }
 }
 
 /// What an invocation defines: a controller (the default) or an observer.
@@ -185,7 +151,11 @@ pub fn validate_invocation(spec: Spec) -> syn::Result<Invocation> {
     let runtime_path = match top.get("crate") {
         // Re-read from its tokens: syn's paths are not `Clone` without its `clone-impls`.
         Some(Value::Path(path)) => Parser::parse2(syn::Path::parse_mod_style, path.to_token_stream()).ok(),
-        _ => None,
+        Some(other) => {
+            errors.push(other, crate::parse::CRATE_EXPECTED);
+            None
+        }
+        None => None,
     };
     let common = read_common(&top, observer, &mut places, &mut errors);
     let span = name.span();

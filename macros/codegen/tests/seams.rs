@@ -67,6 +67,23 @@ fn the_crate_key_names_the_facade() {
     assert!(!stub.replace(":: vendored :: activeinf", "").contains(":: activeinf"), "{stub}");
 }
 
+/// A `crate` value that is not a path, or a `crate` inside a table, is an
+/// error reported with the invocation's others, not one that stops parsing.
+#[test]
+fn a_misplaced_or_malformed_crate_key_is_one_error_among_the_others() {
+    let messages = |text: &str| -> Vec<String> {
+        try_expand(tokens(text)).unwrap_err().into_iter().map(|e| e.to_string()).collect()
+    };
+    let not_a_path = CONTROLLER.replacen("plant:", "crate: 1, plant:", 1).replace("sample_time", "sample_tme");
+    let errors = messages(&not_a_path);
+    assert!(errors.iter().any(|e| e.starts_with("expected the path of the `activeinf` crate")), "{errors:?}");
+    assert!(errors.iter().any(|e| e.contains("sample_tme")), "{errors:?}");
+    let nested = CONTROLLER.replacen("plant: {", "plant: { crate: [[1]],", 1).replace("sample_time", "sample_tme");
+    let errors = messages(&nested);
+    assert!(errors.iter().any(|e| e.contains("crate")), "{errors:?}");
+    assert!(errors.iter().any(|e| e.contains("sample_tme")), "{errors:?}");
+}
+
 /// An invocation with an error expands to the error and a stub of its type,
 /// whose signatures take the plant's sizes where they can be read.
 #[test]

@@ -97,7 +97,7 @@ fn docs(known: bool) -> [String; 3] {
         (
             " and the input sample `u` applied over the same period",
             "; `u` is the input applied over the period (a bad component of it is predicted too)",
-            " (index `OUTPUTS + i` of the error names input i)",
+            " (a bad component of `u` is named as `Component::Input(i)`)",
         )
     } else {
         ("", "", "")
