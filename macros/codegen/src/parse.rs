@@ -339,7 +339,10 @@ mod tests {
         assert!(matches!(&spec.fields[0].value, Value::Path(p) if p.segments.len() == 2 && p.leading_colon.is_some()));
         let spec = parse(quote! { X { crate: "my_activeinf" } }).unwrap();
         assert!(matches!(&spec.fields[0].value, Value::Path(p) if p.is_ident("my_activeinf")));
-        let err = parse(quote! { X { crate: 1 } }).err().unwrap();
+        // Not a path: a value, which validation reports among the other errors.
+        let spec = parse(quote! { X { crate: 1 } }).unwrap();
+        assert!(matches!(&spec.fields[0].value, Value::Number(_)));
+        let err = parse(quote! { X { crate: ::, } }).err().unwrap();
         assert!(err.to_string().contains("expected the path of the `activeinf` crate"), "{err}");
     }
 }
