@@ -4,9 +4,9 @@
 //! they must equal, bit for bit, those of the same loop run here on the
 //! host. Needs `qemu-system-arm` (Debian's `qemu-system-arm`) and the
 //! `thumbv7em-none-eabihf` target (`rustup target add
-//! thumbv7em-none-eabihf`); without either it prints `SKIPPED` and passes.
+//! thumbv7em-none-eabihf`); without either it prints `SKIPPED` and passes,
+//! or fails with `ACTIVEINF_REQUIRE_EMBEDDED=1`.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -18,6 +18,9 @@ mod models;
 #[path = "cortex-m4/src/closed_loop.rs"]
 mod closed_loop;
 
+#[path = "support/skip.rs"]
+mod skip;
+
 const TARGET: &str = "thumbv7em-none-eabihf";
 
 /// How long QEMU may take to run the firmware (it takes well under a second).
@@ -26,9 +29,9 @@ const QEMU_TIME_LIMIT: Duration = Duration::from_secs(120);
 #[test]
 fn the_f32_agent_acts_on_a_cortex_m4f_as_on_the_host() {
     if let Some(missing) = missing_tool() {
-        // Written to the terminal directly: the test harness would swallow a print of a passing test.
-        let _ = writeln!(std::io::stderr(), "SKIPPED the_f32_agent_acts_on_a_cortex_m4f_as_on_the_host: {missing}");
-        return;
+        if skip::skip("the_f32_agent_acts_on_a_cortex_m4f_as_on_the_host", &missing) {
+            return;
+        }
     }
     let mut host = Vec::new();
     closed_loop::run(|bits| host.push(format!("{bits:08x}")));

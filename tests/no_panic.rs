@@ -20,9 +20,11 @@
 //! `slice_index_fail` or `panic_fmt`. The same check runs on the
 //! Cortex-M4F build where its target and `llvm-nm` are installed.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
+
+#[path = "support/skip.rs"]
+mod skip;
 
 #[test]
 fn no_panic_is_reachable_from_a_step() {
@@ -69,9 +71,9 @@ fn no_panic_path_in_a_cortex_m4f_build_without_lto() {
         None
     };
     if let Some(missing) = missing {
-        // Written to the terminal directly: the test harness would swallow a print of a passing test.
-        let _ = writeln!(std::io::stderr(), "SKIPPED no_panic_path_in_a_cortex_m4f_build_without_lto: {missing}");
-        return;
+        if skip::skip("no_panic_path_in_a_cortex_m4f_build_without_lto", &missing) {
+            return;
+        }
     }
     assert_no_panic_symbols(&no_std_check_rlibs_without_lto(Some(TARGET)), &nm);
 }
